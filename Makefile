@@ -1,0 +1,63 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+# `make demo` and `make test` each do their own setup on a fresh machine (Python 3.11 needed).
+
+PYTHON ?= python3.11
+VENV := .venv
+VENV45 := .venv45
+BPY := 5.0.1
+BPY45 := 4.5.17
+PY := $(VENV)/bin/python
+PY45 := $(VENV45)/bin/python
+EXT_TEST_DIR := build/ext-test
+
+.PHONY: setup demo test lint format test-core test-tools test-blender extension extension-test models bench clean
+
+setup: $(VENV)/.installed $(VENV45)/.installed
+
+# The main environment: bpy 5.0.1 (real Blender as a module) and every package the core uses.
+$(VENV)/.installed: requirements.txt requirements-dev.txt
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt -r requirements-dev.txt bpy==$(BPY)
+	@touch $@
+
+# Blender 4.5 LTS with nothing else: the add-on must run there on the wheels its zip bundles.
+$(VENV45)/.installed: requirements-dev.txt
+	@test -x $(PY45) || $(PYTHON) -m venv $(VENV45)
+	$(PY45) -m pip install --quiet --disable-pip-version-check -r requirements-dev.txt bpy==$(BPY45)
+	@touch $@
+
+demo: $(VENV)/.installed
+	$(PY) -m tools.demo
+
+lint: $(VENV)/.installed
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+format: $(VENV)/.installed
+	$(VENV)/bin/ruff format .
+	$(VENV)/bin/ruff check --fix .
+
+test-core: $(VENV)/.installed
+	$(PY) -m pytest -q tests/core tests/real_data
+
+extension-test: $(VENV)/.installed
+	$(PY) -m tools.build_extension --platforms linux-x64 --out $(EXT_TEST_DIR)
+
+# The Blender tier: the built zip installed into bpy 5.0.1 and 4.5 LTS as a user installs it.
+test-blender: setup extension-test
+	PCDANCE_EXT_ZIP=$$(ls $(EXT_TEST_DIR)/pc_dance-*-linux_x64.zip) $(PY) -m pytest -q -p no:cacheprovider tests/blender
+	PCDANCE_EXT_ZIP=$$(ls $(EXT_TEST_DIR)/pc_dance-*-linux_x64.zip) $(PY45) -m pytest -q -p no:cacheprovider tests/blender
+
+test: setup lint test-core test-blender
+
+extension: $(VENV)/.installed
+	$(PY) -m tools.build_extension --out dist
+
+models: $(VENV)/.installed
+	$(PY) -m tools.build_default_db
+
+bench: $(VENV)/.installed
+	$(PY) -m tools.bench
+
+clean:
+	rm -rf build dist .pytest_cache .ruff_cache

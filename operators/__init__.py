@@ -1,0 +1,18 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The add-on's operators: thin bpy wrappers that gather context, call the core and report."""
+
+import bpy
+
+from . import database_ops
+
+classes = (*database_ops.classes,)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

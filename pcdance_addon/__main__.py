@@ -1,0 +1,68 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Command line of the core: ``python -m pcdance_addon <command>``.
+
+Commands:
+  db-summary [DB] [--json]       unit count, minutes and sources of a motion database
+  build-db OUT FILE... [--hop N]  build a database from BVH files (and AMC files beside their ASF)
+"""
+
+import argparse
+import json
+import sys
+
+from . import DEFAULT_DATABASE
+from .errors import PCDanceError
+
+
+def _print_summary(summary: dict, path) -> None:
+    print(f"Motion database {path}")
+    print(f"  units:   {summary['units']} of {summary['unit_seconds']:.0f} s")
+    print(f"  minutes: {summary['minutes']:.1f}")
+    print(f"  sources: {len(summary['sources'])}")
+    by_style: dict[str, list] = {}
+    for src in summary["sources"]:
+        by_style.setdefault(src["style"] or "unlabelled", []).append(src)
+    for style, srcs in sorted(by_style.items()):
+        units = sum(s["units"] for s in srcs)
+        print(f"    {style:24s} {units:5d} units from {len(srcs):2d} clips: {', '.join(s['name'] for s in srcs)}")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m pcdance_addon", description="PC-Dance core")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p_sum = sub.add_parser("db-summary", help="print a motion database's summary")
+    p_sum.add_argument("db", nargs="?", default=str(DEFAULT_DATABASE))
+    p_sum.add_argument("--json", action="store_true", help="machine-readable output")
+    p_build = sub.add_parser("build-db", help="build a motion database from motion files")
+    p_build.add_argument("out")
+    p_build.add_argument("files", nargs="+")
+    p_build.add_argument("--hop", type=int, default=60, help="frames between unit starts (60 = no overlap)")
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "db-summary":
+            from .database import load_database
+
+            summary = load_database(args.db).summary()
+            if args.json:
+                print(json.dumps(summary, indent=2))
+            else:
+                _print_summary(summary, args.db)
+        elif args.command == "build-db":
+            from .database import build_database, save_database
+            from .loaders import load_clip
+
+            motions = []
+            for k, path in enumerate(args.files):
+                motions.append(load_clip(path).motion)
+                print(f"[{k + 1}/{len(args.files)}] {path}", file=sys.stderr)
+            db = build_database(motions, hop=args.hop)
+            save_database(db, args.out)
+            _print_summary(db.summary(), args.out)
+    except PCDanceError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,185 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Name tables that map the bones of common rigs onto the canonical joints.
+
+A table maps canonical joint -> source joint name. Names are compared after
+:func:`normalise_name` (case, separators and namespace prefixes such as 'mixamorig:' removed).
+Canonical joints a table leaves out are placed from their neighbours by ``canonicalize``.
+"""
+
+import re
+
+from .errors import InputFileError, SettingError
+from .skeleton import ESSENTIAL_JOINTS, JOINT_NAMES
+
+
+def _sided(table: dict[str, str], left: str, right: str) -> dict[str, str]:
+    """Expand '{s}' in a half table into both sides."""
+    out = {}
+    for canon, src in table.items():
+        if "{s}" in canon:
+            out[canon.replace("{s}", "l")] = src.replace("{s}", left)
+            out[canon.replace("{s}", "r")] = src.replace("{s}", right)
+        else:
+            out[canon] = src
+    return out
+
+
+RIG_TABLES: dict[str, dict[str, str]] = {
+    # CMU's own BVH conversion as shipped in the salsa set (Poser-style names).
+    "cmu_bvh": _sided(
+        {
+            "pelvis": "hip",
+            "spine1": "abdomen",
+            "spine2": "chest",
+            "neck": "neck",
+            "head": "head",
+            "{s}_collar": "{s}Collar",
+            "{s}_shoulder": "{s}Shldr",
+            "{s}_elbow": "{s}ForeArm",
+            "{s}_wrist": "{s}Hand",
+            "{s}_hip": "{s}Thigh",
+            "{s}_knee": "{s}Shin",
+            "{s}_ankle": "{s}Foot",
+            "{s}_foot": "{s}Foot_end",
+        },
+        "l",
+        "r",
+    ),
+    # CMU Acclaim ASF/AMC bone names (joints at bone starts).
+    "cmu_asf": _sided(
+        {
+            "pelvis": "root",
+            "spine1": "lowerback",
+            "spine2": "upperback",
+            "spine3": "thorax",
+            "neck": "lowerneck",
+            "head": "head",
+            "{s}_collar": "{s}clavicle",
+            "{s}_shoulder": "{s}humerus",
+            "{s}_elbow": "{s}radius",
+            "{s}_wrist": "{s}wrist",
+            "{s}_hip": "{s}femur",
+            "{s}_knee": "{s}tibia",
+            "{s}_ankle": "{s}foot",
+            "{s}_foot": "{s}toes",
+        },
+        "l",
+        "r",
+    ),
+    # Mixamo (names after the 'mixamorig:' prefix is removed).
+    "mixamo": _sided(
+        {
+            "pelvis": "Hips",
+            "spine1": "Spine",
+            "spine2": "Spine1",
+            "spine3": "Spine2",
+            "neck": "Neck",
+            "head": "Head",
+            "{s}_collar": "{s}Shoulder",
+            "{s}_shoulder": "{s}Arm",
+            "{s}_elbow": "{s}ForeArm",
+            "{s}_wrist": "{s}Hand",
+            "{s}_hip": "{s}UpLeg",
+            "{s}_knee": "{s}Leg",
+            "{s}_ankle": "{s}Foot",
+            "{s}_foot": "{s}ToeBase",
+        },
+        "Left",
+        "Right",
+    ),
+    # The cgspeed / bvhacker conversion of the CMU database (root 'Hips', 'LHipJoint').
+    "cmu_cgspeed": _sided(
+        {
+            "pelvis": "Hips",
+            "spine1": "LowerBack",
+            "spine2": "Spine",
+            "spine3": "Spine1",
+            "neck": "Neck",
+            "head": "Head",
+            "{s}_collar": "{s}Shoulder",
+            "{s}_shoulder": "{s}Arm",
+            "{s}_elbow": "{s}ForeArm",
+            "{s}_wrist": "{s}Hand",
+            "{s}_hip": "{s}UpLeg",
+            "{s}_knee": "{s}Leg",
+            "{s}_ankle": "{s}Foot",
+            "{s}_foot": "{s}ToeBase",
+        },
+        "Left",
+        "Right",
+    ),
+    # SMPL joint names, and PC-Dance's own canonical names (a BVH this add-on exported).
+    "smpl": _sided(
+        {
+            "pelvis": "pelvis",
+            "spine1": "spine1",
+            "spine2": "spine2",
+            "spine3": "spine3",
+            "neck": "neck",
+            "head": "head",
+            "{s}_collar": "{s}_collar",
+            "{s}_shoulder": "{s}_shoulder",
+            "{s}_elbow": "{s}_elbow",
+            "{s}_wrist": "{s}_wrist",
+            "{s}_hip": "{s}_hip",
+            "{s}_knee": "{s}_knee",
+            "{s}_ankle": "{s}_ankle",
+            "{s}_foot": "{s}_foot",
+        },
+        "left",
+        "right",
+    ),
+}
+RIG_TABLES["pcdance"] = {name: name for name in JOINT_NAMES}
+
+
+def normalise_name(name: str) -> str:
+    """Lower case, namespace prefix ('mixamorig:', 'Armature|') and separators removed."""
+    name = re.split(r"[:|]", name)[-1]
+    return re.sub(r"[\s_.\-]", "", name).lower()
+
+
+def detect_mapping(source_names: list[str], path: str = "") -> tuple[str, dict[str, str]]:
+    """Pick the table that maps most essential joints onto ``source_names``.
+
+    Returns (table name, {canonical joint: source joint name as spelled in the source}).
+    Raises InputFileError when no table maps every essential joint.
+    """
+    by_norm = {}
+    for name in source_names:
+        by_norm.setdefault(normalise_name(name), name)
+    best = None
+    for rig, table in RIG_TABLES.items():
+        mapping = {c: by_norm[normalise_name(s)] for c, s in table.items() if normalise_name(s) in by_norm}
+        score = (sum(c in mapping for c in ESSENTIAL_JOINTS), len(mapping))
+        if best is None or score > best[0]:
+            best = (score, rig, mapping)
+    (n_essential, _), rig, mapping = best
+    missing = [c for c in ESSENTIAL_JOINTS if c not in mapping]
+    if missing:
+        if n_essential == 0:
+            raise InputFileError(
+                path, "no joint names this add-on recognises (CMU, Mixamo, SMPL): give an explicit joint mapping"
+            )
+        raise InputFileError(
+            path, f"closest rig '{rig}' lacks essential joints {', '.join(missing)}: give an explicit joint mapping"
+        )
+    return rig, mapping
+
+
+def check_mapping(mapping: dict[str, str], source_names: list[str], path: str = "") -> dict[str, str]:
+    """Validate an explicit mapping {canonical joint: source name}; returns it unchanged."""
+    for canon, src in mapping.items():
+        if canon not in JOINT_NAMES:
+            raise SettingError("joint mapping", f"'{canon}' is not a canonical joint (one of {', '.join(JOINT_NAMES)})")
+        if src not in source_names:
+            raise InputFileError(path, f"the joint mapping names '{src}' for '{canon}', which the file does not have")
+    used = {}
+    for canon, src in mapping.items():
+        if src in used:
+            raise SettingError("joint mapping", f"'{src}' is mapped to both '{used[src]}' and '{canon}'")
+        used[src] = canon
+    missing = [c for c in ESSENTIAL_JOINTS if c not in mapping]
+    if missing:
+        raise SettingError("joint mapping", f"essential joints not mapped: {', '.join(missing)}")
+    return mapping

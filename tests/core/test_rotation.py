@@ -1,0 +1,55 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from pcdance_addon.rotation import (
+    matrix_to_6d,
+    resample_rotations,
+    sixd_to_matrix,
+    swing_between,
+    triad,
+    yaw_matrix,
+    yaw_of,
+)
+
+
+def test_6d_round_trip():
+    rot = Rotation.random(50, random_state=1).as_matrix()
+    assert np.allclose(sixd_to_matrix(matrix_to_6d(rot)), rot, atol=1e-12)
+    assert matrix_to_6d(rot).shape == (50, 6)
+
+
+def test_6d_of_noisy_input_is_a_rotation():
+    sixd = matrix_to_6d(Rotation.random(10, random_state=2).as_matrix()) + 0.05
+    rot = sixd_to_matrix(sixd)
+    assert np.allclose(rot @ np.swapaxes(rot, -1, -2), np.eye(3), atol=1e-12)
+    assert np.allclose(np.linalg.det(rot), 1.0)
+
+
+def test_triad_maps_primary_exactly_and_secondary_best():
+    true = Rotation.random(20, random_state=3).as_matrix()
+    p_rest, s_rest = np.array([0.0, 1.0, 0.0]), np.array([1.0, 0.2, 0.0])
+    rot = triad(p_rest, s_rest, true @ p_rest * 3.0, true @ s_rest)
+    assert np.allclose(rot, true, atol=1e-12)
+
+
+def test_swing_between_handles_antiparallel():
+    a = np.array([[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]])
+    b = np.array([[-1.0, 0, 0], [0, 0, 2.0], [0, 0, 1.0]])
+    rot = swing_between(a, b)
+    out = np.einsum("nab,nb->na", rot, a)
+    assert np.allclose(out, b / np.linalg.norm(b, axis=1, keepdims=True), atol=1e-12)
+
+
+def test_slerp_resampling_keeps_endpoints_and_interpolates_angle():
+    angles = np.linspace(0, 90, 121)  # 1 s at 120 fps, turning 90 degrees about z
+    rot = Rotation.from_euler("z", angles[:, None], degrees=True).as_matrix()[:, None]
+    out = resample_rotations(rot, 120.0, 30.0)
+    assert out.shape == (31, 1, 3, 3)
+    got = Rotation.from_matrix(out[:, 0]).as_euler("xyz", degrees=True)[:, 2]
+    assert np.allclose(got, np.linspace(0, 90, 31), atol=1e-9)
+
+
+def test_yaw_round_trip():
+    angle = np.array([-2.0, -0.3, 0.0, 1.0, 3.0])
+    assert np.allclose(yaw_of(yaw_matrix(angle)), angle)

@@ -1,0 +1,39 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""`make demo`: the main job on the embedded defaults.
+
+For now (the synthesis stages come in later issues): build the default motion database from the
+CMU motion capture in ../shared/data and print its summary, then check it against the database
+that ships in models/. Without ../shared, print the shipped database's summary.
+"""
+
+import sys
+import time
+
+from pcdance_addon import DEFAULT_DATABASE
+from pcdance_addon.__main__ import _print_summary
+from pcdance_addon.database import load_database, save_database
+from tools import build_default_db
+from tools.shared_data import REPO, shared_dir
+
+
+def main() -> int:
+    shipped = load_database(DEFAULT_DATABASE)
+    if shared_dir() is None:
+        print("../shared/data is not beside the repository: showing the database that ships in models/")
+        _print_summary(shipped.summary(), DEFAULT_DATABASE)
+        return 0
+    start = time.perf_counter()
+    db, errors = build_default_db.build(progress=lambda msg: print(msg, file=sys.stderr))
+    out = save_database(db, REPO / "build" / "default_motion_db.npz")
+    print(f"Built in {time.perf_counter() - start:.1f} s from the CMU sets in {shared_dir() / 'data'}")
+    _print_summary(db.summary(), out)
+    worst = max(errors, key=errors.get)
+    print(f"  largest round-trip error: {1000 * errors[worst]:.2g} mm ({worst})")
+    same = db.n_units == shipped.n_units and db.sources == shipped.sources
+    verdict = "same units and sources" if same else "DIFFERS: run make models"
+    print(f"  shipped database {DEFAULT_DATABASE.name}: {verdict}")
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,18 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Panels in the 3D View sidebar, tab "PC-Dance"."""
+
+import bpy
+
+from . import panels
+
+classes = (*panels.classes,)
+
+
+def register():
+    for cls in classes:
+        bpy.utils.register_class(cls)
+
+
+def unregister():
+    for cls in reversed(classes):
+        bpy.utils.unregister_class(cls)

@@ -1,0 +1,21 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The PC-Dance sidebar panels."""
+
+import bpy
+
+
+class PCDANCE_PT_main(bpy.types.Panel):
+    bl_label = "PC-Dance"
+    bl_idname = "PCDANCE_PT_main"
+    bl_space_type = "VIEW_3D"
+    bl_region_type = "UI"
+    bl_category = "PC-Dance"
+
+    def draw(self, context):
+        layout = self.layout
+        box = layout.box()
+        box.label(text="Motion database", icon="ARMATURE_DATA")
+        box.operator("pcdance.database_summary", text="Default Database Summary", icon="INFO")
+
+
+classes = (PCDANCE_PT_main,)
