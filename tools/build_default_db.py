@@ -62,8 +62,8 @@ def default_clips():
         yield amc, dance / subject / f"{subject}.asf", info
 
 
-def build(progress=print):
-    """Load every default clip and return (database, per-clip round-trip errors in metres)."""
+def load_default_motions(progress=print):
+    """Every default clip on the canonical skeleton, and per-clip round-trip errors in metres."""
     motions, errors = [], {}
     clips = list(default_clips())
     for k, (path, skeleton, info) in enumerate(clips):
@@ -74,6 +74,12 @@ def build(progress=print):
         errors[info["name"]] = clip_round_trip_error(clip) * clip.unit_to_metres
         motions.append(clip.motion)
         progress(f"[{k + 1}/{len(clips)}] {info['name']}: {clip.motion.duration:.1f} s ({clip.rig})")
+    return motions, errors
+
+
+def build(progress=print):
+    """The default database and the per-clip round-trip errors in metres."""
+    motions, errors = load_default_motions(progress)
     return build_database(motions), errors
 
 
