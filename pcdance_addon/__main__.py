@@ -3,12 +3,15 @@
 
 Commands:
   db-summary [DB] [--json]       unit count, minutes and sources of a motion database
-  build-db OUT FILE... [--hop N]  build a database from BVH files (and AMC files beside their ASF)
+  build-db OUT FILE... [--hop N] [--mapping MAP.json]
+                                 build a database from BVH files (and AMC files beside their ASF);
+                                 MAP.json maps canonical joints to the files' joint names
 """
 
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from . import DEFAULT_DATABASE
 from .errors import PCDanceError
@@ -27,6 +30,20 @@ def _print_summary(summary: dict, path) -> None:
         print(f"    {style:24s} {units:5d} units from {len(srcs):2d} clips: {', '.join(s['name'] for s in srcs)}")
 
 
+def _read_mapping(path) -> dict:
+    from .errors import InputFileError
+
+    try:
+        mapping = json.loads(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise InputFileError(path, "joint mapping file not found") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputFileError(path, f"joint mapping is not valid JSON ({exc})") from None
+    if not isinstance(mapping, dict) or not all(isinstance(v, str) for v in mapping.values()):
+        raise InputFileError(path, 'joint mapping must be an object {"canonical joint": "joint name"}')
+    return mapping
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m pcdance_addon", description="PC-Dance core")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -37,6 +54,7 @@ def main(argv=None) -> int:
     p_build.add_argument("out")
     p_build.add_argument("files", nargs="+")
     p_build.add_argument("--hop", type=int, default=60, help="frames between unit starts (60 = no overlap)")
+    p_build.add_argument("--mapping", help="JSON file {canonical joint: joint name in the files}")
     args = parser.parse_args(argv)
     try:
         if args.command == "db-summary":
@@ -51,9 +69,10 @@ def main(argv=None) -> int:
             from .database import build_database, save_database
             from .loaders import load_clip
 
+            mapping = _read_mapping(args.mapping) if args.mapping else None
             motions = []
             for k, path in enumerate(args.files):
-                motions.append(load_clip(path).motion)
+                motions.append(load_clip(path, mapping=mapping).motion)
                 print(f"[{k + 1}/{len(args.files)}] {path}", file=sys.stderr)
             db = build_database(motions, hop=args.hop)
             save_database(db, args.out)

@@ -210,7 +210,7 @@ def _round_fps(fps: float) -> float:
 def guess_unit(motion: SourceMotion) -> float:
     """Metres per file unit, judged from the rest skeleton's height (metres, centimetres or inches)."""
     rest = motion.rest_positions()
-    height = float(np.ptp(rest[:, 1]) if motion.up_axis == "y" else np.ptp(rest[:, 2]))
+    height = float(np.ptp(rest[:, 1]))
     if height <= 0:
         return 1.0
     if height < 3.0:

@@ -19,7 +19,7 @@ class SourceMotion:
     """One clip on its source skeleton.
 
     ``local_rot`` is [T, J, 3, 3]; ``root_pos`` [T, 3]; ``offsets`` [J, 3]; ``unit_to_metres``
-    converts the file's length unit to metres; ``up_axis`` names the file's up axis ('y' or 'z').
+    converts the file's length unit to metres. The up axis is y, as in BVH and ASF files.
     """
 
     path: str
@@ -30,7 +30,6 @@ class SourceMotion:
     root_pos: np.ndarray
     fps: float
     unit_to_metres: float = 1.0
-    up_axis: str = "y"
     meta: dict = field(default_factory=dict)
 
     @property

@@ -32,3 +32,29 @@ def test_build_db_and_bad_input(tmp_path, salsa_bvh):
     assert not target.exists() and not list(tmp_path.glob("*.partial"))
     out = _run("db-summary", str(bad))
     assert out.returncode == 2 and "not a PC-Dance motion database" in out.stderr
+
+
+def test_build_db_with_an_explicit_mapping(tmp_path, salsa_bvh):
+    from pcdance_addon.joint_maps import RIG_TABLES
+
+    renamed = tmp_path / "renamed.bvh"
+    text = salsa_bvh.read_text()
+    table = RIG_TABLES["cmu_bvh"]
+    for canon, name in table.items():
+        if not name.endswith("_end"):
+            text = text.replace(f"JOINT {name}\n", f"JOINT bone_{canon}\n").replace(
+                f"ROOT {name}\n", f"ROOT bone_{canon}\n"
+            )
+    renamed.write_text(text)
+    out = _run("build-db", str(tmp_path / "x.npz"), str(renamed))
+    assert out.returncode == 2 and "explicit joint mapping" in out.stderr
+    mapping = {
+        c: (f"bone_{c}" if not n.endswith("_end") else f"bone_{c.replace('foot', 'ankle')}_end")
+        for c, n in table.items()
+    }
+    (tmp_path / "map.json").write_text(json.dumps(mapping))
+    out = _run("build-db", str(tmp_path / "x.npz"), str(renamed), "--mapping", str(tmp_path / "map.json"))
+    assert out.returncode == 0, out.stderr
+    (tmp_path / "bad.json").write_text("[1, 2]")
+    out = _run("build-db", str(tmp_path / "y.npz"), str(renamed), "--mapping", str(tmp_path / "bad.json"))
+    assert out.returncode == 2 and "bad.json" in out.stderr
