@@ -2,6 +2,8 @@
 """Command line of the core: ``python -m pcdance_addon <command>``.
 
 Commands:
+  analyze SONG [--json] [--no-madmom]
+                                 duration, units, tempo, beat count and the beat tracker used
   db-summary [DB] [--json]       unit count, minutes and sources of a motion database
   build-db OUT FILE... [--hop N] [--mapping MAP.json]
                                  build a database from BVH files (and AMC files beside their ASF);
@@ -44,9 +46,32 @@ def _read_mapping(path) -> dict:
     return mapping
 
 
+def _progress_bar():
+    """Progress on stderr: a bar that redraws on a terminal, a line per quarter in a batch log."""
+    tty = sys.stderr.isatty()
+    last = {"key": None}
+
+    def show(stage: str, fraction: float) -> None:
+        fraction = min(max(fraction, 0.0), 1.0)
+        key = (stage, int(20 * fraction) if tty else int(4 * fraction))
+        if key == last["key"]:
+            return
+        last["key"] = key
+        filled = int(20 * fraction)
+        bar = f"{stage:8s} [{'#' * filled}{'.' * (20 - filled)}] {100 * fraction:5.1f}%"
+        sys.stderr.write(("\r" + bar + ("\n" if fraction >= 1.0 else "")) if tty else bar + "\n")
+        sys.stderr.flush()
+
+    return show
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m pcdance_addon", description="PC-Dance core")
     sub = parser.add_subparsers(dest="command", required=True)
+    p_an = sub.add_parser("analyze", help="analyse a song: units, tempo, beats")
+    p_an.add_argument("song")
+    p_an.add_argument("--json", action="store_true", help="machine-readable output")
+    p_an.add_argument("--no-madmom", action="store_true", help="use librosa's beat tracker")
     p_sum = sub.add_parser("db-summary", help="print a motion database's summary")
     p_sum.add_argument("db", nargs="?", default=str(DEFAULT_DATABASE))
     p_sum.add_argument("--json", action="store_true", help="machine-readable output")
@@ -57,7 +82,24 @@ def main(argv=None) -> int:
     p_build.add_argument("--mapping", help="JSON file {canonical joint: joint name in the files}")
     args = parser.parse_args(argv)
     try:
-        if args.command == "db-summary":
+        if args.command == "analyze":
+            from .music import analyze
+
+            result = analyze(args.song, use_madmom=not args.no_madmom, progress=_progress_bar())
+            summary = result.summary()
+            if args.json:
+                print(json.dumps(summary, indent=2))
+            else:
+                print(f"Song {summary['path']}")
+                print(f"  duration: {summary['duration']:.2f} s")
+                partial = " (last one padded)" if summary["last_unit_partial"] else ""
+                print(f"  units:    {summary['units']} of 2 s{partial}")
+                print(f"  tempo:    {summary['tempo_bpm']:.1f} bpm")
+                print(f"  beats:    {summary['beats']}")
+                print(f"  tracker:  {summary['tracker']}")
+                for warning in summary["warnings"]:
+                    print(f"  warning:  {warning}")
+        elif args.command == "db-summary":
             from .database import load_database
 
             summary = load_database(args.db).summary()

@@ -1,0 +1,96 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Music analysis, the first stage of the pipeline: any song in, the paper's features and beats out."""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .audio import FEATURE_SR, decode
+from .beats import beat_features, track
+from .errors import InputFileError
+from .music_features import FRAMES_PER_UNIT, UNIT_SAMPLES, pad_to_units, song_frames, unit_features
+
+UNIT_SECONDS = UNIT_SAMPLES / FEATURE_SR
+
+
+@dataclass
+class MusicAnalysis:
+    """Everything later stages need from a song. Arrays have a leading unit axis N."""
+
+    path: str
+    duration: float  # seconds of audio (before padding)
+    logmel: np.ndarray  # [N, 1, 96, 200]
+    rhythm: np.ndarray  # [N, 2, 200] onset strength, RMS energy
+    beat_feature: np.ndarray  # [N, 32] what the rhythm pseudo-labels are clustered on
+    last_unit_partial: bool
+    beats: np.ndarray  # beat times, seconds
+    tempo_bpm: float
+    tracker: str
+    beat_activation: np.ndarray  # [N * 200] at 100 fps
+    timings: dict = field(default_factory=dict)  # seconds per stage: decode, features, beats
+    warnings: list = field(default_factory=list)
+
+    @property
+    def n_units(self) -> int:
+        return int(self.logmel.shape[0])
+
+    def summary(self) -> dict:
+        return {
+            "path": self.path,
+            "duration": round(self.duration, 3),
+            "units": self.n_units,
+            "last_unit_partial": self.last_unit_partial,
+            "tempo_bpm": round(self.tempo_bpm, 2),
+            "beats": int(len(self.beats)),
+            "tracker": self.tracker,
+            "timings": {k: round(v, 3) for k, v in self.timings.items()},
+            "warnings": self.warnings,
+        }
+
+
+def analyze(path, use_madmom: bool = True, progress=None) -> MusicAnalysis:
+    """Analyse the song at ``path``. ``progress(stage, fraction)`` reports long work.
+
+    Raises InputFileError for a file that is missing, empty, not audio, truncated, silent or shorter
+    than one 2-s unit.
+    """
+
+    def report(stage):
+        return (lambda done, total=1.0: progress(stage, done / total if total else 0.0)) if progress else None
+
+    t0 = time.perf_counter()
+    song = decode(path, with_beat_audio=use_madmom, progress=report("decode"))
+    if song.duration < UNIT_SECONDS:
+        raise InputFileError(path, f"{song.duration:.2f} s long, shorter than one {UNIT_SECONDS:.0f}-s unit")
+    t1 = time.perf_counter()
+    padded, n_units, partial = pad_to_units(song.audio)
+    frames = song_frames(padded)
+    logmel, rhythm = unit_features(frames, n_units)
+    t2 = time.perf_counter()
+    beat_audio = None
+    if song.beat_audio is not None:
+        # Pad the 44.1 kHz copy the same way, so activation frames line up with feature frames.
+        beat_audio = np.zeros(int(round(len(padded) / FEATURE_SR * 44100)), dtype=np.float32)
+        beat_audio[: len(song.beat_audio)] = song.beat_audio[: len(beat_audio)]
+    n_frames = n_units * FRAMES_PER_UNIT
+    bt = track(beat_audio, frames["onset"], n_frames, progress=report("beats"))
+    beats = bt.beats[bt.beats < song.duration]
+    t3 = time.perf_counter()
+    warnings = list(song.warnings)
+    if len(beats) < 2:
+        warnings.append("fewer than two beats found: the song has no steady pulse to dance to")
+    return MusicAnalysis(
+        path=str(path),
+        duration=song.duration,
+        logmel=logmel,
+        rhythm=rhythm,
+        beat_feature=beat_features(bt.activation, n_units, FRAMES_PER_UNIT),
+        last_unit_partial=partial,
+        beats=beats,
+        tempo_bpm=bt.tempo_bpm,
+        tracker=bt.tracker,
+        beat_activation=bt.activation,
+        timings={"decode": t1 - t0, "features": t2 - t1, "beats": t3 - t2},
+        warnings=warnings,
+    )

@@ -1,0 +1,209 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Music analysis on the committed xmoto clip and on generated click tracks."""
+
+import tracemalloc
+
+import numpy as np
+import pytest
+import soundfile as sf
+
+from pcdance_addon import beats as beats_module
+from pcdance_addon.audio import decode
+from pcdance_addon.beats import BEAT_FEATURE_DIM, LIBROSA, MADMOM
+from pcdance_addon.errors import InputFileError
+from pcdance_addon.music import analyze
+from pcdance_addon.rhythm_labels import assign_labels, fit_centroids, load_centroids, save_centroids
+from tests.conftest import FIXTURES
+
+CLIP = FIXTURES / "xmoto_madeirastew_trim.ogg"
+
+
+def click_track(beat_times, duration, sr=44100):
+    """Short 1 kHz clicks at the given times (s), mono float32."""
+    y = np.zeros(int(duration * sr), dtype=np.float32)
+    n = int(0.03 * sr)
+    click = (np.sin(2 * np.pi * 1000 * np.arange(n) / sr) * np.exp(-np.arange(n) / (0.006 * sr))).astype(np.float32)
+    for t in beat_times:
+        i = int(round(t * sr))
+        y[i : i + n] += click[: len(y) - i]
+    return 0.5 * y
+
+
+def f_measure(detected, reference, window=0.07):
+    """Beat F-measure with a +-70 ms window (one-to-one greedy matching), and the matched errors."""
+    used, errors = set(), []
+    for r in reference:
+        if len(detected) == 0:
+            break
+        k = int(np.argmin(np.abs(detected - r)))
+        if abs(detected[k] - r) <= window and k not in used:
+            used.add(k)
+            errors.append(detected[k] - r)
+    tp = len(used)
+    precision, recall = tp / max(len(detected), 1), tp / max(len(reference), 1)
+    f = 2 * precision * recall / max(precision + recall, 1e-9)
+    return f, np.abs(errors) if errors else np.array([np.inf])
+
+
+def test_fixture_analysis_shapes_and_ranges():
+    a = analyze(CLIP)
+    assert a.n_units == 6 and not a.last_unit_partial
+    assert a.logmel.shape == (6, 1, 96, 200) and a.rhythm.shape == (6, 2, 200)
+    assert a.beat_feature.shape == (6, BEAT_FEATURE_DIM)
+    assert a.logmel.min() >= -1.0 and a.logmel.max() == pytest.approx(1.0)
+    assert a.rhythm[:, 0].min() >= 0.0 and a.rhythm[:, 0].max() <= 2.0
+    assert a.rhythm[:, 1].max() == pytest.approx(1.0)
+    assert a.tracker == MADMOM
+    assert 60 < a.tempo_bpm < 200 and 15 < len(a.beats) < 45
+    assert (a.beats >= 0).all() and (a.beats < a.duration).all()
+    assert set(a.timings) == {"decode", "features", "beats"}
+
+
+@pytest.mark.parametrize("bpm", [60, 90, 120, 150, 180])
+def test_click_tracks_at_known_tempi(tmp_path, bpm):
+    period = 60.0 / bpm
+    truth = np.arange(0.5, 20.0, period)
+    path = tmp_path / f"click{bpm}.wav"
+    sf.write(path, click_track(truth, 20.5), 44100)
+    a = analyze(path)
+    f, err = f_measure(a.beats, truth)
+    assert f >= 0.95, (bpm, f)
+    assert err.mean() < 0.020
+    assert a.tempo_bpm == pytest.approx(bpm, rel=0.02)
+
+
+def test_click_track_with_a_tempo_change(tmp_path):
+    first = np.arange(0.5, 15.0, 60 / 120)
+    second = first[-1] + np.cumsum(np.full(20, 60 / 90))
+    truth = np.concatenate([first, second])
+    path = tmp_path / "change.flac"
+    sf.write(path, click_track(truth, truth[-1] + 1.0), 44100)
+    a = analyze(path)
+    f, err = f_measure(a.beats, truth)
+    assert f >= 0.95 and err.mean() < 0.020
+
+
+def test_librosa_fallback_says_so(tmp_path):
+    truth = np.arange(0.5, 15.0, 0.5)
+    path = tmp_path / "click.wav"
+    sf.write(path, click_track(truth, 15.5), 44100)
+    a = analyze(path, use_madmom=False)
+    assert a.tracker == LIBROSA
+    assert a.tempo_bpm == pytest.approx(120, rel=0.03)
+    assert f_measure(a.beats, truth)[0] > 0.8
+
+
+@pytest.mark.parametrize(
+    "name, rate, channels, fmt",
+    [("a.wav", 22050, 1, "WAV"), ("b.flac", 48000, 2, "FLAC"), ("c.ogg", 32000, 2, "OGG"), ("d.mp3", 44100, 2, "MP3")],
+)
+def test_formats_and_rates_decode_to_16k_mono(tmp_path, name, rate, channels, fmt):
+    t = np.arange(int(3.0 * rate)) / rate
+    tone = 0.3 * np.sin(2 * np.pi * 440 * t).astype(np.float32)
+    data = np.stack([tone] * channels, axis=1) if channels > 1 else tone
+    sf.write(tmp_path / name, data, rate, format=fmt)
+    song = decode(tmp_path / name)
+    assert song.source_rate == rate and song.channels == channels
+    assert len(song.audio) == pytest.approx(3.0 * 16000, abs=2000)  # MP3 adds encoder padding
+    spectrum = np.abs(np.fft.rfft(song.audio[4000:20000]))
+    assert np.fft.rfftfreq(16000, 1 / 16000)[np.argmax(spectrum)] == pytest.approx(440, abs=2)
+
+
+def test_bad_audio_inputs(tmp_path):
+    with pytest.raises(InputFileError, match="not found"):
+        analyze(tmp_path / "missing.mp3")
+    (tmp_path / "empty.wav").write_bytes(b"")
+    with pytest.raises(InputFileError, match="empty file"):
+        analyze(tmp_path / "empty.wav")
+    (tmp_path / "notes.mp3").write_text("these are not sounds\n" * 50)
+    with pytest.raises(InputFileError, match="not an audio file") as info:
+        analyze(tmp_path / "notes.mp3")
+    assert "notes.mp3" in str(info.value)
+    sf.write(tmp_path / "silence.wav", np.zeros(16000 * 5, np.float32), 16000)
+    with pytest.raises(InputFileError, match="silent"):
+        analyze(tmp_path / "silence.wav")
+    sf.write(tmp_path / "short.wav", click_track([0.2, 0.7], 1.5), 44100)
+    with pytest.raises(InputFileError, match="shorter than one 2-s unit"):
+        analyze(tmp_path / "short.wav")
+    with pytest.raises(InputFileError, match="folder"):
+        analyze(tmp_path)
+    nan = np.full(16000 * 3, np.nan, np.float32)
+    sf.write(tmp_path / "nan.wav", nan, 16000, subtype="FLOAT")
+    with pytest.raises(InputFileError, match="NaN"):
+        analyze(tmp_path / "nan.wav")
+
+
+def test_truncated_mp3(tmp_path):
+    y, sr = sf.read(CLIP, dtype="float32")
+    sf.write(tmp_path / "whole.mp3", y, sr, format="MP3")
+    data = (tmp_path / "whole.mp3").read_bytes()
+    (tmp_path / "cut.mp3").write_bytes(data[: len(data) // 2])
+    with pytest.raises(InputFileError, match="truncated") as info:
+        analyze(tmp_path / "cut.mp3")
+    assert "cut.mp3" in str(info.value)
+
+
+def test_last_partial_unit_is_padded_and_flagged(tmp_path):
+    y, sr = sf.read(CLIP, dtype="float32", frames=int(5.0 * 44100))
+    sf.write(tmp_path / "five.wav", y, sr)
+    a = analyze(tmp_path / "five.wav")
+    assert a.n_units == 3 and a.last_unit_partial
+    assert a.duration == pytest.approx(5.0, abs=1e-3)
+    # The padded second of the last unit is silence: the floor of the log-mel scale.
+    assert np.allclose(a.logmel[2, 0, :, 110:], -1.0)
+
+
+def test_chunked_beat_activation_matches_whole_song(monkeypatch):
+    whole = analyze(CLIP)
+    monkeypatch.setattr(beats_module, "CHUNK_SECONDS", 4)
+    monkeypatch.setattr(beats_module, "CONTEXT_SECONDS", 2)
+    chunked = analyze(CLIP)
+    assert np.abs(whole.beat_activation - chunked.beat_activation).mean() < 0.02
+    f, _ = f_measure(chunked.beats, whole.beats)
+    assert f > 0.95
+
+
+def test_decode_memory_stays_near_the_output_size(tmp_path):
+    minutes = 4
+    rng = np.random.default_rng(0)
+    noise = (0.1 * rng.standard_normal((44100 * 60 * minutes, 2))).astype(np.float32)
+    path = tmp_path / "long.wav"
+    sf.write(path, noise, 44100, subtype="PCM_16")
+    del noise
+    calls = []
+    tracemalloc.start()
+    song = decode(path, progress=lambda done, total: calls.append(done / total))
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    output = song.audio.nbytes + song.beat_audio.nbytes
+    # Decoding all of it at once as float32 stereo would need 2 x the 44.1 kHz output on top.
+    assert peak < output * 1.35 + 30e6
+    assert len(calls) >= minutes * 6 and calls[-1] == pytest.approx(1.0)
+
+
+def test_beat_feature_ignores_phase(tmp_path):
+    feats = []
+    for offset in (0.5, 0.75):
+        truth = np.arange(offset, 12.0, 0.5)
+        path = tmp_path / f"c{offset}.wav"
+        sf.write(path, click_track(truth, 12.0), 44100)
+        feats.append(analyze(path).beat_feature[1:-1])
+    assert np.abs(feats[0] - feats[1]).mean() < 0.1
+
+
+def test_rhythm_labels_seeded_and_stored(tmp_path):
+    rng = np.random.default_rng(1)
+    centres = rng.normal(size=(13, BEAT_FEATURE_DIM)) * 5
+    features = np.concatenate([c + 0.1 * rng.normal(size=(20, BEAT_FEATURE_DIM)) for c in centres])
+    c1, c2 = fit_centroids(features, seed=3), fit_centroids(features, seed=3)
+    assert np.array_equal(c1, c2) and c1.shape == (13, BEAT_FEATURE_DIM)
+    labels = assign_labels(features, c1)
+    assert len(set(labels)) == 13
+    assert all(len(set(labels[k * 20 : (k + 1) * 20])) == 1 for k in range(13))
+    save_centroids(tmp_path / "c.npz", c1, "test")
+    assert np.array_equal(load_centroids(tmp_path / "c.npz"), c1)
+    np.savez(tmp_path / "bad.npz", centroids=np.zeros((13, 5)))
+    with pytest.raises(InputFileError, match="expected"):
+        load_centroids(tmp_path / "bad.npz")
+    with pytest.raises(InputFileError, match="not found"):
+        load_centroids(tmp_path / "none.npz")
