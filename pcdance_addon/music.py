@@ -9,7 +9,7 @@ import numpy as np
 from .audio import FEATURE_SR, decode
 from .beats import beat_features, track
 from .errors import InputFileError
-from .music_features import FRAMES_PER_UNIT, UNIT_SAMPLES, pad_to_units, song_frames, unit_features
+from .music_features import FRAMES_PER_UNIT, UNIT_SAMPLES, song_frames, unit_count, unit_features
 
 UNIT_SECONDS = UNIT_SAMPLES / FEATURE_SR
 
@@ -64,17 +64,14 @@ def analyze(path, use_madmom: bool = True, progress=None) -> MusicAnalysis:
     if song.duration < UNIT_SECONDS:
         raise InputFileError(path, f"{song.duration:.2f} s long, shorter than one {UNIT_SECONDS:.0f}-s unit")
     t1 = time.perf_counter()
-    padded, n_units, partial = pad_to_units(song.audio)
-    frames = song_frames(padded)
+    n_units, partial = unit_count(len(song.audio))
+    frames = song_frames(song.audio, n_units, progress=report("features"))
     logmel, rhythm = unit_features(frames, n_units)
     t2 = time.perf_counter()
-    beat_audio = None
-    if song.beat_audio is not None:
-        # Pad the 44.1 kHz copy the same way, so activation frames line up with feature frames.
-        beat_audio = np.zeros(int(round(len(padded) / FEATURE_SR * 44100)), dtype=np.float32)
-        beat_audio[: len(song.beat_audio)] = song.beat_audio[: len(beat_audio)]
+    # Both rates start at t = 0, so activation frame k is feature frame k; the activation is
+    # zero-filled to the padded length.
     n_frames = n_units * FRAMES_PER_UNIT
-    bt = track(beat_audio, frames["onset"], n_frames, progress=report("beats"))
+    bt = track(song.beat_audio, frames["onset"], n_frames, progress=report("beats"))
     beats = bt.beats[bt.beats < song.duration]
     t3 = time.perf_counter()
     warnings = list(song.warnings)

@@ -51,3 +51,15 @@ def test_unregister_and_register_again(fresh_scene, installed):
     addon_utils.enable(installed, default_set=True)
     assert hasattr(bpy.types, "PCDANCE_PT_main")
     assert bpy.ops.pcdance.database_summary() == {"FINISHED"}
+
+
+def test_music_analysis_runs_inside_blender(installed):
+    """The core's music stage on the add-on's own bundled librosa and madmom (4.5 has no others)."""
+    from tests.conftest import FIXTURES
+
+    music = importlib.import_module(f"{installed}.pcdance_addon.music")
+    beats = importlib.import_module(f"{installed}.pcdance_addon.beats")
+    result = music.analyze(FIXTURES / "xmoto_madeirastew_trim.ogg")
+    assert result.n_units == 6 and result.logmel.shape == (6, 1, 96, 200)
+    assert result.tracker == beats.MADMOM
+    assert 60 < result.tempo_bpm < 200

@@ -153,7 +153,7 @@ def test_last_partial_unit_is_padded_and_flagged(tmp_path):
     assert np.allclose(a.logmel[2, 0, :, 110:], -1.0)
 
 
-def test_chunked_beat_activation_matches_whole_song(monkeypatch):
+def test_chunked_beat_tracking_matches_whole_song(monkeypatch):
     whole = analyze(CLIP)
     monkeypatch.setattr(beats_module, "CHUNK_SECONDS", 4)
     monkeypatch.setattr(beats_module, "CONTEXT_SECONDS", 2)
@@ -161,6 +161,19 @@ def test_chunked_beat_activation_matches_whole_song(monkeypatch):
     assert np.abs(whole.beat_activation - chunked.beat_activation).mean() < 0.02
     f, _ = f_measure(chunked.beats, whole.beats)
     assert f > 0.95
+
+
+def test_windowed_dbn_stitches_without_gaps_or_doubles(tmp_path, monkeypatch):
+    truth = np.arange(0.5, 59.5, 60 / 132)
+    path = tmp_path / "click.wav"
+    sf.write(path, click_track(truth, 60.0), 44100)
+    whole = analyze(path)
+    monkeypatch.setattr(beats_module, "DBN_WINDOW_SECONDS", 20)
+    monkeypatch.setattr(beats_module, "DBN_OVERLAP_SECONDS", 6)
+    windowed = analyze(path)
+    assert f_measure(windowed.beats, whole.beats, window=0.02)[0] > 0.99
+    assert np.diff(windowed.beats).min() > 0.8 * 60 / 132  # no beat twice at a seam
+    assert np.diff(windowed.beats).max() < 1.2 * 60 / 132  # and none lost
 
 
 def test_decode_memory_stays_near_the_output_size(tmp_path):
@@ -207,3 +220,14 @@ def test_rhythm_labels_seeded_and_stored(tmp_path):
         load_centroids(tmp_path / "bad.npz")
     with pytest.raises(InputFileError, match="not found"):
         load_centroids(tmp_path / "none.npz")
+
+
+def test_chunked_features_equal_a_whole_song_pass(monkeypatch):
+    from pcdance_addon import music_features
+
+    song = decode(CLIP, with_beat_audio=False)
+    whole = music_features.song_frames(song.audio, 6)
+    monkeypatch.setattr(music_features, "CHUNK_FRAMES", 170)  # not a divisor of the unit or the song
+    chunked = music_features.song_frames(song.audio, 6)
+    for key in ("logmel", "onset", "rms"):
+        assert np.abs(whole[key] - chunked[key]).max() < 1e-4, key
