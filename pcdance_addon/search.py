@@ -1,0 +1,142 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Dynamic-programming search over song units x graph nodes (paper eq. 17, Viterbi as in ref. [11]).
+
+Per step t and node j the accumulated cost is
+    C(t, j) = lambda3 * C(t-1, i) + lambda4 * gap(i, j) + node_cost(t, j)
+              + lambda6 * |range after j| + lambda7 * alpha * Count(window, j)
+minimised over the edges i -> j. ``node_cost`` holds the terms that depend on (t, j) only
+(consistency, stretch, anchors). Range (eq. 14: the distance the accumulated root displacement has
+wandered from the start) and repetition (eq. 15: how often j already occurs among the last p - 1
+nodes) depend on the path, so eq. 17 is not first-order Markov: each state carries the statistics
+of its best predecessor's path, an approximation whose gap to the exact optimum the tests measure.
+
+Vectorised over edges: edges are sorted by destination, candidate costs are computed for all edges
+at once and the minimum per destination is a segment reduction (``np.minimum.reduceat``), so a
+step costs O(edges) numpy work and no Python loop over nodes.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .motion_graph import MotionGraph
+
+
+@dataclass
+class SearchWeights:
+    """The weights of eq. 17 that the search applies (the paper's defaults)."""
+
+    lambda3: float = 1.0  # carry of the accumulated cost
+    lambda4: float = 10.0  # transition gap
+    lambda6: float = 1.0  # range of motion
+    lambda7: float = 10.0  # repetition
+    alpha: float = 100.0  # repetition count scale (eq. 15)
+    window: int = 8  # p of eq. 15, in units
+
+
+@dataclass
+class SearchResult:
+    path: np.ndarray  # node per step
+    cost: float  # the exact eq. 17 cost of that path (recomputed along it)
+    step_costs: dict  # per-step terms along the path: 'transition', 'node', 'range', 'repetition'
+
+
+def _segment_argmin(values: np.ndarray, dst: np.ndarray, starts: np.ndarray, n_nodes: int):
+    """Per destination node: the minimum of ``values`` over its edges and the edge that attains it."""
+    best = np.full(n_nodes, np.inf)
+    edge = np.full(n_nodes, -1)
+    if len(values) == 0:
+        return best, edge
+    group_min = np.minimum.reduceat(values, starts)
+    nodes = dst[starts]
+    best[nodes] = group_min
+    hit = np.flatnonzero(values == best[dst])
+    first = np.r_[True, dst[hit][1:] != dst[hit][:-1]]
+    edge[dst[hit[first]]] = hit[first]
+    return best, edge
+
+
+def viterbi(
+    graph: MotionGraph,
+    node_cost: np.ndarray,
+    displacement: np.ndarray,
+    turn: np.ndarray,
+    weights: SearchWeights | None = None,
+) -> SearchResult:
+    """Best path of ``len(node_cost)`` steps. ``node_cost`` is [steps, nodes]; ``displacement`` [nodes, 2]
+    is each unit's root travel (m, floor plane, in its own start frame) and ``turn`` [nodes] its change
+    of heading (rad), which the range term accumulates along the path."""
+    w = weights or SearchWeights()
+    n_steps, n_nodes = node_cost.shape
+    if n_steps == 0:
+        raise ValueError("the song has no units to search for")
+    src, dst, gap = graph.src, graph.dst, graph.gap
+    starts = np.flatnonzero(np.r_[True, dst[1:] != dst[:-1]]) if len(dst) else np.array([], int)
+    p = max(int(w.window) - 1, 0)
+
+    acc = node_cost[0].astype(np.float64).copy()
+    pos = displacement.astype(np.float64).copy()
+    head = turn.astype(np.float64).copy()
+    acc += w.lambda6 * np.linalg.norm(pos, axis=1)
+    history = np.full((n_nodes, p), -1)
+    if p:
+        history[:, -1] = np.arange(n_nodes)
+    back = np.full((n_steps, n_nodes), -1)
+    for t in range(1, n_steps):
+        c, s = np.cos(head[src]), np.sin(head[src])
+        dx, dz = displacement[dst, 0], displacement[dst, 1]
+        new_pos = pos[src] + np.stack([c * dx + s * dz, -s * dx + c * dz], axis=1)
+        cand = w.lambda3 * acc[src] + w.lambda4 * gap + w.lambda6 * np.linalg.norm(new_pos, axis=1)
+        if p:
+            cand += w.lambda7 * w.alpha * (history[src] == dst[:, None]).sum(axis=1)
+        best, edge = _segment_argmin(cand, dst, starts, n_nodes)
+        reached = edge >= 0
+        e = edge[reached]
+        acc = np.full(n_nodes, np.inf)
+        acc[reached] = best[reached] + node_cost[t, reached]
+        back[t, reached] = src[e]
+        new_pos_nodes = np.zeros_like(pos)
+        new_pos_nodes[reached] = new_pos[e]
+        new_head = np.zeros_like(head)
+        new_head[reached] = head[src[e]] + turn[dst[e]]
+        if p:
+            new_history = np.full_like(history, -1)
+            new_history[reached, :-1] = history[src[e], 1:]
+            new_history[reached, -1] = np.flatnonzero(reached)
+            history = new_history
+        pos, head = new_pos_nodes, new_head
+    if not np.isfinite(acc).any():
+        raise ValueError("no path of the song's length exists in the motion graph (every cost is infinite)")
+    path = np.empty(n_steps, dtype=int)
+    path[-1] = int(np.argmin(acc))
+    for t in range(n_steps - 1, 0, -1):
+        path[t - 1] = back[t, path[t]]
+    cost, terms = path_cost(graph, path, node_cost, displacement, turn, w)
+    return SearchResult(path, cost, terms)
+
+
+def path_cost(graph, path, node_cost, displacement, turn, weights: SearchWeights | None = None):
+    """The exact eq. 17 cost of ``path`` and its per-step terms (raises if an edge is missing)."""
+    w = weights or SearchWeights()
+    edge_gap = {(int(a), int(b)): float(g) for a, b, g in zip(graph.src, graph.dst, graph.gap, strict=True)}
+    p = max(int(w.window) - 1, 0)
+    pos, head, total = np.zeros(2), 0.0, 0.0
+    terms = {k: np.zeros(len(path)) for k in ("transition", "node", "range", "repetition")}
+    for t, j in enumerate(path):
+        j = int(j)
+        c, s = np.cos(head), np.sin(head)
+        dx, dz = displacement[j]
+        pos = pos + np.array([c * dx + s * dz, -s * dx + c * dz])
+        head += turn[j]
+        if t:
+            key = (int(path[t - 1]), j)
+            if key not in edge_gap:
+                raise ValueError(f"step {t}: no edge {key[0]} -> {key[1]} in the motion graph")
+            terms["transition"][t] = w.lambda4 * edge_gap[key]
+            recent = [int(v) for v in path[max(0, t - p) : t]] if p else []
+            terms["repetition"][t] = w.lambda7 * w.alpha * recent.count(j)
+        terms["node"][t] = node_cost[t, j]
+        terms["range"][t] = w.lambda6 * float(np.linalg.norm(pos))
+        step = sum(terms[k][t] for k in terms)
+        total = w.lambda3 * total + step
+    return float(total), terms

@@ -1,0 +1,94 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The Viterbi search against exhaustive search on graphs small enough to enumerate."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from pcdance_addon.motion_graph import MotionGraph, build_graph
+from pcdance_addon.search import SearchWeights, path_cost, viterbi
+
+
+def random_graph(rng, n_nodes, density):
+    pairs = [(i, j) for i in range(n_nodes) for j in range(n_nodes) if i != j and rng.random() < density]
+    pairs += [(i, (i + 1) % n_nodes) for i in range(n_nodes)]  # a ring keeps every length reachable
+    pairs = sorted(set(pairs), key=lambda e: (e[1], e[0]))
+    src = np.array([a for a, _ in pairs])
+    dst = np.array([b for _, b in pairs])
+    return MotionGraph(n_nodes, src, dst, rng.uniform(0, 20, len(pairs)), np.zeros(len(pairs), bool))
+
+
+def exhaustive(graph, node_cost, displacement, turn, weights):
+    edges = set(zip(graph.src.tolist(), graph.dst.tolist(), strict=True))
+    best = (np.inf, None)
+    for path in itertools.product(range(graph.n_nodes), repeat=len(node_cost)):
+        if all((a, b) in edges for a, b in itertools.pairwise(path)):
+            cost, _ = path_cost(graph, np.array(path), node_cost, displacement, turn, weights)
+            best = min(best, (cost, path), key=lambda x: x[0])
+    return best
+
+
+def case(seed, n_nodes=5, steps=5):
+    rng = np.random.default_rng(seed)
+    graph = random_graph(rng, n_nodes, 0.5)
+    node_cost = rng.uniform(0, 50, (steps, n_nodes))
+    displacement = rng.normal(0, 1.0, (n_nodes, 2))
+    turn = rng.uniform(-np.pi, np.pi, n_nodes)
+    return graph, node_cost, displacement, turn
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_exact_when_the_cost_is_first_order(seed):
+    graph, node_cost, disp, turn = case(seed)
+    weights = SearchWeights(lambda6=0.0, lambda7=0.0)
+    result = viterbi(graph, node_cost, disp, turn, weights)
+    best_cost, _ = exhaustive(graph, node_cost, disp, turn, weights)
+    assert result.cost == pytest.approx(best_cost)
+
+
+def test_gap_to_the_exact_optimum_with_path_terms_is_small():
+    gaps = []
+    for seed in range(30):
+        graph, node_cost, disp, turn = case(100 + seed)
+        weights = SearchWeights(lambda6=10.0, lambda7=1.0, alpha=20.0, window=3)
+        result = viterbi(graph, node_cost, disp, turn, weights)
+        best_cost, _ = exhaustive(graph, node_cost, disp, turn, weights)
+        assert result.cost >= best_cost - 1e-9  # never better than the optimum: the cost is recomputed
+        gaps.append(result.cost / best_cost - 1.0)
+    gaps = np.array(gaps)
+    print(f"relative gap to the exact optimum: mean {gaps.mean():.3%}, max {gaps.max():.3%}")
+    assert np.mean(gaps == 0) >= 0.5
+    assert gaps.mean() < 0.05 and gaps.max() < 0.25
+
+
+def test_unreachable_length_is_a_clear_error():
+    graph = MotionGraph(3, np.array([0]), np.array([1]), np.array([1.0]), np.array([False]))
+    with pytest.raises(ValueError, match="no path of the song's length"):
+        viterbi(graph, np.zeros((3, 3)), np.zeros((3, 2)), np.zeros(3))
+    with pytest.raises(ValueError, match="no units"):
+        viterbi(graph, np.zeros((0, 3)), np.zeros((3, 2)), np.zeros(3))
+
+
+def test_graph_of_the_default_database():
+    from pcdance_addon import DEFAULT_DATABASE
+    from pcdance_addon.database import load_database
+
+    db = load_database(DEFAULT_DATABASE)
+    graph = build_graph(db, delta=20.0)
+    assert graph.natural.sum() == int((db.clip_index[1:] == db.clip_index[:-1]).sum())
+    assert (graph.gap[~graph.natural] <= 20.0).all()
+    assert (np.diff(graph.dst) >= 0).all()  # sorted by destination for the segment reduction
+    assert (graph.src != graph.dst).all()
+    # Natural edges (one frame apart in the source) have small gaps.
+    assert np.median(graph.gap[graph.natural]) < 6.0
+    # Blocked construction gives the same edges as one block.
+    from pcdance_addon import motion_graph
+
+    small = motion_graph.BLOCK_ROWS
+    try:
+        motion_graph.BLOCK_ROWS = 37
+        again = build_graph(db, delta=20.0)
+    finally:
+        motion_graph.BLOCK_ROWS = small
+    assert np.array_equal(again.src, graph.src) and np.array_equal(again.dst, graph.dst)
