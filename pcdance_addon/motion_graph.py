@@ -98,3 +98,39 @@ def subgraph(graph: MotionGraph, keep: np.ndarray) -> tuple[MotionGraph, np.ndar
         len(nodes), new_id[graph.src[mask]], new_id[graph.dst[mask]], graph.gap[mask], graph.natural[mask]
     )
     return sub, nodes
+
+
+def general_set(graph: MotionGraph, fraction: float = 0.1, minimum: int = 16) -> np.ndarray:
+    """The predefined general set I^0 (eq. 10): the best-connected nodes, as a boolean mask.
+
+    Rule: rank nodes by min(in-degree, out-degree) (a node is only as useful as its weaker side for
+    passing through) and keep the top ``fraction`` of them, at least ``minimum``. Well-connected
+    nodes are the neutral, transitional poses many others reach and leave, so with them the kept
+    graph stays connected whatever the song selects.
+    """
+    score = np.minimum(graph.in_degree(), graph.out_degree())
+    count = min(graph.n_nodes, max(minimum, int(np.ceil(fraction * graph.n_nodes))))
+    keep = np.zeros(graph.n_nodes, dtype=bool)
+    keep[np.argsort(-score, kind="stable")[:count]] = True
+    return keep
+
+
+def adaptive_nodes(graph: MotionGraph, similarity: np.ndarray, theta: float, general: np.ndarray) -> np.ndarray:
+    """Eq. 10: keep node i when ``similarity[i] >= theta`` or i is in the general set, then keep the
+    largest strongly connected part of that, so a path of any length exists in what is kept."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    keep = (np.asarray(similarity) >= theta) | general
+    sub, nodes = subgraph(graph, keep)
+    if sub.n_nodes == 0:
+        return keep
+    adj = coo_matrix((np.ones(sub.n_edges), (sub.src, sub.dst)), shape=(sub.n_nodes, sub.n_nodes))
+    _, labels = connected_components(adj, directed=True, connection="strong")
+    sizes = np.bincount(labels)
+    biggest = labels == np.argmax(sizes)
+    if sizes.max() < 2:
+        return np.zeros(graph.n_nodes, dtype=bool)
+    out = np.zeros(graph.n_nodes, dtype=bool)
+    out[nodes[biggest]] = True
+    return out

@@ -75,36 +75,73 @@ def viterbi(
     p = max(int(w.window) - 1, 0)
 
     acc = node_cost[0].astype(np.float64).copy()
-    pos = displacement.astype(np.float64).copy()
-    head = turn.astype(np.float64).copy()
-    acc += w.lambda6 * np.linalg.norm(pos, axis=1)
-    history = np.full((n_nodes, p), -1)
+    # Per state: position over the floor (x, z) and heading as a unit complex number, so an edge
+    # needs gathers and multiplies, not trigonometry.
+    px, pz = displacement[:, 0].astype(np.float64).copy(), displacement[:, 1].astype(np.float64).copy()
+    hc, hs = np.cos(turn), np.sin(turn)
+    tc, ts = np.cos(turn), np.sin(turn)
+    acc += w.lambda6 * np.hypot(px, pz)
+    # The last p nodes of each state's path, one row per window slot (contiguous for fast gathers).
+    history = np.full((p, n_nodes), -1, dtype=np.int32)
     if p:
-        history[:, -1] = np.arange(n_nodes)
-    back = np.full((n_steps, n_nodes), -1)
+        history[-1] = np.arange(n_nodes)
+    back = np.full((n_steps, n_nodes), -1, dtype=np.int32)
+    # Per-edge work is memory-bound: float32 halves the traffic, and preallocated buffers with
+    # in-place operations avoid a temporary per operation. Accumulated costs stay float64.
+    f32 = np.float32
+    dx, dz = displacement[dst, 0].astype(f32), displacement[dst, 1].astype(f32)
+    edge_fixed = (w.lambda4 * gap).astype(f32)
+    repeat_weight = w.lambda7 * w.alpha
+    # Repetition touches few edges (at most p per state): find them by key instead of testing every
+    # edge against every window slot.
+    key = src.astype(np.int64) * n_nodes + dst
+    key_order = np.argsort(key, kind="stable")
+    sorted_key = key[key_order]
+    owners = np.repeat(np.arange(n_nodes, dtype=np.int64), p)
+    n_edges = len(src)
+    ex, ez, tmp, cand = (np.empty(n_edges, f32) for _ in range(4))
     for t in range(1, n_steps):
-        c, s = np.cos(head[src]), np.sin(head[src])
-        dx, dz = displacement[dst, 0], displacement[dst, 1]
-        new_pos = pos[src] + np.stack([c * dx + s * dz, -s * dx + c * dz], axis=1)
-        cand = w.lambda3 * acc[src] + w.lambda4 * gap + w.lambda6 * np.linalg.norm(new_pos, axis=1)
-        if p:
-            cand += w.lambda7 * w.alpha * (history[src] == dst[:, None]).sum(axis=1)
+        c, s = hc.astype(f32)[src], hs.astype(f32)[src]
+        np.multiply(c, dx, out=ex)
+        np.multiply(s, dz, out=tmp)
+        ex += tmp
+        ex += px.astype(f32)[src]
+        np.multiply(c, dz, out=ez)
+        np.multiply(s, dx, out=tmp)
+        ez -= tmp
+        ez += pz.astype(f32)[src]
+        np.multiply(ex, ex, out=cand)
+        np.multiply(ez, ez, out=tmp)
+        cand += tmp
+        np.sqrt(cand, out=cand)
+        cand *= f32(w.lambda6)
+        cand += edge_fixed
+        cand += (w.lambda3 * acc).astype(f32)[src]
+        if p and repeat_weight and len(sorted_key):
+            seen = history.T.reshape(-1)
+            valid = seen >= 0
+            wanted = owners[valid] * n_nodes + seen[valid]
+            at = np.minimum(np.searchsorted(sorted_key, wanted), len(sorted_key) - 1)
+            hit = sorted_key[at] == wanted
+            np.add.at(cand, key_order[at[hit]], f32(repeat_weight))
         best, edge = _segment_argmin(cand, dst, starts, n_nodes)
-        reached = edge >= 0
+        reached = np.flatnonzero(edge >= 0)
         e = edge[reached]
         acc = np.full(n_nodes, np.inf)
         acc[reached] = best[reached] + node_cost[t, reached]
-        back[t, reached] = src[e]
-        new_pos_nodes = np.zeros_like(pos)
-        new_pos_nodes[reached] = new_pos[e]
-        new_head = np.zeros_like(head)
-        new_head[reached] = head[src[e]] + turn[dst[e]]
+        prev = src[e]
+        back[t, reached] = prev
+        new_px, new_pz = np.zeros(n_nodes), np.zeros(n_nodes)
+        new_px[reached], new_pz[reached] = ex[e], ez[e]
+        new_hc, new_hs = np.ones(n_nodes), np.zeros(n_nodes)
+        new_hc[reached] = hc[prev] * tc[reached] - hs[prev] * ts[reached]
+        new_hs[reached] = hs[prev] * tc[reached] + hc[prev] * ts[reached]
         if p:
             new_history = np.full_like(history, -1)
-            new_history[reached, :-1] = history[src[e], 1:]
-            new_history[reached, -1] = np.flatnonzero(reached)
+            new_history[:-1, reached] = history[1:, prev]
+            new_history[-1, reached] = reached
             history = new_history
-        pos, head = new_pos_nodes, new_head
+        px, pz, hc, hs = new_px, new_pz, new_hc, new_hs
     if not np.isfinite(acc).any():
         raise ValueError("no path of the song's length exists in the motion graph (every cost is infinite)")
     path = np.empty(n_steps, dtype=int)
@@ -115,10 +152,18 @@ def viterbi(
     return SearchResult(path, cost, terms)
 
 
+def edge_gap(graph: MotionGraph, a: int, b: int) -> float:
+    """Gap of the edge a -> b, found by binary search in the destination-sorted edge list."""
+    lo, hi = np.searchsorted(graph.dst, b, side="left"), np.searchsorted(graph.dst, b, side="right")
+    k = lo + np.searchsorted(graph.src[lo:hi], a)
+    if k >= hi or graph.src[k] != a:
+        raise ValueError(f"no edge {a} -> {b} in the motion graph")
+    return float(graph.gap[k])
+
+
 def path_cost(graph, path, node_cost, displacement, turn, weights: SearchWeights | None = None):
     """The exact eq. 17 cost of ``path`` and its per-step terms (raises if an edge is missing)."""
     w = weights or SearchWeights()
-    edge_gap = {(int(a), int(b)): float(g) for a, b, g in zip(graph.src, graph.dst, graph.gap, strict=True)}
     p = max(int(w.window) - 1, 0)
     pos, head, total = np.zeros(2), 0.0, 0.0
     terms = {k: np.zeros(len(path)) for k in ("transition", "node", "range", "repetition")}
@@ -129,10 +174,7 @@ def path_cost(graph, path, node_cost, displacement, turn, weights: SearchWeights
         pos = pos + np.array([c * dx + s * dz, -s * dx + c * dz])
         head += turn[j]
         if t:
-            key = (int(path[t - 1]), j)
-            if key not in edge_gap:
-                raise ValueError(f"step {t}: no edge {key[0]} -> {key[1]} in the motion graph")
-            terms["transition"][t] = w.lambda4 * edge_gap[key]
+            terms["transition"][t] = w.lambda4 * edge_gap(graph, int(path[t - 1]), j)
             recent = [int(v) for v in path[max(0, t - p) : t]] if p else []
             terms["repetition"][t] = w.lambda7 * w.alpha * recent.count(j)
         terms["node"][t] = node_cost[t, j]

@@ -5,7 +5,9 @@
   features and beat tracking; each song in a fresh process ("cold": imports, numba's cached
   compilation, madmom's networks loading) and then again in the same process ("warm"), with
   the process's peak memory; ``--hour`` adds a one-hour song.
-- the motion database build from the CMU clips.
+- the motion database build from the CMU clips;
+- the Viterbi search on random graphs of the paper's Table 4 sizes and larger, each in a fresh
+  process for its peak memory, with the ratio to the paper's figure and to a per-edge Python loop.
 """
 
 import argparse
@@ -116,16 +118,134 @@ def bench_database() -> None:
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--hour", action="store_true", help="also analyse a one-hour song")
+    parser.add_argument("--only", choices=["analysis", "database", "search"], help="run one part")
     parser.add_argument("--analyse-one", help=argparse.SUPPRESS)
+    parser.add_argument("--search-one", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.analyse_one:
         analyse_once(args.analyse_one)
         return
+    if args.search_one:
+        search_once(args.search_one)
+        return
+    if args.only == "search" or args.only is None:
+        bench_search()
+    if args.only == "search":
+        return
     if shared_dir() is None:
         print("../shared/data is not beside the repository: nothing to benchmark on")
         return
-    bench_analysis(args.hour)
-    bench_database()
+    if args.only in (None, "analysis"):
+        bench_analysis(args.hour)
+    if args.only in (None, "database"):
+        bench_database()
+
+
+PAPER_TABLE4 = {(100_000, 60): 1.54, (100_000, 120): 3.20, (200_000, 60): 3.31, (200_000, 120): 6.47}
+
+
+def random_graph(n_edges: int, out_degree: int = 50, seed: int = 0):
+    import numpy as np
+
+    from pcdance_addon.motion_graph import MotionGraph
+
+    rng = np.random.default_rng(seed)
+    n_nodes = max(n_edges // out_degree, 2)
+    src = rng.integers(0, n_nodes, n_edges)
+    dst = (src + 1 + rng.integers(0, n_nodes - 1, n_edges)) % n_nodes  # never a self loop
+    order = np.lexsort((src, dst))
+    return MotionGraph(n_nodes, src[order], dst[order], rng.uniform(0, 20, n_edges), np.zeros(n_edges, bool))
+
+
+def python_loop_viterbi(graph, node_cost, w):
+    """The plain per-edge loop the vectorised search replaces (first-order terms only), for the ratio."""
+    import math
+
+    acc = list(node_cost[0])
+    for t in range(1, len(node_cost)):
+        best = [math.inf] * graph.n_nodes
+        for s, d, g in zip(graph.src.tolist(), graph.dst.tolist(), graph.gap.tolist(), strict=True):
+            c = acc[s] + w.lambda4 * g
+            if c < best[d]:
+                best[d] = c
+        acc = [b + node_cost[t, j] for j, b in enumerate(best)]
+    return min(acc)
+
+
+def bench_search() -> None:
+    import numpy as np
+
+    from pcdance_addon.search import SearchWeights, viterbi
+
+    print("search (Viterbi over edges, all eq. 17 path terms on)")
+    print("  edges       song   nodes    time (s)  peak MB | paper (s)  paper / ours")
+    w = SearchWeights()
+    grid = [(100_000, 60), (100_000, 120), (200_000, 60), (200_000, 120), (1_000_000, 60), (1_000_000, 300)]
+    grid += [(10_000_000, 300)]
+    for n_edges, seconds in grid:
+        out = subprocess.run(
+            [sys.executable, "-m", "tools.bench", "--search-one", f"{n_edges},{seconds}"],
+            cwd=REPO,
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        r = json.loads(out.stdout.strip().splitlines()[-1])
+        paper = PAPER_TABLE4.get((n_edges, seconds))
+        ratio = f"{paper:6.2f}  {paper / r['time']:8.0f}x" if paper else "     -          -"
+        print(f"  {n_edges:>10,}  {seconds:4d} s {r['nodes']:7d}  {r['time']:9.3f}  {r['peak_mb']:7.0f} | {ratio}")
+    from pcdance_addon import DEFAULT_DATABASE
+    from pcdance_addon.database import load_database
+    from pcdance_addon.motion_graph import build_graph
+    from pcdance_addon.synthesize import unit_travel
+
+    db = load_database(DEFAULT_DATABASE)
+    t0 = time.perf_counter()
+    real = build_graph(db)
+    t1 = time.perf_counter()
+    travel, turn = unit_travel(db)
+    costs = np.random.default_rng(3).uniform(0, 50, (150, real.n_nodes))
+    t2 = time.perf_counter()
+    viterbi(real, costs, travel, turn)
+    t3 = time.perf_counter()
+    print(
+        f"  default database: graph of {real.n_nodes} units and {real.n_edges:,} edges built in {t1 - t0:.3f} s; "
+        f"a 300-s song searched in {t3 - t2:.3f} s"
+    )
+    graph = random_graph(100_000)
+    rng = np.random.default_rng(1)
+    node_cost = rng.uniform(0, 50, (30, graph.n_nodes))
+    flat = SearchWeights(lambda6=0.0, lambda7=0.0)
+    t0 = time.perf_counter()
+    fast = viterbi(graph, node_cost, np.zeros((graph.n_nodes, 2)), np.zeros(graph.n_nodes), flat)
+    t1 = time.perf_counter()
+    slow = python_loop_viterbi(graph, node_cost, flat)
+    t2 = time.perf_counter()
+    assert abs(fast.cost - slow) < 1e-6 * max(1.0, abs(slow))
+    print(
+        f"  100k edges / 60 s, first-order terms: vectorised {t1 - t0:.3f} s, per-edge Python loop "
+        f"{t2 - t1:.2f} s: {(t2 - t1) / (t1 - t0):.0f}x (same optimum {slow:.2f})"
+    )
+    del w
+
+
+def search_once(spec: str) -> None:
+    import numpy as np
+
+    from pcdance_addon.search import viterbi
+
+    n_edges, seconds = (int(v) for v in spec.split(","))
+    graph = random_graph(n_edges)
+    rng = np.random.default_rng(2)
+    steps = seconds // 2
+    node_cost = rng.uniform(0, 50, (steps, graph.n_nodes))
+    disp = rng.normal(0, 0.5, (graph.n_nodes, 2))
+    turn = rng.uniform(-1, 1, graph.n_nodes)
+    t0 = time.perf_counter()
+    viterbi(graph, node_cost, disp, turn)
+    elapsed = time.perf_counter() - t0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(json.dumps({"time": elapsed, "peak_mb": peak, "nodes": graph.n_nodes}))
 
 
 if __name__ == "__main__":

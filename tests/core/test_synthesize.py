@@ -1,0 +1,108 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The synthesis core on the shipped database, with stand-in embeddings (the encoders are a later stage)."""
+
+import numpy as np
+import pytest
+
+from pcdance_addon import DEFAULT_DATABASE
+from pcdance_addon.compose import unit_rotations
+from pcdance_addon.costs import CostWeights, embedding_distance, facing_poses
+from pcdance_addon.database import load_database
+from pcdance_addon.errors import SettingError
+from pcdance_addon.motion_graph import adaptive_nodes, build_graph, general_set, subgraph
+from pcdance_addon.synthesize import Anchor, SynthesisSettings, synthesize
+
+
+@pytest.fixture(scope="module")
+def setup():
+    db = load_database(DEFAULT_DATABASE)
+    graph = build_graph(db)
+    rng = np.random.default_rng(0)
+    # Stand-in dance embeddings: a fixed random projection of each unit's rhythm curves.
+    proj = rng.normal(size=(5 * 60, 32))
+    dance = db.rhythm.reshape(db.n_units, -1) @ proj
+    music = dance[rng.choice(db.n_units, 10)] + rng.normal(scale=0.1, size=(10, 32))
+    return db, graph, dance, music
+
+
+def test_embedding_distance_known_values():
+    a = np.array([[1.0, 0.0]])
+    b = np.array([[1.0, 0.0], [0.0, 2.0], [-1.0, 0.0]])
+    assert np.allclose(embedding_distance(a, b), [[0.0, np.sqrt(5) + 1.0, 2.0 + 2.0]])
+
+
+def test_facing_poses_ignore_heading_and_place():
+    from pcdance_addon.rotation import yaw_matrix
+    from pcdance_addon.skeleton import forward_kinematics
+
+    rng = np.random.default_rng(2)
+    rot = np.broadcast_to(np.eye(3), (1, 22, 3, 3)).copy()
+    rot[0, 4] = yaw_matrix(0.7) @ rot[0, 4]
+    pose = forward_kinematics(rot, np.zeros((1, 3)))[0]
+    moved = pose @ yaw_matrix(1.9).T + rng.normal(size=3)
+    assert np.allclose(facing_poses(pose), facing_poses(moved), atol=1e-9)
+
+
+def test_dance_is_as_long_as_the_song_and_follows_the_graph(setup):
+    db, graph, dance, music = setup
+    result = synthesize(db, graph, music, music, dance, dance)
+    assert len(result.path) == 10 and result.motion.n_frames == 600
+    edges = set(zip(graph.src.tolist(), graph.dst.tolist(), strict=True))
+    assert all((int(a), int(b)) in edges for a, b in zip(result.path[:-1], result.path[1:], strict=True))
+    assert 0 < result.kept_nodes <= db.n_units and result.kept_edges > 0
+    assert np.isfinite(result.motion.positions()).all()
+    assert set(result.terms) == {"transition", "node", "range", "repetition"}
+    # Deterministic: the same inputs give the same dance.
+    again = synthesize(db, graph, music, music, dance, dance)
+    assert np.array_equal(again.path, result.path)
+
+
+def test_anchor_is_hit_exactly(setup):
+    db, graph, dance, music = setup
+    pose = unit_rotations(db, 123)[30]
+    result = synthesize(db, graph, music, music, dance, dance, anchors=[Anchor(7.0, pose)])
+    ((before, after),) = result.anchor_error_cm
+    assert after < 1e-6 and before >= after
+    print(f"anchor error at its frame: {before:.2f} cm before the blend, {after:.2e} cm after")
+
+
+def test_the_anchor_term_steers_the_search(setup):
+    db, graph, dance, music = setup
+    pose = unit_rotations(db, 200)[10]
+    settings = SynthesisSettings(cost=CostWeights(lambda9=1e6))
+    result = synthesize(db, graph, music, music, dance, dance, anchors=[Anchor(4.5, pose)], settings=settings)
+    before, _ = result.anchor_error_cm[0]
+    plain = synthesize(db, graph, music, music, dance, dance)
+    from pcdance_addon.compose import compose
+    from pcdance_addon.synthesize import _anchor_error_cm
+
+    plain_error = _anchor_error_cm(compose(db, plain.path).motion, 135, Anchor(4.5, pose))
+    assert before < plain_error
+
+
+def test_adaptive_graph_keeps_a_connected_core(setup):
+    db, graph, dance, music = setup
+    general = general_set(graph, 0.1)
+    assert general.sum() == int(np.ceil(0.1 * db.n_units))
+    nothing_similar = adaptive_nodes(graph, np.zeros(db.n_units), 0.95, general)
+    assert 2 <= nothing_similar.sum() <= general.sum()
+    sub, _ = subgraph(graph, nothing_similar)
+    assert (np.bincount(sub.src, minlength=sub.n_nodes) > 0).all()  # every kept node can be left
+    everything = adaptive_nodes(graph, np.ones(db.n_units), 0.95, general)
+    assert everything.sum() >= nothing_similar.sum()
+
+
+def test_bad_inputs(setup):
+    db, graph, dance, music = setup
+    with pytest.raises(SettingError, match="outside the song"):
+        synthesize(db, graph, music, music, dance, dance, anchors=[Anchor(25.0, np.tile(np.eye(3), (22, 1, 1)))])
+    with pytest.raises(SettingError, match="outside the song"):
+        synthesize(db, graph, music, music, dance, dance, anchors=[Anchor(-1.0, np.tile(np.eye(3), (22, 1, 1)))])
+    bad = music.copy()
+    bad[3, 5] = np.nan
+    with pytest.raises(SettingError, match="NaN"):
+        synthesize(db, graph, bad, music, dance, dance)
+    with pytest.raises(SettingError, match="no units"):
+        synthesize(db, graph, music[:0], music[:0], dance, dance)
+    with pytest.raises(SettingError, match="infinite"):
+        synthesize(db, graph, music, music, dance, dance, settings=SynthesisSettings(cost=CostWeights(beta=np.inf)))
