@@ -134,3 +134,30 @@ def adaptive_nodes(graph: MotionGraph, similarity: np.ndarray, theta: float, gen
     out = np.zeros(graph.n_nodes, dtype=bool)
     out[nodes[biggest]] = True
     return out
+
+
+def cached_graph(db_path, db: MotionDatabase, delta: float = 20.0, max_out_degree: int = 64, cache_dir=None):
+    """The motion graph of the database file ``db_path``, built once and kept on disk.
+
+    The cache key is the database file's SHA-256 and the two settings, so a rebuilt database or
+    another delta gets its own graph. ``cache_dir`` defaults to ~/.cache/pcdance/graphs.
+    """
+    import hashlib
+    import os
+    import tempfile
+    from pathlib import Path
+
+    digest = hashlib.sha256(Path(db_path).read_bytes()).hexdigest()[:16]
+    folder = Path(cache_dir) if cache_dir else Path.home() / ".cache" / "pcdance" / "graphs"
+    path = folder / f"{digest}_d{delta:g}_k{max_out_degree}.npz"
+    if path.exists():
+        with np.load(path) as data:
+            if int(data["n_nodes"]) == db.n_units:
+                return MotionGraph(int(data["n_nodes"]), data["src"], data["dst"], data["gap"], data["natural"])
+    graph = build_graph(db, delta, max_out_degree)
+    folder.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=folder, suffix=".partial")
+    with os.fdopen(fd, "wb") as handle:
+        np.savez(handle, n_nodes=graph.n_nodes, src=graph.src, dst=graph.dst, gap=graph.gap, natural=graph.natural)
+    os.replace(tmp, path)
+    return graph

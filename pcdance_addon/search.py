@@ -182,3 +182,28 @@ def path_cost(graph, path, node_cost, displacement, turn, weights: SearchWeights
         step = sum(terms[k][t] for k in terms)
         total = w.lambda3 * total + step
     return float(total), terms
+
+
+def alternatives(graph, node_cost, displacement, turn, k: int, weights: SearchWeights | None = None):
+    """``k`` distinct paths: the best, then each next one searched with the units already chosen at
+    each step made dearer (by the spread of the node costs), so it has to differ somewhere."""
+    if k < 1:
+        raise ValueError("alternatives: k must be at least 1")
+    cost = np.array(node_cost, dtype=np.float64)
+    finite = cost[np.isfinite(cost)]
+    penalty = float(finite.std()) if finite.size else 1.0
+    penalty = penalty if penalty > 0 else 1.0
+    results, seen = [], set()
+    steps = np.arange(len(cost))
+    for _ in range(k * 3):  # a few extra tries in case a penalised search lands on a path seen before
+        result = viterbi(graph, cost, displacement, turn, weights)
+        key = tuple(result.path.tolist())
+        if key not in seen:
+            seen.add(key)
+            # Report the path's cost under the original node costs.
+            result.cost, result.step_costs = path_cost(graph, result.path, node_cost, displacement, turn, weights)
+            results.append(result)
+            if len(results) == k:
+                break
+        cost[steps, result.path] += penalty
+    return results

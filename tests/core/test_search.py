@@ -92,3 +92,33 @@ def test_graph_of_the_default_database():
     finally:
         motion_graph.BLOCK_ROWS = small
     assert np.array_equal(again.src, graph.src) and np.array_equal(again.dst, graph.dst)
+
+
+def test_alternatives_are_distinct_and_start_with_the_best():
+    from pcdance_addon.search import alternatives
+
+    graph, node_cost, disp, turn = case(7, n_nodes=6, steps=6)
+    best = viterbi(graph, node_cost, disp, turn)
+    alts = alternatives(graph, node_cost, disp, turn, k=3)
+    assert len(alts) == 3
+    assert np.array_equal(alts[0].path, best.path)
+    paths = {tuple(a.path.tolist()) for a in alts}
+    assert len(paths) == 3
+    assert all(a.cost >= best.cost - 1e-9 for a in alts)
+    with pytest.raises(ValueError, match="at least 1"):
+        alternatives(graph, node_cost, disp, turn, k=0)
+
+
+def test_graph_cache_round_trips(tmp_path):
+    from pcdance_addon import DEFAULT_DATABASE
+    from pcdance_addon.database import load_database
+    from pcdance_addon.motion_graph import cached_graph
+
+    db = load_database(DEFAULT_DATABASE)
+    first = cached_graph(DEFAULT_DATABASE, db, cache_dir=tmp_path)
+    assert len(list(tmp_path.glob("*.npz"))) == 1
+    second = cached_graph(DEFAULT_DATABASE, db, cache_dir=tmp_path)
+    for name in ("src", "dst", "gap", "natural"):
+        assert np.array_equal(getattr(first, name), getattr(second, name))
+    cached_graph(DEFAULT_DATABASE, db, delta=10.0, cache_dir=tmp_path)
+    assert len(list(tmp_path.glob("*.npz"))) == 2
