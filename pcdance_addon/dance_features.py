@@ -52,3 +52,19 @@ def liveness(positions: np.ndarray) -> float:
     """Mean distance (m) of the hands, feet and head from the pelvis over the frames given."""
     rel = positions[:, list(EXTREMITIES)] - positions[:, :1]
     return float(np.linalg.norm(rel, axis=-1).mean())
+
+
+def foot_skating(positions: np.ndarray, fps: float) -> np.ndarray:
+    """Per frame [T - 1]: horizontal speed (m/s) of the feet while in contact, weighted by contact.
+
+    A foot on the floor should not move; this is how fast the contact feet slide (the sum over both
+    feet of contact x floor-plane speed of the lower of ankle and toe).
+    """
+    vel = np.diff(positions, axis=0) * fps
+    speed = np.linalg.norm(vel, axis=-1)
+    out = np.zeros(len(vel))
+    for ankle, toe in ((J["l_ankle"], J["l_foot"]), (J["r_ankle"], J["r_foot"])):
+        contact = _contact(positions[1:], speed, ankle, toe)
+        slide = np.minimum(np.linalg.norm(vel[:, toe, [0, 2]], axis=-1), np.linalg.norm(vel[:, ankle, [0, 2]], axis=-1))
+        out += contact * slide
+    return out

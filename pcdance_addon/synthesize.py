@@ -13,6 +13,7 @@ from scipy.spatial.transform import Rotation
 
 from .compose import compose
 from .costs import CostWeights, anchor_similarity, consistency, facing_poses, stretch
+from .dance_features import foot_skating
 from .database import MotionDatabase
 from .errors import SettingError
 from .motion import CanonicalMotion
@@ -53,6 +54,7 @@ class SynthesisResult:
     kept_edges: int
     cuts: np.ndarray
     anchor_error_cm: list = field(default_factory=list)  # (before, after) the blend, per anchor
+    skating: dict = field(default_factory=dict)  # mean foot sliding (m/s) near cuts and inside units
 
 
 def unit_travel(db: MotionDatabase) -> tuple[np.ndarray, np.ndarray]:
@@ -118,7 +120,22 @@ def synthesize(
         before = _anchor_error_cm(motion, frame, a)
         pull_to_pose(motion.local_rot, frame, a.local_rot, s.anchor_blend_frames)
         errors.append((before, _anchor_error_cm(motion, frame, a)))
-    return SynthesisResult(motion, path, result.step_costs, int(keep.sum()), sub.n_edges, composed.cuts, errors)
+    skating = skating_near_cuts(motion, composed.cuts, s.blend_frames)
+    return SynthesisResult(
+        motion, path, result.step_costs, int(keep.sum()), sub.n_edges, composed.cuts, errors, skating
+    )
+
+
+def skating_near_cuts(motion: CanonicalMotion, cuts: np.ndarray, width: int) -> dict:
+    """Mean foot sliding speed (m/s) within ``width`` frames of a cut, and everywhere else."""
+    slide = foot_skating(motion.positions(), motion.fps)
+    near = np.zeros(len(slide), dtype=bool)
+    for cut in cuts:
+        near[max(0, cut - width - 1) : cut + width] = True
+    return {
+        "near_cuts": float(slide[near].mean()) if near.any() else 0.0,
+        "inside_units": float(slide[~near].mean()) if (~near).any() else 0.0,
+    }
 
 
 def _song_similarity(music_style: np.ndarray, dance_style: np.ndarray) -> np.ndarray:

@@ -106,3 +106,27 @@ def test_bad_inputs(setup):
         synthesize(db, graph, music[:0], music[:0], dance, dance)
     with pytest.raises(SettingError, match="infinite"):
         synthesize(db, graph, music, music, dance, dance, settings=SynthesisSettings(cost=CostWeights(beta=np.inf)))
+
+
+def test_feet_slide_no_more_at_cuts_than_inside_units(setup):
+    db, graph, dance, _ = setup
+    rng = np.random.default_rng(5)
+    music = dance[rng.choice(db.n_units, 30)] + rng.normal(scale=0.1, size=(30, 32))
+    result = synthesize(db, graph, music, music, dance, dance)
+    assert len(result.cuts) > 10
+    sk = result.skating
+    print(f"foot sliding: {sk['near_cuts']:.3f} m/s near cuts, {sk['inside_units']:.3f} m/s inside units")
+    assert 0.0 < sk["inside_units"] < 0.5
+    assert sk["near_cuts"] <= 1.25 * sk["inside_units"]
+
+
+def test_foot_skating_of_planted_and_sliding_feet():
+    from pcdance_addon.dance_features import foot_skating
+    from pcdance_addon.skeleton import forward_kinematics
+
+    rest = forward_kinematics(np.broadcast_to(np.eye(3), (40, 22, 3, 3)), np.zeros((40, 3)))
+    rest[..., 1] -= rest[..., 1].min()  # toes on the floor
+    assert np.allclose(foot_skating(rest, 30.0), 0.0)
+    sliding = rest.copy()
+    sliding[..., 0] += np.arange(40)[:, None] * 0.005  # the whole body glides at 0.15 m/s
+    assert np.allclose(foot_skating(sliding, 30.0), 2 * 0.15 * (1 - 0.15 / 0.6), atol=1e-6)
