@@ -99,20 +99,21 @@ def viterbi(
     sorted_key = key[key_order]
     owners = np.repeat(np.arange(n_nodes, dtype=np.int64), p)
     n_edges = len(src)
-    ex, ez, tmp, cand = (np.empty(n_edges, f32) for _ in range(4))
+    # |p + R(h) d|^2 = |p|^2 + |d|^2 + 2 (dx u + dz v) with u, v per state: the range term needs three
+    # gathers and a few multiplies per edge, and the new positions only for the chosen edges.
+    d_sq = dx * dx + dz * dz
+    tmp, cand = np.empty(n_edges, f32), np.empty(n_edges, f32)
     for t in range(1, n_steps):
-        c, s = hc.astype(f32)[src], hs.astype(f32)[src]
-        np.multiply(c, dx, out=ex)
-        np.multiply(s, dz, out=tmp)
-        ex += tmp
-        ex += px.astype(f32)[src]
-        np.multiply(c, dz, out=ez)
-        np.multiply(s, dx, out=tmp)
-        ez -= tmp
-        ez += pz.astype(f32)[src]
-        np.multiply(ex, ex, out=cand)
-        np.multiply(ez, ez, out=tmp)
+        u = (px * hc - pz * hs).astype(f32)
+        v = (px * hs + pz * hc).astype(f32)
+        q = (px * px + pz * pz).astype(f32)
+        np.multiply(dx, u[src], out=cand)
+        np.multiply(dz, v[src], out=tmp)
         cand += tmp
+        cand *= f32(2.0)
+        cand += d_sq
+        cand += q[src]
+        np.maximum(cand, f32(0.0), out=cand)
         np.sqrt(cand, out=cand)
         cand *= f32(w.lambda6)
         cand += edge_fixed
@@ -132,7 +133,9 @@ def viterbi(
         prev = src[e]
         back[t, reached] = prev
         new_px, new_pz = np.zeros(n_nodes), np.zeros(n_nodes)
-        new_px[reached], new_pz[reached] = ex[e], ez[e]
+        c, s_ = hc[prev], hs[prev]
+        new_px[reached] = px[prev] + c * dx[e] + s_ * dz[e]
+        new_pz[reached] = pz[prev] - s_ * dx[e] + c * dz[e]
         new_hc, new_hs = np.ones(n_nodes), np.zeros(n_nodes)
         new_hc[reached] = hc[prev] * tc[reached] - hs[prev] * ts[reached]
         new_hs[reached] = hs[prev] * tc[reached] + hc[prev] * ts[reached]
