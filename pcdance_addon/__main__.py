@@ -13,7 +13,6 @@ Commands:
 import argparse
 import json
 import sys
-from pathlib import Path
 
 from . import DEFAULT_DATABASE
 from .errors import PCDanceError
@@ -34,13 +33,9 @@ def _print_summary(summary: dict, path) -> None:
 
 def _read_mapping(path) -> dict:
     from .errors import InputFileError
+    from .files import read_json
 
-    try:
-        mapping = json.loads(Path(path).read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputFileError(path, "joint mapping file not found") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputFileError(path, f"joint mapping is not valid JSON ({exc})") from None
+    mapping = read_json(path, "joint mapping file")
     if not isinstance(mapping, dict) or not all(isinstance(v, str) for v in mapping.values()):
         raise InputFileError(path, 'joint mapping must be an object {"canonical joint": "joint name"}')
     return mapping

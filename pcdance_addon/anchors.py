@@ -8,14 +8,13 @@ out keeps its rest (identity) rotation.
 """
 
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from .errors import InputFileError
+from .files import atomic_write, read_json
 from .skeleton import JOINT_INDEX, JOINT_NAMES, N_JOINTS
 from .synthesize import Anchor
 
@@ -38,23 +37,15 @@ def save_anchors(anchors: list[Anchor], path) -> Path:
             for a in anchors
         ],
     }
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".partial", dir=path.parent)
-    with os.fdopen(fd, "w") as handle:
+    with atomic_write(path, "w") as handle:
         json.dump(data, handle, indent=1)
-    os.replace(tmp, path)
     return path
 
 
 def load_anchors(path) -> list[Anchor]:
     """Read an anchor file; every problem names the file, the anchor and the joint."""
     path = Path(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputFileError(path, "anchor file not found") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputFileError(path, f"not valid JSON ({exc})") from None
+    data = read_json(path, "anchor file")
     if not isinstance(data, dict) or not isinstance(data.get("anchors"), list):
         raise InputFileError(path, "needs an 'anchors' list")
     if data.get("version", VERSION) != VERSION:

@@ -1,13 +1,12 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Write a canonical motion as BVH (metres, y up; Blender's importer reads it at scale 1)."""
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from .files import atomic_write
 from .motion import CanonicalMotion
 from .skeleton import JOINT_NAMES, OFFSETS, PARENTS, children
 
@@ -64,15 +63,8 @@ def write_bvh(motion: CanonicalMotion, path) -> Path:
     channels = np.concatenate([motion.root_pos, euler.reshape(n, -1)], axis=1)
     lines += ["MOTION", f"Frames: {n}", f"Frame Time: {1.0 / motion.fps:.8f}"]
     lines += [" ".join(f"{v:.6f}" for v in row) for row in channels]
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".partial", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as handle:
-            handle.write("\n".join(lines) + "\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_write(path, "w") as handle:
+        handle.write("\n".join(lines) + "\n")
     return path
 
 

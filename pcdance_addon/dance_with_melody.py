@@ -26,6 +26,7 @@ import numpy as np
 
 from .canonicalize import on_canonical_skeleton
 from .errors import InputFileError
+from .files import read_json
 from .motion import CanonicalMotion
 from .position_fit import PositionFit, fit_rotations
 from .skeleton import JOINT_INDEX as J
@@ -68,12 +69,7 @@ class DanceWithMelodyClip:
 def read_points(path) -> np.ndarray:
     """World point positions [T, 23, 3] (centre + skeleton) from a ``skeletons.json``."""
     path = Path(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise InputFileError(path, "file not found") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InputFileError(path, f"not valid JSON ({exc})") from None
+    data = read_json(path, "skeleton file")
     if not isinstance(data, dict) or "skeletons" not in data or "center" not in data:
         raise InputFileError(path, "not a Dance with Melody skeleton file: needs 'skeletons' and 'center'")
     try:

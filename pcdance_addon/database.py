@@ -8,8 +8,6 @@ the target and renames it into place, so a failed build never leaves a partial d
 """
 
 import json
-import os
-import tempfile
 import zipfile
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -17,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputFileError
+from .files import atomic_write
 from .motion import TARGET_FPS, CanonicalMotion
 from .skeleton import CANONICAL, JOINT_NAMES, N_JOINTS, PARENTS, SkeletonSpec
 from .units import UNIT_FRAMES, UnitArrays, cut_units
@@ -126,7 +125,6 @@ def _jsonable(obj):
 def save_database(db: MotionDatabase, path) -> Path:
     """Write ``db`` to ``path`` atomically (temporary file, then rename)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     payload = {name: getattr(db, name) for name in UNIT_ARRAYS}
     payload.update(
         schema_version=np.array(SCHEMA_VERSION),
@@ -138,14 +136,8 @@ def save_database(db: MotionDatabase, path) -> Path:
         skeleton_offsets=np.asarray(db.skeleton.offsets),
         sources_json=np.array(json.dumps(db.sources)),
     )
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".partial", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            np.savez_compressed(handle, **payload)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_write(path) as handle:
+        np.savez_compressed(handle, **payload)
     return path
 
 

@@ -143,9 +143,9 @@ def cached_graph(db_path, db: MotionDatabase, delta: float = 20.0, max_out_degre
     another delta gets its own graph. ``cache_dir`` defaults to ~/.cache/pcdance/graphs.
     """
     import hashlib
-    import os
-    import tempfile
     from pathlib import Path
+
+    from .files import atomic_write
 
     digest = hashlib.sha256(Path(db_path).read_bytes()).hexdigest()[:16]
     folder = Path(cache_dir) if cache_dir else Path.home() / ".cache" / "pcdance" / "graphs"
@@ -155,9 +155,6 @@ def cached_graph(db_path, db: MotionDatabase, delta: float = 20.0, max_out_degre
             if int(data["n_nodes"]) == db.n_units:
                 return MotionGraph(int(data["n_nodes"]), data["src"], data["dst"], data["gap"], data["natural"])
     graph = build_graph(db, delta, max_out_degree)
-    folder.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=folder, suffix=".partial")
-    with os.fdopen(fd, "wb") as handle:
+    with atomic_write(path) as handle:
         np.savez(handle, n_nodes=graph.n_nodes, src=graph.src, dst=graph.dst, gap=graph.gap, natural=graph.natural)
-    os.replace(tmp, path)
     return graph
