@@ -52,7 +52,9 @@ def track(beat_audio: np.ndarray | None, onset: np.ndarray, n_frames: int, progr
         act = _madmom_activation(beat_audio, progress)
         # Track on the frames that hold audio only: zero activation in the padding has no
         # probability under the DBN's observation model.
-        beats = _track_in_windows(DBNBeatTrackingProcessor(fps=FPS), act)
+        # Digital silence can drive the network's output to exactly 0, which has no probability under
+        # the DBN's observation model either: floor it.
+        beats = _track_in_windows(DBNBeatTrackingProcessor(fps=FPS), np.maximum(act, 1e-6))
         act = _fit_length(act, n_frames)
         tracker = MADMOM
     else:

@@ -12,6 +12,7 @@ from .errors import InputFileError
 from .music_features import FRAMES_PER_UNIT, UNIT_SAMPLES, song_frames, unit_count, unit_features
 
 UNIT_SECONDS = UNIT_SAMPLES / FEATURE_SR
+SILENT_LEVEL = -0.5
 
 
 @dataclass
@@ -73,6 +74,10 @@ def analyze(path, use_madmom: bool = True, progress=None) -> MusicAnalysis:
     n_frames = n_units * FRAMES_PER_UNIT
     bt = track(song.beat_audio, frames["onset"], n_frames, progress=report("beats"))
     beats = bt.beats[bt.beats < song.duration]
+    # The DBN keeps a steady pulse going through silence; a beat where nothing sounds is not one to
+    # dance on. RMS levels map -80..0 dB to -1..1, so -0.5 is 60 dB below the song's loudest frame.
+    level = frames["rms"][np.clip(np.round(beats * 100).astype(int), 0, len(frames["rms"]) - 1)]
+    beats = beats[level > SILENT_LEVEL]
     t3 = time.perf_counter()
     warnings = list(song.warnings)
     if len(beats) < 2:

@@ -231,3 +231,11 @@ def test_chunked_features_equal_a_whole_song_pass(monkeypatch):
     chunked = music_features.song_frames(song.audio, 6)
     for key in ("logmel", "onset", "rms"):
         assert np.abs(whole[key] - chunked[key]).max() < 1e-4, key
+
+
+def test_leading_digital_silence_still_tracks(tmp_path):
+    truth = np.arange(6.0, 20.0, 0.5)
+    y = click_track(truth, 20.5)  # six seconds of exact zeros first
+    sf.write(tmp_path / "late.wav", y, 44100)
+    a = analyze(tmp_path / "late.wav")
+    assert f_measure(a.beats, truth)[0] >= 0.95
