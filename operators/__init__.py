@@ -3,9 +3,9 @@
 
 import bpy
 
-from . import database_ops
+from . import dancer_ops, database_ops
 
-classes = (*database_ops.classes,)
+classes = (*database_ops.classes, *dancer_ops.classes)
 
 
 def register():

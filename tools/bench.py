@@ -118,7 +118,7 @@ def bench_database() -> None:
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--hour", action="store_true", help="also analyse a one-hour song")
-    parser.add_argument("--only", choices=["analysis", "database", "search"], help="run one part")
+    parser.add_argument("--only", choices=["analysis", "database", "search", "keyframes"], help="run one part")
     parser.add_argument("--analyse-one", help=argparse.SUPPRESS)
     parser.add_argument("--search-one", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -128,9 +128,11 @@ def main(argv=None):
     if args.search_one:
         search_once(args.search_one)
         return
-    if args.only == "search" or args.only is None:
+    if args.only in (None, "keyframes"):
+        bench_keyframes()
+    if args.only in (None, "search"):
         bench_search()
-    if args.only == "search":
+    if args.only in ("search", "keyframes"):
         return
     if shared_dir() is None:
         print("../shared/data is not beside the repository: nothing to benchmark on")
@@ -246,6 +248,51 @@ def search_once(spec: str) -> None:
     elapsed = time.perf_counter() - t0
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(json.dumps({"time": elapsed, "peak_mb": peak, "nodes": graph.n_nodes}))
+
+
+def bench_keyframes() -> None:
+    """A 3-min dance written with foreach_set, against per-key keyframe_insert on a 10-s clip."""
+    import importlib.util
+
+    import bpy
+    import numpy as np
+
+    from pcdance_addon import DEFAULT_DATABASE
+    from pcdance_addon.compose import compose
+    from pcdance_addon.database import load_database
+    from pcdance_addon.skeleton import JOINT_NAMES, OFFSETS, PARENTS, REST_PELVIS_HEIGHT
+
+    spec = importlib.util.spec_from_file_location("action_writer", REPO / "operators" / "action_writer.py")
+    aw = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(aw)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    db = load_database(DEFAULT_DATABASE)
+    path = np.random.default_rng(0).integers(0, db.n_units, 90)  # 90 units = 180 s
+    motion = compose(db, path).motion
+    obj = aw.create_dancer(bpy.context, JOINT_NAMES, PARENTS, OFFSETS, REST_PELVIS_HEIGHT)
+    t0 = time.perf_counter()
+    aw.write_action(obj, motion.local_rot, motion.root_pos, 30.0, 30.0, "bench", JOINT_NAMES)
+    fast = time.perf_counter() - t0
+    keys_fast = motion.n_frames * (4 * len(JOINT_NAMES) + 3)
+    # The slow way on 10 s: set each pose, keyframe_insert every channel of every bone per frame.
+    short = 300
+    obj.animation_data.action = None
+    t0 = time.perf_counter()
+    for f in range(short):
+        for name in JOINT_NAMES:
+            pb = obj.pose.bones[name]
+            pb.rotation_quaternion = (1.0, 0.0, 0.0, 0.0)
+            pb.keyframe_insert("rotation_quaternion", frame=f + 1)
+        obj.pose.bones[JOINT_NAMES[0]].keyframe_insert("location", frame=f + 1)
+    slow = time.perf_counter() - t0
+    keys_slow = short * (4 * len(JOINT_NAMES) + 3)
+    print(f"keyframes (Blender {bpy.app.version_string}):")
+    print(f"  3-min dance, {keys_fast:,} keys with foreach_set: {fast:.3f} s ({keys_fast / fast:,.0f} keys/s)")
+    print(f"  10-s clip, {keys_slow:,} keys with keyframe_insert: {slow:.3f} s ({keys_slow / slow:,.0f} keys/s)")
+    print(
+        f"  per key, foreach_set is {(slow / keys_slow) / (fast / keys_fast):.0f}x faster; target 3-min under 1 s: "
+        f"{'met' if fast < 1.0 else 'NOT met'}"
+    )
 
 
 if __name__ == "__main__":

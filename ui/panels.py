@@ -16,6 +16,9 @@ class PCDANCE_PT_main(bpy.types.Panel):
         box = layout.box()
         box.label(text="Motion database", icon="ARMATURE_DATA")
         box.operator("pcdance.database_summary", text="Default Database Summary", icon="INFO")
+        box = layout.box()
+        box.label(text="Dancer", icon="OUTLINER_OB_ARMATURE")
+        box.operator("pcdance.create_dancer", icon="ADD")
 
 
 classes = (PCDANCE_PT_main,)
