@@ -10,7 +10,7 @@ PY := $(VENV)/bin/python
 PY45 := $(VENV45)/bin/python
 EXT_TEST_DIR := build/ext-test
 
-.PHONY: setup demo test lint format test-core test-tools test-blender extension extension-test models bench clean
+.PHONY: setup demo test lint format test-core test-blender extension extension-test models train bench clean
 
 setup: $(VENV)/.installed $(VENV45)/.installed
 
@@ -54,6 +54,19 @@ extension: $(VENV)/.installed
 	$(PY) -m tools.build_extension --out dist
 
 models: $(VENV)/.installed
+	$(PY) -m tools.build_default_db
+
+# Encoders: pairs from Dance with Melody, the full model exported to models/, the two ablations
+# and an untrained floor for the model card, then the default database re-embedded.
+train: $(VENV)/.installed
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-train.txt
+	mkdir -p build/train
+	$(PY) -m tools.paired_dataset
+	$(PY) -m tools.train_encoders --out models --report build/train/full.json
+	$(PY) -m tools.train_encoders --no-triplet --report build/train/no_triplet.json
+	$(PY) -m tools.train_encoders --no-rhythm --report build/train/no_rhythm.json
+	$(PY) -m tools.train_encoders --epochs 0 --report build/train/random.json
+	$(PY) -m tools.write_model_card
 	$(PY) -m tools.build_default_db
 
 bench: $(VENV)/.installed

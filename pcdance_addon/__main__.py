@@ -4,6 +4,8 @@
 Commands:
   analyze SONG [--json] [--no-madmom]
                                  duration, units, tempo, beat count and the beat tracker used
+  generate --audio SONG [--db DB] [--anchors FILE] [--seed N] --out OUT.bvh
+                                 the whole pipeline: a dance for the song, as BVH, and its path
   db-summary [DB] [--json]       unit count, minutes and sources of a motion database
   build-db OUT FILE... [--hop N] [--mapping MAP.json]
                                  build a database from BVH files (and AMC files beside their ASF);
@@ -13,6 +15,7 @@ Commands:
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from . import DEFAULT_DATABASE
 from .errors import PCDanceError
@@ -67,6 +70,12 @@ def main(argv=None) -> int:
     p_an.add_argument("song")
     p_an.add_argument("--json", action="store_true", help="machine-readable output")
     p_an.add_argument("--no-madmom", action="store_true", help="use librosa's beat tracker")
+    p_gen = sub.add_parser("generate", help="generate a dance for a song and write it as BVH")
+    p_gen.add_argument("--audio", required=True)
+    p_gen.add_argument("--db", default=None, help="motion database (default: the one that ships)")
+    p_gen.add_argument("--anchors", default=None, help="anchor pose file (JSON)")
+    p_gen.add_argument("--seed", type=int, default=0)
+    p_gen.add_argument("--out", required=True, help="output BVH; the path summary goes beside it as .txt")
     p_sum = sub.add_parser("db-summary", help="print a motion database's summary")
     p_sum.add_argument("db", nargs="?", default=str(DEFAULT_DATABASE))
     p_sum.add_argument("--json", action="store_true", help="machine-readable output")
@@ -94,6 +103,26 @@ def main(argv=None) -> int:
                 print(f"  tracker:  {summary['tracker']}")
                 for warning in summary["warnings"]:
                     print(f"  warning:  {warning}")
+        elif args.command == "generate":
+            from .bvh_export import write_bvh
+            from .generate import generate
+            from .synthesize import SynthesisSettings
+
+            dance, db = generate(args.audio, args.db, args.anchors, SynthesisSettings(seed=args.seed), _progress_bar())
+            out = write_bvh(dance.result.motion, args.out)
+            summary = Path(out).with_suffix(".txt")
+            summary.write_text(dance.path_summary(db) + "\n")
+            r = dance.result
+            print(
+                f"Dance for {args.audio}: {len(r.path)} units, {len(r.cuts)} cuts, {r.motion.n_frames} frames -> {out}"
+            )
+            print(f"  graph: {r.kept_nodes} of {db.n_units} units kept, {r.kept_edges} edges")
+            for k, (before, after) in enumerate(r.anchor_error_cm):
+                print(f"  anchor {k}: {before:.1f} cm before the blend, {after:.2g} cm after")
+            sk = r.skating
+            print(f"  foot sliding: {sk['near_cuts']:.3f} m/s near cuts, {sk['inside_units']:.3f} inside units")
+            print("  time: " + ", ".join(f"{k} {v:.2f} s" for k, v in dance.timings.items()))
+            print(f"  path: {summary}")
         elif args.command == "db-summary":
             from .database import load_database
 

@@ -20,7 +20,7 @@ from .motion import TARGET_FPS, CanonicalMotion
 from .skeleton import CANONICAL, JOINT_NAMES, N_JOINTS, PARENTS, SkeletonSpec
 from .units import UNIT_FRAMES, UnitArrays, cut_units
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 J, F = N_JOINTS, UNIT_FRAMES
 
 # name -> shape after the unit axis (None = any length).
@@ -66,6 +66,11 @@ class MotionDatabase:
     skeleton: SkeletonSpec = CANONICAL
     fps: float = TARGET_FPS
     hop: int = UNIT_FRAMES
+    # The dance encoder's embeddings of every unit, and the SHA-256 of the encoder files that made
+    # them (empty when the database was built without encoders).
+    style_embedding: np.ndarray | None = None
+    rhythm_embedding: np.ndarray | None = None
+    encoder_sha256: str = ""
 
     @property
     def n_units(self) -> int:
@@ -135,7 +140,10 @@ def save_database(db: MotionDatabase, path) -> Path:
         skeleton_parents=np.array(db.skeleton.parents),
         skeleton_offsets=np.asarray(db.skeleton.offsets),
         sources_json=np.array(json.dumps(db.sources)),
+        encoder_sha256=np.array(db.encoder_sha256),
     )
+    if db.style_embedding is not None:
+        payload.update(style_embedding=db.style_embedding, rhythm_embedding=db.rhythm_embedding)
     with atomic_write(path) as handle:
         np.savez_compressed(handle, **payload)
     return path
@@ -178,13 +186,43 @@ def load_database(path) -> MotionDatabase:
     for name in ("rot6d", "positions", "root_pos", "rhythm"):
         if not np.isfinite(content[name]).all():
             raise InputFileError(path, f"array '{name}' holds NaN or infinity")
+    embeddings = {}
+    if "style_embedding" in content:
+        for name in ("style_embedding", "rhythm_embedding"):
+            if content[name].shape != (n_units, 32) or not np.isfinite(content[name]).all():
+                raise InputFileError(path, f"array '{name}' has shape {content[name].shape} or non-finite values")
+            embeddings[name] = content[name]
     return MotionDatabase(
         **{name: content[name] for name in UNIT_ARRAYS},
         sources=sources,
         skeleton=skeleton,
         fps=float(content["fps"]),
         hop=int(content["hop"]),
+        encoder_sha256=str(content.get("encoder_sha256", "")),
+        **embeddings,
     )
+
+
+def embed_units(db: MotionDatabase, models_dir=None) -> MotionDatabase:
+    """The database with every unit's dance embeddings from the encoders in ``models_dir``."""
+    from .encoders import embed_dance, encoder_hash
+
+    db.style_embedding, db.rhythm_embedding = embed_dance(db.rot6d, db.rhythm, models_dir)
+    db.encoder_sha256 = encoder_hash(models_dir)
+    return db
+
+
+def checked_embeddings(db: MotionDatabase, path="motion database", models_dir=None) -> tuple[np.ndarray, np.ndarray]:
+    """The units' embeddings, refusing a database whose embeddings came from other encoder files."""
+    from .encoders import encoder_hash
+
+    if db.style_embedding is None:
+        raise InputFileError(path, "has no dance embeddings: rebuild it with the encoders (make models)")
+    if db.encoder_sha256 != encoder_hash(models_dir):
+        raise InputFileError(
+            path, "its embeddings come from other encoder files than the installed ones: rebuild it (make models)"
+        )
+    return db.style_embedding, db.rhythm_embedding
 
 
 __all__ = ["MotionDatabase", "build_database", "save_database", "load_database", "SCHEMA_VERSION", "PARENTS"]

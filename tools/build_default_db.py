@@ -78,9 +78,15 @@ def load_default_motions(progress=print):
 
 
 def build(progress=print):
-    """The default database and the per-clip round-trip errors in metres."""
+    """The default database (with dance embeddings when the encoders exist) and the round-trip errors."""
+    from pcdance_addon import MODELS_DIR
+    from pcdance_addon.database import embed_units
+
     motions, errors = load_default_motions(progress)
-    return build_database(motions), errors
+    db = build_database(motions)
+    if (MODELS_DIR / "dance_encoder.onnx").exists():
+        embed_units(db)
+    return db, errors
 
 
 def clip_round_trip_error(clip) -> float:

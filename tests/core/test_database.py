@@ -6,7 +6,6 @@ import pytest
 
 from pcdance_addon import DEFAULT_DATABASE
 from pcdance_addon.database import (
-    SCHEMA_VERSION,
     UNIT_ARRAYS,
     build_database,
     load_database,
@@ -89,7 +88,7 @@ def test_bad_database_files(tmp_path, two_clips):
     truncated.write_bytes(good.read_bytes()[:5000])
     with pytest.raises(InputFileError, match="not a PC-Dance motion database"):
         load_database(truncated)
-    _rewrite(good, tmp_path / "v99.npz", schema_version=np.array(SCHEMA_VERSION + 98))
+    _rewrite(good, tmp_path / "v99.npz", schema_version=np.array(99))
     with pytest.raises(InputFileError, match="schema version 99") as info:
         load_database(tmp_path / "v99.npz")
     assert "v99.npz" in str(info.value)

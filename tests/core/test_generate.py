@@ -1,0 +1,56 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The whole core pipeline from the command line, on the committed xmoto clip and the shipped models."""
+
+import subprocess
+import sys
+
+import numpy as np
+
+from pcdance_addon.anchors import save_anchors
+from pcdance_addon.bvh import load_bvh
+from pcdance_addon.synthesize import Anchor
+from tests.conftest import FIXTURES, REPO
+
+SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
+
+
+def _run(*args):
+    return subprocess.run([sys.executable, "-m", "pcdance_addon", *args], cwd=REPO, capture_output=True, text=True)
+
+
+def test_generate_writes_a_dance_as_long_as_the_song(tmp_path):
+    out = _run("generate", "--audio", str(SONG), "--out", str(tmp_path / "dance.bvh"))
+    assert out.returncode == 0, out.stderr
+    bvh = load_bvh(tmp_path / "dance.bvh")
+    assert bvh.n_frames == 6 * 60 and bvh.fps == 30.0  # 12 s = 6 units
+    summary = (tmp_path / "dance.txt").read_text().splitlines()
+    assert len(summary) == 1 + 6 and summary[1].split()[0] == "0.0"
+    assert "units kept" in out.stdout
+
+
+def test_generate_hits_an_anchor(tmp_path):
+    from pcdance_addon import DEFAULT_DATABASE
+    from pcdance_addon.compose import unit_rotations
+    from pcdance_addon.database import load_database
+
+    pose = unit_rotations(load_database(DEFAULT_DATABASE), 42)[20]
+    save_anchors([Anchor(5.0, pose)], tmp_path / "anchors.json")
+    out = _run(
+        "generate", "--audio", str(SONG), "--anchors", str(tmp_path / "anchors.json"), "--out", str(tmp_path / "a.bvh")
+    )
+    assert out.returncode == 0, out.stderr
+    line = next(line for line in out.stdout.splitlines() if "anchor 0" in line)
+    after = float(line.split("before the blend, ")[1].split(" cm")[0])
+    assert after < 1e-3
+    assert np.isfinite(load_bvh(tmp_path / "a.bvh").local_rot).all()
+
+
+def test_generate_bad_inputs(tmp_path):
+    out = _run("generate", "--audio", str(tmp_path / "none.ogg"), "--out", str(tmp_path / "x.bvh"))
+    assert out.returncode == 2 and "none.ogg" in out.stderr and "Traceback" not in out.stderr
+    (tmp_path / "far.json").write_text('{"anchors": [{"time": 60.0, "rotations": {}}]}')
+    out = _run(
+        "generate", "--audio", str(SONG), "--anchors", str(tmp_path / "far.json"), "--out", str(tmp_path / "y.bvh")
+    )
+    assert out.returncode == 2 and "outside the song" in out.stderr
+    assert not (tmp_path / "x.bvh").exists() and not (tmp_path / "y.bvh").exists()
