@@ -118,7 +118,9 @@ def bench_database() -> None:
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--hour", action="store_true", help="also analyse a one-hour song")
-    parser.add_argument("--only", choices=["analysis", "database", "search", "keyframes"], help="run one part")
+    parser.add_argument(
+        "--only", choices=["analysis", "database", "search", "keyframes", "encoders"], help="run one part"
+    )
     parser.add_argument("--analyse-one", help=argparse.SUPPRESS)
     parser.add_argument("--search-one", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -128,11 +130,13 @@ def main(argv=None):
     if args.search_one:
         search_once(args.search_one)
         return
+    if args.only in (None, "encoders"):
+        bench_encoders()
     if args.only in (None, "keyframes"):
         bench_keyframes()
     if args.only in (None, "search"):
         bench_search()
-    if args.only in ("search", "keyframes"):
+    if args.only in ("search", "keyframes", "encoders"):
         return
     if shared_dir() is None:
         print("../shared/data is not beside the repository: nothing to benchmark on")
@@ -293,6 +297,27 @@ def bench_keyframes() -> None:
         f"  per key, foreach_set is {(slow / keys_slow) / (fast / keys_fast):.0f}x faster; target 3-min under 1 s: "
         f"{'met' if fast < 1.0 else 'NOT met'}"
     )
+
+
+def bench_encoders() -> None:
+    """Encoder inference for 150 units (a 5-min song), music and dance, after one warm-up run."""
+    import numpy as np
+
+    from pcdance_addon.encoders import embed_dance, embed_music
+
+    rng = np.random.default_rng(0)
+    logmel = rng.uniform(-1, 1, (150, 1, 96, 200)).astype(np.float32)
+    rhythm = rng.uniform(0, 1, (150, 2, 200)).astype(np.float32)
+    rot6d = rng.uniform(-1, 1, (150, 6, 22, 60)).astype(np.float32)
+    drhythm = rng.uniform(0, 1, (150, 5, 60)).astype(np.float32)
+    embed_music(logmel[:2], rhythm[:2])
+    embed_dance(rot6d[:2], drhythm[:2])
+    t0 = time.perf_counter()
+    embed_music(logmel, rhythm)
+    t1 = time.perf_counter()
+    embed_dance(rot6d, drhythm)
+    t2 = time.perf_counter()
+    print(f"encoders (onnxruntime, 150 units = a 5-min song): music {t1 - t0:.3f} s, dance {t2 - t1:.3f} s")
 
 
 if __name__ == "__main__":
