@@ -60,7 +60,21 @@ def main():
             f"{100 * r['retrieval']['recall_at_10']:.1f} % | {100 * r['music_style_accuracy']['balanced']:.1f} % | "
             f"{100 * r['dance_style_accuracy']['balanced']:.1f} % |"
         )
-    lines += ["", "## Files", ""]
+    lines += [
+        "",
+        "Caveats, measured here, not assumed:",
+        "- The epoch is chosen on the held-out dances' loss: there is no separate validation split yet, so the",
+        "  held-out figures are slightly optimistic.",
+        "- Style and rhythm are separate networks, so with the same seed the run without rhythm alignment has",
+        "  exactly the full model's style figures; only its rhythm embeddings (untrained) differ.",
+        "- On this data the paper's ablation claims do not hold: without the triplet loss the music classifier is",
+        "  better balanced and retrieval is no worse, and the rhythm alignment does not improve retrieval. The",
+        "  pairs are matched through `start_position`, whose beat-level alignment tools/check_dance_alignment.py",
+        "  could not confirm, which limits what a rhythm alignment can learn.",
+        "",
+        "## Files",
+        "",
+    ]
     for name in ("music_encoder.onnx", "dance_encoder.onnx", "rhythm_centroids.npz", "encoder_reference_io.npz"):
         lines.append(f"- `{name}`: SHA-256 `{hashlib.sha256((MODELS / name).read_bytes()).hexdigest()}`")
     (MODELS / "encoders.md").write_text("\n".join(lines) + "\n")
