@@ -3,9 +3,9 @@
 
 import bpy
 
-from . import dancer_ops, database_ops
+from . import dancer_ops, database_ops, generate_ops
 
-classes = (*database_ops.classes, *dancer_ops.classes)
+classes = (*database_ops.classes, *dancer_ops.classes, *generate_ops.classes)
 
 
 def register():

@@ -3,12 +3,13 @@
 
 import bpy
 
-from . import panels
+from . import panels, properties
 
 classes = (*panels.classes,)
 
 
 def register():
+    properties.register()
     for cls in classes:
         bpy.utils.register_class(cls)
 
@@ -16,3 +17,4 @@ def register():
 def unregister():
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)
+    properties.unregister()

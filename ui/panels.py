@@ -13,8 +13,15 @@ class PCDANCE_PT_main(bpy.types.Panel):
 
     def draw(self, context):
         layout = self.layout
+        settings = context.scene.pcdance
+        box = layout.box()
+        box.label(text="Song", icon="SOUND")
+        box.prop(settings, "song", text="")
+        box.prop(settings, "seed")
+        box.operator("pcdance.generate", icon="PLAY")
         box = layout.box()
         box.label(text="Motion database", icon="ARMATURE_DATA")
+        box.prop(settings, "database", text="")
         box.operator("pcdance.database_summary", text="Default Database Summary", icon="INFO")
         box = layout.box()
         box.label(text="Dancer", icon="OUTLINER_OB_ARMATURE")
