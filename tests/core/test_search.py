@@ -122,3 +122,14 @@ def test_graph_cache_round_trips(tmp_path):
         assert np.array_equal(getattr(first, name), getattr(second, name))
     cached_graph(DEFAULT_DATABASE, db, delta=10.0, cache_dir=tmp_path)
     assert len(list(tmp_path.glob("*.npz"))) == 2
+
+
+def test_segment_argmin_with_negative_values_ties_and_infinity():
+    from pcdance_addon.search import _segment_argmin
+
+    values = np.array([3.0, -1.0, -1.0, np.inf, 2.5, -7.25, 0.0, np.inf], dtype=np.float32)
+    dst = np.array([0, 0, 0, 1, 1, 2, 2, 4])
+    starts = np.array([0, 3, 5, 7])
+    best, edge = _segment_argmin(values, dst, starts, 5)
+    assert best.tolist() == [-1.0, 2.5, -7.25, np.inf, np.inf]
+    assert edge.tolist() == [1, 4, 5, -1, 7]  # ties go to the first edge
