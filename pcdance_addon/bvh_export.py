@@ -8,7 +8,7 @@ from scipy.spatial.transform import Rotation
 
 from .files import atomic_write
 from .motion import CanonicalMotion
-from .skeleton import JOINT_NAMES, OFFSETS, PARENTS, children
+from .skeleton import JOINT_NAMES, OFFSETS, children
 
 # Intrinsic Z, X, Y: the order most BVH tools write; Blender's importer reads any order.
 ORDER = "ZXY"
@@ -66,6 +66,3 @@ def write_bvh(motion: CanonicalMotion, path) -> Path:
     with atomic_write(path, "w") as handle:
         handle.write("\n".join(lines) + "\n")
     return path
-
-
-__all__ = ["write_bvh", "PARENTS"]

@@ -30,7 +30,7 @@ from .files import read_json
 from .motion import CanonicalMotion
 from .position_fit import PositionFit, fit_rotations
 from .skeleton import JOINT_INDEX as J
-from .skeleton import N_JOINTS, OFFSETS, PARENTS
+from .skeleton import N_JOINTS, OFFSETS
 
 FPS = 25.0
 N_POINTS = 23
@@ -143,6 +143,3 @@ def load_dance(folder, centimetres_to_metres: float = 0.01) -> DanceWithMelodyCl
     }
     motion, _ = on_canonical_skeleton(fit.local_rot, fit.root_pos, fit.offsets, centimetres_to_metres, FPS, info)
     return DanceWithMelodyClip(motion, fit, pos, start, info["style"])
-
-
-__all__ = ["DanceWithMelodyClip", "load_dance", "read_points", "canonical_positions", "PARENTS"]

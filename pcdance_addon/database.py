@@ -17,7 +17,7 @@ import numpy as np
 from .errors import InputFileError
 from .files import atomic_write
 from .motion import TARGET_FPS, CanonicalMotion
-from .skeleton import CANONICAL, JOINT_NAMES, N_JOINTS, PARENTS, SkeletonSpec
+from .skeleton import CANONICAL, JOINT_NAMES, N_JOINTS, SkeletonSpec
 from .units import UNIT_FRAMES, UnitArrays, cut_units
 
 SCHEMA_VERSION = 2
@@ -223,6 +223,3 @@ def checked_embeddings(db: MotionDatabase, path="motion database", models_dir=No
             path, "its embeddings come from other encoder files than the installed ones: rebuild it (make models)"
         )
     return db.style_embedding, db.rhythm_embedding
-
-
-__all__ = ["MotionDatabase", "build_database", "save_database", "load_database", "SCHEMA_VERSION", "PARENTS"]

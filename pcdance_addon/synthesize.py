@@ -16,14 +16,14 @@ from .costs import CostWeights, anchor_similarity, consistency, facing_poses, st
 from .dance_features import foot_skating
 from .database import MotionDatabase
 from .errors import SettingError
-from .motion import CanonicalMotion
+from .motion import TARGET_FPS, CanonicalMotion
 from .motion_graph import MotionGraph, adaptive_nodes, general_set, subgraph
 from .rotation import sixd_to_matrix, yaw_matrix, yaw_of
 from .search import SearchWeights, viterbi
 from .skeleton import forward_kinematics
 from .units import UNIT_FRAMES
 
-UNIT_SECONDS = UNIT_FRAMES / 30.0
+UNIT_SECONDS = UNIT_FRAMES / TARGET_FPS
 
 
 @dataclass

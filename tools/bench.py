@@ -185,7 +185,6 @@ def bench_search() -> None:
 
     print("search (Viterbi over edges, all eq. 17 path terms on)")
     print("  edges       song   nodes    time (s)  peak MB | paper (s)  paper / ours")
-    w = SearchWeights()
     grid = [(100_000, 60), (100_000, 120), (200_000, 60), (200_000, 120), (1_000_000, 60), (1_000_000, 300)]
     grid += [(10_000_000, 300)]
     for n_edges, seconds in grid:
@@ -232,7 +231,6 @@ def bench_search() -> None:
         f"  100k edges / 60 s, first-order terms: vectorised {t1 - t0:.3f} s, per-edge Python loop "
         f"{t2 - t1:.2f} s: {(t2 - t1) / (t1 - t0):.0f}x (same optimum {slow:.2f})"
     )
-    del w
 
 
 def search_once(spec: str) -> None:

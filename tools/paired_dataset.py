@@ -25,7 +25,7 @@ from pcdance_addon.audio import decode
 from pcdance_addon.beats import beat_features, track
 from pcdance_addon.dance_with_melody import FPS as DANCE_FPS
 from pcdance_addon.dance_with_melody import load_dance
-from pcdance_addon.music_features import FRAME_RATE, FRAMES_PER_UNIT, song_frames, unit_count
+from pcdance_addon.music_features import FRAME_RATE, FRAMES_PER_UNIT, song_frames, unit_count, unit_features
 from pcdance_addon.units import cut_units
 from tools.shared_data import REPO, data_set
 
@@ -45,14 +45,12 @@ def dance_pairs(folder: Path) -> dict[str, np.ndarray]:
     available = (frames["onset"].shape[0] - offset) // FRAMES_PER_UNIT
     n = max(0, min(len(units.liveness), available))
     span = slice(offset, offset + n * FRAMES_PER_UNIT)
-    f = FRAMES_PER_UNIT
-    logmel = frames["logmel"][:, span].reshape(96, n, f).transpose(1, 0, 2)[:, None]
-    rhythm = np.stack([frames["onset"][span], frames["rms"][span]]).reshape(2, n, f).transpose(1, 0, 2)
+    logmel, rhythm = unit_features({k: v[..., span] for k, v in frames.items()}, n)
     style = folder.name.split("_")[1]
     return {
-        "music_logmel": np.ascontiguousarray(logmel, dtype=np.float32),
-        "music_rhythm": np.ascontiguousarray(rhythm, dtype=np.float32),
-        "music_beat": beat_features(bt.activation[span], n, f),
+        "music_logmel": logmel,
+        "music_rhythm": rhythm,
+        "music_beat": beat_features(bt.activation[span], n, FRAMES_PER_UNIT),
         "dance_rot6d": units.rot6d[:n],
         "dance_rhythm": units.rhythm[:n],
         "style": np.full(n, STYLES.index(style), dtype=np.int64),
