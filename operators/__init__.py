@@ -3,9 +3,15 @@
 
 import bpy
 
-from . import dancer_ops, database_ops, generate_ops
+from . import anchor_ops, dancer_ops, database_ops, generate_ops, song_ops
 
-classes = (*database_ops.classes, *dancer_ops.classes, *generate_ops.classes)
+classes = (
+    *song_ops.classes,
+    *database_ops.classes,
+    *dancer_ops.classes,
+    *anchor_ops.classes,
+    *generate_ops.classes,
+)
 
 
 def register():

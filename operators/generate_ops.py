@@ -1,79 +1,230 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Operator: generate a dance for the scene's song onto the active armature (the canonical dancer)."""
+"""Generate Dance: the song's dance on the active armature, in a new action.
+
+From the UI it runs modal: the core works on a worker thread (``pcdance_addon.jobs``), the status
+bar shows progress and Esc (or the panel's Cancel) stops it with the scene untouched. From a
+script or batch mode ``execute`` runs the same steps synchronously. Either way the scene is only
+changed at the end, in one step on the main thread, so a failure or cancel leaves nothing behind.
+"""
 
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import bpy
 
+from .song_ops import SONG_START_FRAME, scene_fps
+
+_running = {"job": None}  # the one generation in progress, for the Cancel button
+
+
+@dataclass
+class Request:
+    """Everything the core needs, gathered from the scene before any work starts."""
+
+    armature: str
+    song: str
+    database: str | None
+    settings: object
+    anchors: list = field(default_factory=list)
+    fps: float = 30.0
+
+
+class UserError(Exception):
+    """A setting the user must fix; the message says which and how."""
+
+
+def gather(context) -> Request:
+    """Read and check the scene's settings, the armature and its anchors; raise UserError if unusable."""
+    from ..pcdance_addon import skeleton
+    from ..pcdance_addon.errors import SettingError
+    from ..pcdance_addon.synthesize import Anchor
+    from .action_writer import canonical_anchor_pose
+
+    scene = context.scene
+    settings = scene.pcdance
+    obj = context.active_object
+    if obj is None or obj.type != "ARMATURE":
+        raise UserError("Select an armature to dance (or use Create Dancer)")
+    if not settings.song:
+        raise UserError("Choose a song first (PC-Dance panel, Song)")
+    missing = [n for n in skeleton.JOINT_NAMES if n not in obj.data.bones]
+    if missing:
+        raise UserError(
+            f"'{obj.name}' lacks the canonical bones {', '.join(missing[:4])}...: "
+            "use Create Dancer (other rigs come with retargeting)"
+        )
+    try:
+        synthesis = settings.synthesis_settings()
+        synthesis.check()
+    except SettingError as exc:
+        raise UserError(str(exc)) from exc
+    fps = scene_fps(scene)
+    anchors = []
+    for anchor in obj.pcdance_anchors:
+        if not anchor.enabled:
+            continue
+        if anchor.frame < SONG_START_FRAME:
+            raise UserError(f"Anchor at frame {anchor.frame} is before the song starts (frame {SONG_START_FRAME})")
+        pose = canonical_anchor_pose(obj, anchor, skeleton.JOINT_NAMES)
+        anchors.append(Anchor((anchor.frame - SONG_START_FRAME) / fps, pose, f"at frame {anchor.frame}"))
+    return Request(
+        armature=obj.name,
+        song=bpy.path.abspath(settings.song),
+        database=bpy.path.abspath(settings.database) if settings.database else None,
+        settings=synthesis,
+        anchors=anchors,
+        fps=fps,
+    )
+
+
+def run_core(request: Request, progress=None, cancel=None):
+    """The core pipeline for ``request``; returns (GeneratedDance, database). Never touches bpy."""
+    from ..pcdance_addon.generate import generate
+
+    return generate(
+        request.song,
+        request.database,
+        settings=request.settings,
+        progress=progress,
+        anchors=request.anchors,
+        cancel=cancel,
+    )
+
+
+def apply_result(context, request: Request, dance, seconds: float) -> str:
+    """Write the dance into a new action on the armature, set the frame range; returns the report."""
+    from ..pcdance_addon import skeleton
+    from .action_writer import write_action
+
+    scene = context.scene
+    obj = bpy.data.objects[request.armature]
+    motion = dance.result.motion
+    action = write_action(
+        obj, motion, request.fps, f"Dance {Path(request.song).stem}", skeleton.JOINT_NAMES, SONG_START_FRAME
+    )
+    scene.frame_start = SONG_START_FRAME
+    scene.frame_end = SONG_START_FRAME + int(round(motion.duration * request.fps)) - 1
+    r = dance.result
+    text = f"'{action.name}': {len(r.path)} units, {len(r.cuts)} cuts"
+    if r.anchor_error_cm:
+        text += f", {len(r.anchor_error_cm)} anchors hit within {max(a for _, a in r.anchor_error_cm):.2g} cm"
+    text += f", {seconds:.1f} s"
+    scene.pcdance.last_report = text
+    return text
+
+
+def finish_generation(context, request: Request, job, started: float):
+    """End of a modal run: (report level, message). Writes only when the job finished cleanly."""
+    from ..pcdance_addon.errors import Cancelled, PCDanceError
+
+    if job.cancelled or isinstance(job.error, Cancelled):
+        return "WARNING", "Generation cancelled: nothing was changed"
+    if isinstance(job.error, PCDanceError | ValueError):
+        return "ERROR", str(job.error)
+    if job.error is not None:
+        return "ERROR", f"Generation failed: {type(job.error).__name__}: {job.error}"
+    if request.armature not in bpy.data.objects:
+        return "ERROR", f"Armature '{request.armature}' was deleted while generating: nothing was written"
+    dance, _db = job.result
+    return "INFO", apply_result(context, request, dance, time.perf_counter() - started)
+
 
 class PCDANCE_OT_generate(bpy.types.Operator):
-    """Analyse the song, search the motion database and write the dance into a new action on the active armature"""
+    """Analyse the song, search the motion database and write the dance into a new action on the active armature.
+    The previous action is kept. Esc cancels"""
 
     bl_idname = "pcdance.generate"
     bl_label = "Generate Dance"
     bl_options = {"REGISTER", "UNDO"}
 
+    _timer = None
+    _job = None
+    _request = None
+    _started = 0.0
+
     @classmethod
     def poll(cls, context):
-        return context.active_object is not None and context.active_object.type == "ARMATURE"
+        obj = context.active_object
+        return obj is not None and obj.type == "ARMATURE" and _running["job"] is None
 
     def execute(self, context):
-        from ..pcdance_addon import errors, skeleton
-        from ..pcdance_addon.generate import generate
-        from ..pcdance_addon.synthesize import SynthesisSettings
-        from .action_writer import write_action
+        from ..pcdance_addon.errors import PCDanceError
 
-        settings = context.scene.pcdance
-        obj = context.active_object
-        if not settings.song:
-            self.report({"ERROR"}, "Choose a song first (PC-Dance panel, Song)")
+        started = time.perf_counter()
+        try:
+            request = gather(context)
+        except UserError as exc:
+            self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
-        song = bpy.path.abspath(settings.song)
-        db_path = bpy.path.abspath(settings.database) if settings.database else None
-        missing = [n for n in skeleton.JOINT_NAMES if n not in obj.data.bones]
-        if missing:
-            self.report(
-                {"ERROR"},
-                f"'{obj.name}' lacks the canonical bones {', '.join(missing[:4])}...: "
-                "use Create Dancer (other rigs come with retargeting)",
-            )
-            return {"CANCELLED"}
-        start = time.perf_counter()
         wm = context.window_manager
         wm.progress_begin(0, 100)
         try:
-            dance, _db = generate(
-                song,
-                db_path,
-                settings=SynthesisSettings(seed=settings.seed),
-                progress=lambda stage, fraction: wm.progress_update(int(100 * fraction)),
-            )
-        except (errors.PCDanceError, ValueError) as exc:
+            dance, _db = run_core(request, progress=lambda stage, f: wm.progress_update(int(100 * f)))
+        except (PCDanceError, ValueError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         finally:
             wm.progress_end()
-        scene = context.scene
-        fps = scene.render.fps / scene.render.fps_base
-        motion = dance.result.motion
-        write_action(
-            obj,
-            motion.local_rot,
-            motion.root_pos,
-            fps,
-            motion.fps,
-            f"Dance {Path(song).stem}",
-            skeleton.JOINT_NAMES,
-            frame_start=1,
-        )
-        scene.frame_start = 1
-        scene.frame_end = 1 + int(round((motion.n_frames - 1) * fps / motion.fps))
-        r = dance.result
-        self.report(
-            {"INFO"}, f"Danced {len(r.path)} units with {len(r.cuts)} cuts in {time.perf_counter() - start:.1f} s"
-        )
+        self.report({"INFO"}, apply_result(context, request, dance, time.perf_counter() - started))
+        return {"FINISHED"}
+
+    def invoke(self, context, event):
+        from ..pcdance_addon.jobs import BackgroundJob
+
+        try:
+            self._request = gather(context)
+        except UserError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        self._started = time.perf_counter()
+        self._job = BackgroundJob(run_core, self._request).start()
+        _running["job"] = self._job
+        context.scene.pcdance.running = True
+        wm = context.window_manager
+        wm.progress_begin(0, 100)
+        self._timer = wm.event_timer_add(0.2, window=context.window)
+        wm.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        if event.type == "ESC":
+            self._job.cancel()
+        if event.type != "TIMER" or not self._job.done:
+            if event.type == "TIMER":
+                context.window_manager.progress_update(int(100 * self._job.fraction))
+                if context.area:
+                    context.area.header_text_set(f"PC-Dance: {self._job.stage} {100 * self._job.fraction:.0f}% (Esc)")
+            return {"PASS_THROUGH"}
+        self._end(context)
+        level, message = finish_generation(context, self._request, self._job, self._started)
+        self.report({level}, message)
+        return {"FINISHED"} if level == "INFO" else {"CANCELLED"}
+
+    def _end(self, context):
+        wm = context.window_manager
+        wm.event_timer_remove(self._timer)
+        wm.progress_end()
+        if context.area:
+            context.area.header_text_set(None)
+        _running["job"] = None
+        context.scene.pcdance.running = False
+
+
+class PCDANCE_OT_cancel_generation(bpy.types.Operator):
+    """Stop the dance being generated; the scene stays as it was"""
+
+    bl_idname = "pcdance.cancel_generation"
+    bl_label = "Cancel"
+    bl_options = {"REGISTER"}
+
+    @classmethod
+    def poll(cls, context):
+        return _running["job"] is not None
+
+    def execute(self, context):
+        _running["job"].cancel()
         return {"FINISHED"}
 
 
-classes = (PCDANCE_OT_generate,)
+classes = (PCDANCE_OT_generate, PCDANCE_OT_cancel_generation)

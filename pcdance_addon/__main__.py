@@ -132,7 +132,7 @@ def main(argv=None) -> int:
             else:
                 _print_summary(summary, args.db)
         elif args.command == "build-db":
-            from .database import build_database, save_database
+            from .database import build_database, embed_units, save_database
             from .loaders import load_clip
 
             mapping = _read_mapping(args.mapping) if args.mapping else None
@@ -140,7 +140,7 @@ def main(argv=None) -> int:
             for k, path in enumerate(args.files):
                 motions.append(load_clip(path, mapping=mapping).motion)
                 print(f"[{k + 1}/{len(args.files)}] {path}", file=sys.stderr)
-            db = build_database(motions, hop=args.hop)
+            db = embed_units(build_database(motions, hop=args.hop))
             save_database(db, args.out)
             _print_summary(db.summary(), args.out)
     except PCDanceError as exc:

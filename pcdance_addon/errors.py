@@ -22,3 +22,11 @@ class SettingError(PCDanceError):
         self.setting = setting
         self.reason = reason
         super().__init__(f"setting '{setting}': {reason}")
+
+
+class Cancelled(PCDanceError):
+    """The user cancelled a long job; nothing was written."""
+
+    def __init__(self, stage: str = ""):
+        self.stage = stage
+        super().__init__(f"cancelled{f' during {stage}' if stage else ''}")

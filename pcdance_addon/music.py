@@ -96,3 +96,31 @@ def analyze(path, use_madmom: bool = True, progress=None) -> MusicAnalysis:
         timings={"decode": t1 - t0, "features": t2 - t1, "beats": t3 - t2},
         warnings=warnings,
     )
+
+
+_CACHE: dict = {}
+_CACHE_SIZE = 4
+
+
+def analyze_cached(path, progress=None) -> MusicAnalysis:
+    """:func:`analyze`, remembered per file (path, size, modification time) for this process.
+
+    Choosing a song in the UI analyses it to show its tempo; generating then reuses that analysis
+    instead of decoding the song again. A changed file is analysed anew.
+    """
+    from pathlib import Path
+
+    p = Path(path)
+    try:
+        stat = p.stat()
+    except OSError:
+        return analyze(path, progress=progress)  # analyze raises the clear error
+    key = (str(p.resolve()), stat.st_size, stat.st_mtime_ns)
+    if key not in _CACHE:
+        analysis = analyze(path, progress=progress)
+        if len(_CACHE) >= _CACHE_SIZE:
+            _CACHE.pop(next(iter(_CACHE)))
+        _CACHE[key] = analysis
+    elif progress:
+        progress("analysis", 1.0)
+    return _CACHE[key]

@@ -19,7 +19,7 @@ from .errors import SettingError
 from .motion import TARGET_FPS, CanonicalMotion
 from .motion_graph import MotionGraph, adaptive_nodes, general_set, subgraph
 from .rotation import sixd_to_matrix, yaw_matrix, yaw_of
-from .search import SearchWeights, viterbi
+from .search import SearchWeights, alternatives, viterbi
 from .skeleton import forward_kinematics
 from .units import UNIT_FRAMES
 
@@ -32,17 +32,36 @@ class Anchor:
 
     time: float
     local_rot: np.ndarray
+    label: str = ""  # how the user knows it, e.g. "frame 120", for error messages
 
 
 @dataclass
 class SynthesisSettings:
-    theta: float = 0.95
-    general_fraction: float = 0.1
+    """Every knob of the synthesis; the defaults are the paper's where it gives one."""
+
+    theta: float = 0.95  # eq. 10: how close to the song a unit must be to stay in the graph
+    general_fraction: float = 0.1  # share of well-connected units always kept (I^0)
+    delta: float = 20.0  # eq. 2: the largest transition gap (cm) that makes an edge
     cost: CostWeights = field(default_factory=CostWeights)
     search: SearchWeights = field(default_factory=SearchWeights)
     blend_frames: int = 4
     anchor_blend_frames: int = 8
     seed: int = 0
+    alternative: int = 0  # 0: the best path; n: the n-th distinct alternative to it
+
+    def check(self) -> None:
+        """Raise SettingError naming the first setting that cannot work."""
+        if not 0.0 <= self.general_fraction <= 1.0:
+            raise SettingError("general_fraction", f"{self.general_fraction} is not between 0 and 1")
+        if not self.delta > 0 or not np.isfinite(self.delta):
+            raise SettingError("delta", f"{self.delta} cm: the transition threshold must be a positive number")
+        for name in ("blend_frames", "anchor_blend_frames", "seed", "alternative"):
+            if getattr(self, name) < 0:
+                raise SettingError(name, f"{getattr(self, name)} is negative")
+        for group in (self.cost, self.search):
+            for name, value in vars(group).items():
+                if not value >= 0:
+                    raise SettingError(name, f"{value}: cost weights must be zero or positive")
 
 
 @dataclass
@@ -81,6 +100,7 @@ def synthesize(
 ) -> SynthesisResult:
     """One dance as long as the song (one database unit per song unit)."""
     s = settings or SynthesisSettings()
+    s.check()
     n_units = len(music_style)
     if n_units == 0:
         raise SettingError("song", "the song has no units")
@@ -89,7 +109,8 @@ def synthesize(
     song_seconds = n_units * UNIT_SECONDS
     for a in anchors:
         if not 0.0 <= a.time < song_seconds:
-            raise SettingError("anchor", f"at {a.time:.2f} s is outside the song (0 to {song_seconds:.2f} s)")
+            where = f"{a.label} ({a.time:.2f} s)" if a.label else f"at {a.time:.2f} s"
+            raise SettingError("anchor", f"{where} is outside the song (0 to {song_seconds:.2f} s)")
 
     cons = consistency(music_style, music_rhythm, dance_style, dance_rhythm, s.cost)
     similarity = _song_similarity(music_style, dance_style)
@@ -110,7 +131,12 @@ def synthesize(
     if not np.isfinite(node_cost).any(axis=1).all():
         raise SettingError("cost weights", "make every cost infinite at some unit")
     travel, turn = unit_travel(db)
-    result = viterbi(sub, node_cost, travel[nodes], turn[nodes], s.search)
+    if s.alternative:
+        found = alternatives(sub, node_cost, travel[nodes], turn[nodes], s.alternative + 1, s.search)
+        # A small graph may have fewer distinct paths than asked for: take the last one found.
+        result = found[min(s.alternative, len(found) - 1)]
+    else:
+        result = viterbi(sub, node_cost, travel[nodes], turn[nodes], s.search)
     path = nodes[result.path]
     composed = compose(db, path, s.blend_frames)
     motion = composed.motion

@@ -1,31 +1,139 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The PC-Dance sidebar panels."""
+"""The PC-Dance sidebar panels (3D View, tab "PC-Dance"): song, database, dancer, anchors, generate."""
 
 import bpy
 
 
-class PCDANCE_PT_main(bpy.types.Panel):
-    bl_label = "PC-Dance"
-    bl_idname = "PCDANCE_PT_main"
+class _PCDancePanel:
     bl_space_type = "VIEW_3D"
     bl_region_type = "UI"
     bl_category = "PC-Dance"
 
+
+class PCDANCE_PT_main(_PCDancePanel, bpy.types.Panel):
+    bl_label = "PC-Dance"
+    bl_idname = "PCDANCE_PT_main"
+
     def draw(self, context):
         layout = self.layout
         settings = context.scene.pcdance
-        box = layout.box()
-        box.label(text="Song", icon="SOUND")
-        box.prop(settings, "song", text="")
-        box.prop(settings, "seed")
-        box.operator("pcdance.generate", icon="PLAY")
-        box = layout.box()
-        box.label(text="Motion database", icon="ARMATURE_DATA")
-        box.prop(settings, "database", text="")
-        box.operator("pcdance.database_summary", text="Default Database Summary", icon="INFO")
-        box = layout.box()
-        box.label(text="Dancer", icon="OUTLINER_OB_ARMATURE")
-        box.operator("pcdance.create_dancer", icon="ADD")
+        obj = context.active_object
+        target = obj.name if obj is not None and obj.type == "ARMATURE" else "none: select an armature"
+        layout.label(text=f"Dancer: {target}", icon="OUTLINER_OB_ARMATURE")
+        if settings.running:
+            row = layout.row()
+            row.label(text="Generating...", icon="SORTTIME")
+            row.operator("pcdance.cancel_generation", icon="CANCEL")
+        else:
+            layout.operator("pcdance.generate", icon="PLAY")
+        if settings.last_report:
+            layout.label(text=settings.last_report, icon="INFO")
 
 
-classes = (PCDANCE_PT_main,)
+class PCDANCE_PT_song(_PCDancePanel, bpy.types.Panel):
+    bl_label = "Song"
+    bl_parent_id = "PCDANCE_PT_main"
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.scene.pcdance
+        layout.prop(settings, "song", text="")
+        if settings.song_error:
+            layout.label(text=settings.song_error, icon="ERROR")
+        elif settings.song_duration > 0:
+            col = layout.column(align=True)
+            col.label(text=f"Duration: {settings.song_duration:.1f} s")
+            col.label(text=f"Tempo: {settings.song_tempo:.0f} bpm, {settings.song_beats} beats")
+        row = layout.row(align=True)
+        row.operator("pcdance.analyse_song", icon="FILE_REFRESH")
+        row.operator("pcdance.add_song_to_scene", icon="SEQUENCE")
+
+
+class PCDANCE_PT_database(_PCDancePanel, bpy.types.Panel):
+    bl_label = "Motion Database"
+    bl_parent_id = "PCDANCE_PT_main"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.scene.pcdance
+        layout.prop(settings, "database", text="")
+        layout.operator("pcdance.database_summary", icon="INFO")
+        box = layout.box()
+        box.label(text="Build a database")
+        box.prop(settings, "database_out", text="")
+        box.operator("pcdance.build_database_from_actions", icon="ACTION")
+        box.operator("pcdance.build_database_from_bvh", icon="FILE_FOLDER")
+
+
+class PCDANCE_PT_dancer(_PCDancePanel, bpy.types.Panel):
+    bl_label = "Dancer"
+    bl_parent_id = "PCDANCE_PT_main"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        self.layout.operator("pcdance.create_dancer", icon="ADD")
+
+
+class PCDANCE_UL_anchors(bpy.types.UIList):
+    """Anchors: frame, enabled, jump to it."""
+
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
+        row = layout.row(align=True)
+        row.prop(item, "enabled", text="")
+        row.prop(item, "frame", text="Frame", emboss=False)
+        row.operator("pcdance.jump_to_anchor", text="", icon="TIME").index = index
+
+
+class PCDANCE_PT_anchors(_PCDancePanel, bpy.types.Panel):
+    bl_label = "Anchor Poses"
+    bl_parent_id = "PCDANCE_PT_main"
+
+    def draw(self, context):
+        layout = self.layout
+        obj = context.active_object
+        if obj is None or obj.type != "ARMATURE":
+            layout.label(text="Select an armature")
+            return
+        layout.label(text="Pose the armature, then Add Anchor at the current frame")
+        row = layout.row()
+        row.template_list("PCDANCE_UL_anchors", "", obj, "pcdance_anchors", obj, "pcdance_anchor_index", rows=3)
+        col = row.column(align=True)
+        col.operator("pcdance.add_anchor", text="", icon="ADD")
+        col.operator("pcdance.remove_anchor", text="", icon="REMOVE")
+        col.operator("pcdance.update_anchor", text="", icon="FILE_REFRESH")
+
+
+class PCDANCE_PT_advanced(_PCDancePanel, bpy.types.Panel):
+    bl_label = "Advanced"
+    bl_parent_id = "PCDANCE_PT_main"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        layout.use_property_split = True
+        settings = context.scene.pcdance
+        for name in ("seed", "alternative", "theta", "general_fraction", "delta", "blend_frames"):
+            layout.prop(settings, name)
+        col = layout.column(heading="Cost Weights", align=True)
+        for name in (
+            "lambda_style",
+            "lambda_rhythm",
+            "lambda_transition",
+            "lambda_range",
+            "lambda_repetition",
+            "lambda_stretch",
+            "lambda_anchor",
+        ):
+            col.prop(settings, name)
+
+
+classes = (
+    PCDANCE_PT_main,
+    PCDANCE_PT_song,
+    PCDANCE_PT_anchors,
+    PCDANCE_PT_advanced,
+    PCDANCE_PT_database,
+    PCDANCE_PT_dancer,
+    PCDANCE_UL_anchors,
+)

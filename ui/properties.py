@@ -1,16 +1,60 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""All of the add-on's scene settings in one PropertyGroup (Rigify's pattern), at ``scene.pcdance``."""
+"""The add-on's data: scene settings at ``scene.pcdance`` (Rigify's pattern) and anchors on armatures.
+
+Anchors live on the armature object (``object.pcdance_anchors``), so they are saved with the rig
+and travel with it between files. Each stores the pose as the bones' own rotations, by bone name.
+"""
 
 import bpy
+
+
+def _song_changed(self, context):
+    """Choosing a song analyses it at once, so its duration, tempo and beats show in the panel.
+
+    The analysis is remembered by the core, so Generate does not decode the song again.
+    """
+    from ..operators.song_ops import refresh_song_info
+
+    refresh_song_info(self)
+
+
+def _anchors_changed(self, context):
+    from ..operators.anchor_ops import sync_markers
+
+    sync_markers(context.scene, context.active_object)
+
+
+class PCDanceAnchorBone(bpy.types.PropertyGroup):
+    """One bone's rotation in an anchor pose (``name`` is the bone's name)."""
+
+    rotation: bpy.props.FloatVectorProperty(name="Rotation", size=4, subtype="QUATERNION", default=(1.0, 0.0, 0.0, 0.0))
+
+
+class PCDanceAnchor(bpy.types.PropertyGroup):
+    """A pose the dance must pass through at a frame."""
+
+    frame: bpy.props.IntProperty(
+        name="Frame", description="The scene frame where the dance takes this pose", update=_anchors_changed
+    )
+    enabled: bpy.props.BoolProperty(
+        name="Enabled", description="Use this anchor when generating", default=True, update=_anchors_changed
+    )
+    bones: bpy.props.CollectionProperty(type=PCDanceAnchorBone)
 
 
 class PCDanceSettings(bpy.types.PropertyGroup):
     song: bpy.props.StringProperty(
         name="Song",
-        description="The music to dance to (WAV, FLAC, Ogg Vorbis or MP3)",
+        description="The music to dance to (WAV, FLAC, Ogg Vorbis or MP3); it is analysed when chosen",
         subtype="FILE_PATH",
         default="",
+        update=_song_changed,
     )
+    song_duration: bpy.props.FloatProperty(name="Duration", unit="TIME_ABSOLUTE", default=0.0)
+    song_tempo: bpy.props.FloatProperty(name="Tempo", default=0.0)
+    song_beats: bpy.props.IntProperty(name="Beats", default=0)
+    song_tracker: bpy.props.StringProperty(name="Beat tracker", default="")
+    song_error: bpy.props.StringProperty(name="Song problem", default="")
     database: bpy.props.StringProperty(
         name="Database",
         description="Motion database (.npz); empty for the one that ships with the add-on",
@@ -23,18 +67,127 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         default=0,
         min=0,
     )
+    # Advanced: the paper's parameters, defaults as in the paper (see SynthesisSettings).
+    theta: bpy.props.FloatProperty(
+        name="Song Similarity (theta)",
+        description="Eq. 10: a database unit stays in the graph when its style is at least this similar to the "
+        "song's (cosine). Lower keeps more units: more variety, less style",
+        default=0.95,
+        min=-1.0,
+        max=1.0,
+    )
+    general_fraction: bpy.props.FloatProperty(
+        name="General Set",
+        description="Share of the best-connected units always kept in the graph, so it never falls apart",
+        default=0.1,
+        min=0.0,
+        max=1.0,
+        subtype="FACTOR",
+    )
+    delta: bpy.props.FloatProperty(
+        name="Transition Threshold (delta, cm)",
+        description="Eq. 2: two units may follow each other when the pose gap between them is at most this. "
+        "Higher gives more choices and rougher cuts",
+        default=20.0,
+        min=0.1,
+        soft_max=100.0,
+    )
+    lambda_style: bpy.props.FloatProperty(
+        name="Style", description="lambda1 (eq. 12): weight of the style distance to the song", default=1.0, min=0.0
+    )
+    lambda_rhythm: bpy.props.FloatProperty(
+        name="Rhythm", description="lambda2 (eq. 12): weight of the rhythm distance to the song", default=10.0, min=0.0
+    )
+    lambda_transition: bpy.props.FloatProperty(
+        name="Transition", description="lambda4 (eq. 17): weight of the pose gap at each cut", default=10.0, min=0.0
+    )
+    lambda_range: bpy.props.FloatProperty(
+        name="Range of Motion",
+        description="lambda6 (eq. 17): keeps the dancer near where it started",
+        default=1.0,
+        min=0.0,
+    )
+    lambda_repetition: bpy.props.FloatProperty(
+        name="Repetition",
+        description="lambda7 (eq. 17): weight against using a unit again within the last few units",
+        default=10.0,
+        min=0.0,
+    )
+    lambda_stretch: bpy.props.FloatProperty(
+        name="Limb Stretch",
+        description="lambda8 (eq. 17): favours units with lively, extended limbs",
+        default=1.0,
+        min=0.0,
+    )
+    lambda_anchor: bpy.props.FloatProperty(
+        name="Anchor Pose",
+        description="lambda9 (eq. 17): how strongly the search picks units that contain the anchor poses",
+        default=100.0,
+        min=0.0,
+    )
+    blend_frames: bpy.props.IntProperty(
+        name="Cut Smoothing (frames)",
+        description="Frames on each side of a cut over which the jump is blended away (0: no smoothing)",
+        default=4,
+        min=0,
+        max=30,
+    )
+    alternative: bpy.props.IntProperty(
+        name="Alternative",
+        description="0 takes the best dance; 1, 2, ... take the next best distinct dances",
+        default=0,
+        min=0,
+        max=16,
+    )
+    database_out: bpy.props.StringProperty(
+        name="New Database",
+        description="Where Build Database writes the motion database it builds (.npz)",
+        subtype="FILE_PATH",
+        default="//pcdance_motion_db.npz",
+    )
+    # State for the panel: a generation running, what the last one did.
+    running: bpy.props.BoolProperty(default=False, options={"SKIP_SAVE"})
+    last_report: bpy.props.StringProperty(name="Last Result", default="")
+
+    def synthesis_settings(self):
+        """These settings as the core's SynthesisSettings."""
+        from ..pcdance_addon.costs import CostWeights
+        from ..pcdance_addon.search import SearchWeights
+        from ..pcdance_addon.synthesize import SynthesisSettings
+
+        return SynthesisSettings(
+            theta=self.theta,
+            general_fraction=self.general_fraction,
+            delta=self.delta,
+            cost=CostWeights(
+                lambda1=self.lambda_style,
+                lambda2=self.lambda_rhythm,
+                lambda8=self.lambda_stretch,
+                lambda9=self.lambda_anchor,
+            ),
+            search=SearchWeights(
+                lambda4=self.lambda_transition, lambda6=self.lambda_range, lambda7=self.lambda_repetition
+            ),
+            blend_frames=self.blend_frames,
+            seed=self.seed,
+            alternative=self.alternative,
+        )
 
 
-classes = (PCDanceSettings,)
+classes = (PCDanceAnchorBone, PCDanceAnchor, PCDanceSettings)
 
 
 def register():
     for cls in classes:
         bpy.utils.register_class(cls)
     bpy.types.Scene.pcdance = bpy.props.PointerProperty(type=PCDanceSettings)
+    bpy.types.Object.pcdance_anchors = bpy.props.CollectionProperty(type=PCDanceAnchor)
+    bpy.types.Object.pcdance_anchor_index = bpy.props.IntProperty(name="Active Anchor", default=0)
 
 
 def unregister():
+    del bpy.types.Object.pcdance_anchor_index
+    del bpy.types.Object.pcdance_anchors
     del bpy.types.Scene.pcdance
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)

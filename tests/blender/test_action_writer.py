@@ -32,7 +32,7 @@ def _bone_heads(obj, names, frame):
 
 def test_written_action_reproduces_the_motion(fresh_scene, installed):
     aw, sk, obj, motion = _dancer_and_motion(installed)
-    action = aw.write_action(obj, motion.local_rot, motion.root_pos, 30.0, 30.0, "dance", sk.JOINT_NAMES)
+    action = aw.write_action(obj, motion, 30.0, "dance", sk.JOINT_NAMES)
     assert obj.animation_data.action == action
     assert all(pb.rotation_mode == "QUATERNION" for pb in obj.pose.bones)
     positions = sk.forward_kinematics(motion.local_rot, motion.root_pos) @ aw.C.T
@@ -40,16 +40,28 @@ def test_written_action_reproduces_the_motion(fresh_scene, installed):
         assert np.abs(_bone_heads(obj, sk.JOINT_NAMES, 1 + frame) - positions[frame]).max() < 1e-4
 
 
-def test_previous_action_is_kept_and_scene_rate_respected(fresh_scene, installed):
+def test_other_scene_rates_get_the_motion_resampled_not_sped_up(fresh_scene, installed):
     aw, sk, obj, motion = _dancer_and_motion(installed)
-    first = aw.write_action(obj, motion.local_rot, motion.root_pos, 30.0, 30.0, "first", sk.JOINT_NAMES)
-    second = aw.write_action(obj, motion.local_rot, motion.root_pos, 24.0, 30.0, "second", sk.JOINT_NAMES)
+    action = aw.write_action(obj, motion, 24.0, "dance24", sk.JOINT_NAMES)
+    bag = action.layers[0].strips[0].channelbag(action.slots[0])
+    keys = bag.fcurves[0].keyframe_points
+    # 6 s of motion: 144 keys on whole frames 1..144 at 24 fps.
+    assert len(keys) == 144 and keys[0].co[0] == 1.0 and keys[-1].co[0] == 144.0
+    resampled = motion.resampled(24.0)
+    positions = sk.forward_kinematics(resampled.local_rot, resampled.root_pos) @ aw.C.T
+    for frame in (0, 47, 48, 100):
+        assert np.abs(_bone_heads(obj, sk.JOINT_NAMES, 1 + frame) - positions[frame]).max() < 1e-4
+    # Second 4 of the motion (frame 120 at 30 fps) is scene frame 97 at 24 fps.
+    original = sk.forward_kinematics(motion.local_rot, motion.root_pos) @ aw.C.T
+    assert np.abs(_bone_heads(obj, sk.JOINT_NAMES, 97) - original[120]).max() < 1e-3
+
+
+def test_previous_action_is_kept(fresh_scene, installed):
+    aw, sk, obj, motion = _dancer_and_motion(installed)
+    first = aw.write_action(obj, motion, 30.0, "first", sk.JOINT_NAMES)
+    second = aw.write_action(obj, motion, 30.0, "second", sk.JOINT_NAMES)
     assert first.name in bpy.data.actions and first.use_fake_user
     assert obj.animation_data.action == second
-    # At 24 fps the 180 frames of a 6-s motion span 144 scene frames.
-    bag = second.layers[0].strips[0].channelbag(second.slots[0])
-    last = bag.fcurves[0].keyframe_points[-1].co[0]
-    assert abs(last - (1 + 179 * 24 / 30)) < 1e-3
 
 
 def test_an_armature_without_the_bones_is_refused(fresh_scene, installed):
@@ -60,7 +72,7 @@ def test_an_armature_without_the_bones_is_refused(fresh_scene, installed):
     import pytest
 
     with pytest.raises(ValueError, match="has no bones named pelvis"):
-        aw.write_action(other, motion.local_rot, motion.root_pos, 30.0, 30.0, "x", sk.JOINT_NAMES)
+        aw.write_action(other, motion, 30.0, "x", sk.JOINT_NAMES)
     assert "x" not in bpy.data.actions
 
 
@@ -74,3 +86,8 @@ def test_create_dancer_operator(fresh_scene):
     assert abs(toe.z) < 1e-6 and head.z > 1.4
     # Facing -Y (Blender's front): the left hip is on +X.
     assert obj.data.bones["l_hip"].head_local.x > 0
+    # A body skinned to every bone, so a render shows the dancer.
+    body = next(o for o in bpy.data.objects if o.type == "MESH")
+    assert body.parent == obj and body.modifiers["Armature"].object == obj
+    assert {g.name for g in body.vertex_groups} == {b.name for b in obj.data.bones}
+    assert len(body.data.vertices) > 22 * 16

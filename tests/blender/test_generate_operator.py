@@ -24,7 +24,7 @@ def test_generate_writes_the_dance_and_sets_the_frame_range(fresh_scene):
     assert action.name.startswith("Dance xmoto_madeirastew_trim")
     bag = action.layers[0].strips[0].channelbag(action.slots[0])
     assert len(bag.fcurves) == 22 * 4 + 3
-    assert len(bag.fcurves[0].keyframe_points) == 360  # 12 s at 30 fps, keyed at their own times on 24 fps
+    assert len(bag.fcurves[0].keyframe_points) == 288  # 12 s resampled to 24 fps: a key on every frame
     assert scene.frame_end == 1 + round(359 * 24 / 30)
 
 

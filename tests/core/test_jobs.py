@@ -1,0 +1,44 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The worker-thread job: results, errors and cancellation come back to the caller."""
+
+import threading
+
+import pytest
+
+from pcdance_addon.errors import Cancelled
+from pcdance_addon.generate import generate
+from pcdance_addon.jobs import BackgroundJob
+from tests.conftest import FIXTURES
+
+
+def _counting(n, progress, cancel, gate=None):
+    for k in range(n):
+        if gate is not None:
+            gate.wait()
+        if cancel():
+            raise Cancelled("counting")
+        progress("counting", (k + 1) / n)
+    return n
+
+
+def test_job_returns_its_result_and_last_progress():
+    job = BackgroundJob(_counting, 5).start()
+    assert job.wait(10) and job.error is None
+    assert job.result == 5 and job.stage == "counting" and job.fraction == 1.0
+
+
+def test_cancel_stops_the_job_with_cancelled_and_no_result():
+    gate = threading.Event()
+    job = BackgroundJob(_counting, 1000, gate=gate).start()
+    job.cancel()
+    gate.set()
+    assert job.wait(10)
+    assert isinstance(job.error, Cancelled) and job.result is None and job.cancelled
+
+
+def test_generate_cancelled_after_loading_stops_before_the_analysis():
+    song = FIXTURES / "xmoto_madeirastew_trim.ogg"
+    stages = []
+    with pytest.raises(Cancelled, match="cancelled during"):
+        generate(song, progress=lambda stage, fraction: stages.append(stage), cancel=lambda: "load" in stages)
+    assert stages == ["load"]
