@@ -1,7 +1,10 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The Generate Dance operator end to end inside Blender: song -> dance in a new action on the dancer."""
 
+import importlib
+
 import bpy
+import numpy as np
 import pytest
 
 from tests.conftest import FIXTURES
@@ -44,3 +47,108 @@ def test_generate_refuses_bad_settings_and_adds_nothing(fresh_scene, tmp_path):
     bpy.context.scene.pcdance.song = str(SONG)
     with pytest.raises(RuntimeError, match="lacks the canonical bones"):
         bpy.ops.pcdance.generate()
+
+
+def _bag(action):
+    return action.layers[0].strips[0].channelbag(action.slots[0])
+
+
+def test_the_keyframes_are_the_cores_motion(fresh_scene, installed):
+    """Every F-curve holds exactly the pose-bone values of the core's dance for the same settings."""
+    generate = importlib.import_module(f"{installed}.pcdance_addon.generate")
+    rig_pose = importlib.import_module(f"{installed}.pcdance_addon.rig_pose")
+    aw = importlib.import_module(f"{installed}.operators.action_writer")
+    sk = importlib.import_module(f"{installed}.pcdance_addon.skeleton")
+    obj = _dancer()
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    scene.pcdance.seed = 3
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    dance, _db = generate.generate(SONG, settings=scene.pcdance.synthesis_settings())
+    motion = dance.result.motion.resampled(scene.render.fps / scene.render.fps_base)
+    quats, loc = rig_pose.canonical_to_basis(
+        motion.local_rot, motion.root_pos, aw.rest_matrices(obj, sk.JOINT_NAMES), np.array(obj.data.bones[0].head_local)
+    )
+    bag = _bag(obj.animation_data.action)
+    for j, name in enumerate(sk.JOINT_NAMES):
+        for i in range(4):
+            fc = bag.fcurves.find(f'pose.bones["{name}"].rotation_quaternion', index=i)
+            values = np.empty(2 * len(fc.keyframe_points), dtype=np.float32)
+            fc.keyframe_points.foreach_get("co", values)
+            assert np.abs(values[1::2] - quats[:, j, i]).max() < 1e-6
+        assert fc.group.name == name
+    fc = bag.fcurves.find('pose.bones["pelvis"].location', index=2)
+    values = np.empty(2 * len(fc.keyframe_points), dtype=np.float32)
+    fc.keyframe_points.foreach_get("co", values)
+    assert np.abs(values[1::2] - loc[:, 2]).max() < 1e-6
+
+
+def test_undo_restores_the_previous_action(fresh_scene):
+    """Generate is one undo step. In background mode Blender pushes no undo step after an operator
+    (the UI does, for operators with UNDO), so the test pushes the steps the UI would push."""
+    assert "UNDO" in bpy.types.PCDANCE_OT_generate.bl_options
+    obj = _dancer()
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    first = obj.animation_data.action.name
+    bpy.ops.ed.undo_push(message="before the second dance")
+    scene.pcdance.seed = 7
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    second = bpy.data.objects["PC-Dance Dancer"].animation_data.action.name
+    bpy.ops.ed.undo_push(message="Generate Dance")
+    assert second != first and bpy.data.actions[first].use_fake_user  # kept, reachable
+    bpy.ops.ed.undo()
+    obj = bpy.data.objects["PC-Dance Dancer"]
+    assert obj.animation_data.action.name == first
+    assert second not in bpy.data.actions
+
+
+def test_a_cancelled_generation_changes_nothing(fresh_scene, installed):
+    """The modal path's ending: a cancelled worker leaves the scene and the armature as they were."""
+    ops = importlib.import_module(f"{installed}.operators.generate_ops")
+    jobs = importlib.import_module(f"{installed}.pcdance_addon.jobs")
+    obj = _dancer()
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    frame_end = scene.frame_end
+    request = ops.gather(bpy.context)
+    job = jobs.BackgroundJob(ops.run_core, request)
+    job.cancel()  # before it starts: it stops at the first progress report
+    assert job.start().wait(60)
+    level, message = ops.finish_generation(bpy.context, request, job, 0.0)
+    assert level == "WARNING" and "cancelled" in message
+    assert obj.animation_data is None and len(bpy.data.actions) == 0 and scene.frame_end == frame_end
+    # The same ending with a job that ran to the end writes the dance.
+    job = jobs.BackgroundJob(ops.run_core, request).start()
+    assert job.wait(60)
+    level, message = ops.finish_generation(bpy.context, request, job, 0.0)
+    assert level == "INFO" and obj.animation_data.action is not None
+
+
+def test_advanced_settings_reach_the_search(fresh_scene):
+    obj = _dancer()
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    best = np.array([fc.keyframe_points[30].co[1] for fc in _bag(obj.animation_data.action).fcurves])
+    scene.pcdance.alternative = 1
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    other = np.array([fc.keyframe_points[30].co[1] for fc in _bag(obj.animation_data.action).fcurves])
+    assert np.abs(best - other).max() > 1e-3
+
+
+def test_no_armature_and_a_database_from_other_encoders_are_refused(fresh_scene, installed, tmp_path):
+    core = importlib.import_module(f"{installed}.pcdance_addon")
+    database = importlib.import_module(f"{installed}.pcdance_addon.database")
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    assert not bpy.ops.pcdance.generate.poll()  # nothing selected: the button is greyed out
+    obj = _dancer()
+    db = database.load_database(core.DEFAULT_DATABASE)
+    db.encoder_sha256 = "0" * 64
+    database.save_database(db, tmp_path / "other.npz")
+    scene.pcdance.database = str(tmp_path / "other.npz")
+    with pytest.raises(RuntimeError, match="other.npz: its embeddings come from other encoder files"):
+        bpy.ops.pcdance.generate()
+    assert obj.animation_data is None

@@ -1,0 +1,83 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Build Database: from the selected armatures' actions and from BVH files via Blender's importer."""
+
+import importlib
+
+import bpy
+import numpy as np
+import pytest
+
+from tests.conftest import FIXTURES
+
+SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
+BVH = FIXTURES / "cmu_60_01_trim.bvh"
+
+
+def _relative(positions):
+    return positions - positions[:, :1]
+
+
+def test_build_from_the_selected_armatures_action(fresh_scene, installed, tmp_path):
+    database = importlib.import_module(f"{installed}.pcdance_addon.database")
+    scene = bpy.context.scene
+    scene.render.fps = 30
+    assert bpy.ops.pcdance.create_dancer() == {"FINISHED"}
+    scene.pcdance.song = str(SONG)
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    obj = bpy.context.active_object
+    action = obj.animation_data.action
+    out = tmp_path / "mine.npz"
+    scene.pcdance.database_out = str(out)
+    scene.frame_set(17)
+    assert bpy.ops.pcdance.build_database_from_actions() == {"FINISHED"}
+    assert scene.frame_current == 17 and obj.animation_data.action == action  # put back
+    db = database.load_database(out)
+    assert db.n_units == 6 and db.style_embedding.shape == (6, 32)
+    assert scene.pcdance.database == str(out)
+    # The units are the dance itself, root-relative, to well under a centimetre.
+    generate = importlib.import_module(f"{installed}.pcdance_addon.generate")
+    dance, _ = generate.generate(SONG, settings=scene.pcdance.synthesis_settings())
+    want = _relative(dance.result.motion.positions()[:60])
+    assert 100 * np.abs(_relative(db.positions[0]) - want).max() < 0.5
+    # The new database dances.
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+
+
+def test_build_from_bvh_files_matches_the_cores_own_reader(fresh_scene, installed, tmp_path):
+    database = importlib.import_module(f"{installed}.pcdance_addon.database")
+    loaders = importlib.import_module(f"{installed}.pcdance_addon.loaders")
+    scene = bpy.context.scene
+    scene.render.fps = 30
+    objects_before = set(bpy.data.objects.keys())
+    out = tmp_path / "bvh.npz"
+    scene.pcdance.database_out = str(out)
+    result = bpy.ops.pcdance.build_database_from_bvh(directory=str(FIXTURES), files=[{"name": BVH.name}])
+    assert result == {"FINISHED"}
+    assert set(bpy.data.objects.keys()) == objects_before and len(bpy.data.actions) == 0  # importer's rig removed
+    db = database.load_database(out)
+    core = loaders.load_clip(BVH).motion.resampled(30.0)
+    assert db.n_units == core.n_frames // 60
+    diff = _relative(db.positions[0]) - _relative(core.positions()[:60])
+    per_joint = 100 * np.linalg.norm(diff, axis=-1).max(axis=0)
+    assert per_joint.max() < 0.2, per_joint  # cm: about 0.07 at the toes, 0.05 at the wrists
+
+
+def test_bad_inputs_build_nothing(fresh_scene, tmp_path):
+    scene = bpy.context.scene
+    out = tmp_path / "never.npz"
+    scene.pcdance.database_out = str(out)
+    with pytest.raises(RuntimeError, match="Select one or more armatures"):
+        bpy.ops.pcdance.build_database_from_actions()
+    assert bpy.ops.pcdance.create_dancer() == {"FINISHED"}
+    with pytest.raises(RuntimeError, match="have no action"):
+        bpy.ops.pcdance.build_database_from_actions()
+    with pytest.raises(RuntimeError, match="missing.bvh: file not found"):
+        bpy.ops.pcdance.build_database_from_bvh(directory=str(tmp_path), files=[{"name": "missing.bvh"}])
+    garbage = tmp_path / "garbage.bvh"
+    garbage.write_text("HIERARCHY\nROOT oops {\n")
+    with pytest.raises(RuntimeError, match="garbage.bvh"):
+        bpy.ops.pcdance.build_database_from_bvh(directory=str(tmp_path), files=[{"name": "garbage.bvh"}])
+    scene.pcdance.database_out = str(tmp_path / "no" / "such" / "folder.npz")
+    with pytest.raises(RuntimeError, match="does not exist"):
+        bpy.ops.pcdance.build_database_from_bvh(directory=str(FIXTURES), files=[{"name": BVH.name}])
+    assert not out.exists() and not list(tmp_path.glob("*.npz"))

@@ -1,0 +1,139 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The Song and Anchor Poses panels' operators, and the anchor round trip through Generate."""
+
+import importlib
+import math
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Quaternion
+
+from tests.conftest import FIXTURES
+
+SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
+
+
+def _dancer():
+    assert bpy.ops.pcdance.create_dancer() == {"FINISHED"}
+    return bpy.context.active_object
+
+
+def _strips(scene):
+    editor = scene.sequence_editor
+    return editor.strips if hasattr(editor, "strips") else editor.sequences
+
+
+def test_choosing_a_song_shows_its_duration_tempo_and_beats(fresh_scene):
+    settings = bpy.context.scene.pcdance
+    settings.song = str(SONG)
+    assert abs(settings.song_duration - 12.0) < 0.05
+    assert 60 < settings.song_tempo < 200 and settings.song_beats >= 12 and settings.song_error == ""
+    assert bpy.ops.pcdance.analyse_song() == {"FINISHED"}
+
+
+def test_an_unreadable_song_is_named_in_the_panel_and_the_report(fresh_scene, tmp_path):
+    bad = tmp_path / "broken.ogg"
+    bad.write_bytes(b"OggS not really")
+    settings = bpy.context.scene.pcdance
+    settings.song = str(bad)
+    assert "broken.ogg" in settings.song_error and settings.song_duration == 0.0
+    with pytest.raises(RuntimeError, match="broken.ogg"):
+        bpy.ops.pcdance.analyse_song()
+    with pytest.raises(RuntimeError, match="broken.ogg"):
+        bpy.ops.pcdance.add_song_to_scene()
+    editor = bpy.context.scene.sequence_editor
+    assert editor is None or len(_strips(bpy.context.scene)) == 0
+
+
+def test_add_to_scene_puts_a_sound_strip_at_frame_1_and_sets_the_range(fresh_scene):
+    scene = bpy.context.scene
+    scene.render.fps = 24
+    scene.pcdance.song = str(SONG)
+    assert bpy.ops.pcdance.add_song_to_scene() == {"FINISHED"}
+    assert bpy.ops.pcdance.add_song_to_scene() == {"FINISHED"}  # again: replaced, not doubled
+    strips = [s for s in _strips(scene) if s.type == "SOUND"]
+    assert len(strips) == 1 and strips[0].frame_start == 1
+    assert abs(strips[0].frame_final_duration - 12 * 24) <= 1
+    assert scene.frame_start == 1 and scene.frame_end == 12 * 24 and scene.sync_mode == "AUDIO_SYNC"
+
+
+def test_no_song_is_refused(fresh_scene):
+    with pytest.raises(RuntimeError, match="Choose a song"):
+        bpy.ops.pcdance.add_song_to_scene()
+
+
+def _pose(obj):
+    """A clear pose: arms raised, one knee bent, the chest turned."""
+    pb = obj.pose.bones
+    pb["l_shoulder"].rotation_quaternion = Quaternion((0, 1, 0), math.radians(-60))
+    pb["r_shoulder"].rotation_quaternion = Quaternion((0, 1, 0), math.radians(60))
+    pb["l_knee"].rotation_quaternion = Quaternion((1, 0, 0), math.radians(70))
+    pb["spine3"].rotation_quaternion = Quaternion((0, 0, 1), math.radians(25))
+
+
+def test_anchor_list_operations_and_markers(fresh_scene):
+    obj = _dancer()
+    scene = bpy.context.scene
+    scene.frame_set(40)
+    _pose(obj)
+    assert bpy.ops.pcdance.add_anchor() == {"FINISHED"}
+    scene.frame_set(100)
+    assert bpy.ops.pcdance.add_anchor() == {"FINISHED"}
+    assert [a.frame for a in obj.pcdance_anchors] == [40, 100]
+    assert sorted(m.frame for m in scene.timeline_markers) == [40, 100]
+    stored = {b.name: Quaternion(b.rotation) for b in obj.pcdance_anchors[0].bones}
+    assert stored["l_knee"].angle == pytest.approx(math.radians(70), abs=1e-5)
+    # Disable one: its marker goes; jump to the other; update it from a new pose; remove it.
+    obj.pcdance_anchors[1].enabled = False
+    assert [m.frame for m in scene.timeline_markers] == [40]
+    assert bpy.ops.pcdance.jump_to_anchor(index=0) == {"FINISHED"} and scene.frame_current == 40
+    obj.pose.bones["l_knee"].rotation_quaternion = (1, 0, 0, 0)
+    assert bpy.ops.pcdance.update_anchor(index=0) == {"FINISHED"}
+    assert Quaternion(obj.pcdance_anchors[0].bones["l_knee"].rotation).angle < 1e-6
+    scene.frame_set(40)
+    assert bpy.ops.pcdance.add_anchor() == {"FINISHED"}  # same frame: replaced, not added
+    assert len(obj.pcdance_anchors) == 2
+    assert bpy.ops.pcdance.remove_anchor(index=0) == {"FINISHED"}
+    assert [a.frame for a in obj.pcdance_anchors] == [100] and len(scene.timeline_markers) == 0
+    with pytest.raises(RuntimeError, match="no anchor 5"):
+        bpy.ops.pcdance.remove_anchor(index=4)
+
+
+def _joint_positions(obj, frame, names):
+    bpy.context.scene.frame_set(frame)
+    bpy.context.view_layer.update()
+    return np.array([np.array(obj.pose.bones[n].head) for n in names])
+
+
+def test_anchor_round_trip_the_dance_takes_the_pose_set_in_pose_mode(fresh_scene, installed):
+    """Set a pose, add an anchor, generate, read the pose back at that frame (root-relative, facing)."""
+    costs = importlib.import_module(f"{installed}.pcdance_addon.costs")
+    names = importlib.import_module(f"{installed}.pcdance_addon.skeleton").JOINT_NAMES
+    obj = _dancer()
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    frame = 181  # 6 s into the song at 30 fps
+    scene.frame_set(frame)
+    _pose(obj)
+    want = _joint_positions(obj, frame, names)
+    assert bpy.ops.pcdance.add_anchor() == {"FINISHED"}
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    got = _joint_positions(obj, frame, names)
+    # Armature space is z up; the core compares poses y up, root-relative and turned to face +z.
+    to_y_up = np.array([[1.0, 0, 0], [0, 0, 1.0], [0, -1.0, 0]])
+    a, b = costs.facing_poses(got @ to_y_up.T), costs.facing_poses(want @ to_y_up.T)
+    error_cm = 100 * np.linalg.norm((a - b).reshape(-1, 3), axis=-1)
+    assert error_cm.mean() < 0.5, error_cm
+    assert "anchors hit" in scene.pcdance.last_report
+
+
+def test_an_anchor_beyond_the_song_is_refused_and_nothing_is_written(fresh_scene):
+    obj = _dancer()
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    scene.frame_set(900)  # 30 s: the song is 12 s
+    assert bpy.ops.pcdance.add_anchor() == {"FINISHED"}
+    with pytest.raises(RuntimeError, match="at frame 900.*outside the song"):
+        bpy.ops.pcdance.generate()
+    assert obj.animation_data is None and len(bpy.data.actions) == 0
