@@ -45,7 +45,7 @@ def sample_action(scene, obj, action, fps: float | None = None):
             world = obj.matrix_world
             posed = [world @ pb.matrix for pb in pose_bones]
             tails = [world @ pose_bones[k].tail for k in leaves]
-            poses[i] = [np.array(m) for m in posed] + [with_head(posed[k], t) for k, t in zip(leaves, tails)]
+            poses[i] = [np.array(m) for m in posed] + [with_head(posed[k], t) for k, t in zip(leaves, tails, strict=True)]
     finally:
         anim.action = previous[0]
         if previous[1] is not None and previous[0] is not None:

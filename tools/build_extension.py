@@ -20,7 +20,16 @@ from pathlib import Path
 
 from tools.shared_data import REPO
 
-SHIPPED = ("__init__.py", "blender_manifest.toml", "pcdance_addon", "operators", "ui", "models", "README.md")
+SHIPPED = (
+    "__init__.py",
+    "batch.py",
+    "blender_manifest.toml",
+    "pcdance_addon",
+    "operators",
+    "ui",
+    "models",
+    "README.md",
+)
 # Blender platform -> pip platform tags that a wheel for it may carry.
 PIP_PLATFORMS = {
     "linux-x64": ["manylinux_2_28_x86_64", "manylinux_2_17_x86_64", "manylinux2014_x86_64", "linux_x86_64"],

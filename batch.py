@@ -1,0 +1,197 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""PC-Dance headless: a dance for a song onto an armature, saved, exported and rendered in one command.
+
+    blender -b scene.blend -P <extension folder>/batch.py -- --audio SONG [options]
+    python -m batch --audio SONG [--blend scene.blend] [options]     (bpy module, from the add-on folder)
+
+Options:
+  --audio SONG        the music (required)
+  --armature NAME     the armature to dance (default: the active one, else the only one; none: a
+                      PC-Dance dancer with a body is created)
+  --anchors FILE      anchor poses (JSON: scene frames and pose-bone rotations by bone name, see
+                      pcdance_addon/pose_anchor_file.py); they replace the armature's anchors
+  --db FILE           motion database (default: the one that ships)
+  --seed N            another dance for the same song
+  --out OUT.blend     save the scene, the dance and the song strip
+  --bvh OUT.bvh       the dance on the canonical skeleton
+  --render OUT.mp4    the whole dance, Workbench, with the song muxed in as AAC
+  --preview OUT.png   a contact sheet of frames across the dance
+  --resolution WxH    size of rendered frames when the scene has no camera (default 640x360)
+  --blend IN.blend    (bpy module only) the scene to open first
+
+Progress goes to stderr as a text bar; any failure prints "error: ..." on stderr and exits 1, and
+nothing is written.
+"""
+
+import argparse
+import importlib
+import importlib.util
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+
+def _arguments(argv):
+    # Blender passes its own arguments first; ours follow "--".
+    if "--" in argv:
+        argv = argv[argv.index("--") + 1 :]
+    parser = argparse.ArgumentParser(prog="batch.py", description="PC-Dance headless")
+    parser.add_argument("--audio", required=True)
+    parser.add_argument("--armature")
+    parser.add_argument("--anchors")
+    parser.add_argument("--db")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out")
+    parser.add_argument("--bvh")
+    parser.add_argument("--render")
+    parser.add_argument("--preview")
+    parser.add_argument("--resolution", default="640x360", type=_resolution)
+    parser.add_argument("--blend")
+    return parser.parse_args(argv)
+
+
+def _resolution(text: str) -> tuple[int, int]:
+    try:
+        width, height = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not WIDTHxHEIGHT, e.g. 640x360") from None
+    if not (16 <= width <= 8192 and 16 <= height <= 8192):
+        raise argparse.ArgumentTypeError(f"'{text}': width and height must be 16 to 8192 pixels")
+    return width, height
+
+
+def load_addon():
+    """The PC-Dance package this file belongs to, registered: the installed extension when Blender
+    knows it, else this folder loaded as a package (a source checkout under the bpy module)."""
+    import addon_utils
+
+    for module in addon_utils.modules():
+        if Path(module.__file__).resolve().parent == HERE:
+            addon_utils.enable(module.__name__, default_set=False)
+            return sys.modules[module.__name__]
+    name = "pc_dance"
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, HERE / "__init__.py", submodule_search_locations=[str(HERE)])
+    package = importlib.util.module_from_spec(spec)
+    sys.modules[name] = package
+    spec.loader.exec_module(package)
+    package.register()
+    return package
+
+
+def _choose_armature(bpy, name, addon):
+    """The armature to dance, by name, active or only one; a new dancer when the scene has none."""
+    context = bpy.context
+    if name:
+        obj = bpy.data.objects.get(name)
+        if obj is None or obj.type != "ARMATURE":
+            raise ValueError(f"--armature {name}: the scene has no armature of that name")
+        return obj
+    active = context.view_layer.objects.active
+    if active is not None and active.type == "ARMATURE":
+        return active
+    rigs = [o for o in context.scene.objects if o.type == "ARMATURE"]
+    if len(rigs) == 1:
+        return rigs[0]
+    if len(rigs) > 1:
+        raise ValueError(f"the scene has {len(rigs)} armatures: choose one with --armature")
+    if bpy.ops.pcdance.create_dancer() != {"FINISHED"}:
+        raise ValueError("could not create a dancer")
+    return context.active_object
+
+
+def run(argv) -> int:
+    import bpy
+
+    args = _arguments(argv)
+    started = time.perf_counter()
+    addon = load_addon()
+    pkg = addon.__name__
+    errors = importlib.import_module(f"{pkg}.pcdance_addon.errors")
+    cli = importlib.import_module(f"{pkg}.pcdance_addon.__main__")
+    generate_ops = importlib.import_module(f"{pkg}.operators.generate_ops")
+    song_ops = importlib.import_module(f"{pkg}.operators.song_ops")
+    try:
+        for flag in ("out", "bvh", "render", "preview"):
+            value = getattr(args, flag)
+            if value and not Path(value).resolve().parent.is_dir():
+                raise ValueError(f"--{flag} {value}: folder {Path(value).resolve().parent} does not exist")
+        if args.blend:
+            bpy.ops.wm.open_mainfile(filepath=str(Path(args.blend).resolve()))
+        elif not bpy.data.filepath:
+            # No scene given: start from an empty one, not the startup file's cube, camera and light.
+            bpy.ops.wm.read_homefile(use_empty=True)
+        song = Path(args.audio).resolve()
+        if not song.is_file():
+            raise ValueError(f"--audio {args.audio}: file not found")
+        context = bpy.context
+        if context.mode != "OBJECT":
+            bpy.ops.object.mode_set(mode="OBJECT")
+        obj = _choose_armature(bpy, args.armature, addon)
+        context.view_layer.objects.active = obj
+        if args.anchors:
+            _load_anchors(importlib.import_module(f"{pkg}.pcdance_addon.pose_anchor_file"), args.anchors, obj)
+        settings = context.scene.pcdance
+        settings.song = str(song)
+        if settings.song_error:
+            raise ValueError(settings.song_error)
+        settings.database = str(Path(args.db).resolve()) if args.db else ""
+        settings.seed = args.seed
+        request = generate_ops.gather(context)
+        print(f"PC-Dance: {song.name} onto '{obj.name}'", file=sys.stderr)
+        dance, _db = generate_ops.run_core(request, progress=cli._progress_bar())
+        report = generate_ops.apply_result(context, request, dance, time.perf_counter() - started)
+        song_ops.add_song_strip(context.scene, str(song))
+        print(f"PC-Dance: {report}", file=sys.stderr)
+        _outputs(bpy, args, pkg, context.scene, obj, dance)
+    except (errors.PCDanceError, ValueError, RuntimeError, generate_ops.UserError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 1
+    print(f"PC-Dance: done in {time.perf_counter() - started:.1f} s", file=sys.stderr)
+    return 0
+
+
+def _load_anchors(pose_anchor_file, path, obj):
+    """Replace the armature's anchors with those of the file (checked against its bones first)."""
+    anchors = pose_anchor_file.load_pose_anchors(path, [b.name for b in obj.data.bones])
+    obj.pcdance_anchors.clear()
+    for anchor in anchors:
+        item = obj.pcdance_anchors.add()
+        item.frame, item.enabled = anchor.frame, anchor.enabled
+        for pose_bone in obj.pose.bones:
+            bone = item.bones.add()
+            bone.name = pose_bone.name
+            bone.rotation = anchor.bones.get(pose_bone.name, (1.0, 0.0, 0.0, 0.0))
+
+
+def _outputs(bpy, args, pkg, scene, obj, dance):
+    import numpy as np
+
+    preview = importlib.import_module(f"{pkg}.operators.preview")
+    if args.bvh:
+        write_bvh = importlib.import_module(f"{pkg}.pcdance_addon.bvh_export").write_bvh
+        print(f"PC-Dance: BVH -> {write_bvh(dance.result.motion, Path(args.bvh).resolve())}", file=sys.stderr)
+    if args.render or args.preview:
+        preview.ensure_camera(scene, obj, args.resolution)
+        preview.use_workbench(scene)
+    if args.preview:
+        frames = [int(f) for f in np.linspace(scene.frame_start, scene.frame_end, 8).round()]
+        out = preview.render_contact_sheet(scene, frames, Path(args.preview).resolve())
+        print(f"PC-Dance: contact sheet of frames {frames} -> {out}", file=sys.stderr)
+    if args.render:
+        print(f"PC-Dance: video -> {preview.render_video(scene, Path(args.render).resolve())}", file=sys.stderr)
+    if args.out:
+        out = Path(args.out).resolve()
+        bpy.ops.wm.save_as_mainfile(filepath=str(out))
+        print(f"PC-Dance: scene -> {out}", file=sys.stderr)
+
+
+def main() -> None:
+    sys.exit(run(sys.argv[1:]))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,83 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Batch mode end to end: the installed extension's batch.py under the bpy module, in a fresh process."""
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import bpy
+import numpy as np
+import pytest
+
+from tests.conftest import FIXTURES
+
+SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
+
+
+def _batch(installed, *args, timeout=600):
+    """``python -m batch ...`` run from the installed extension's folder, as a pipeline would."""
+    folder = Path(sys.modules[installed].__file__).parent
+    env = dict(os.environ)  # BLENDER_USER_RESOURCES: the temporary one the extension is installed in
+    return subprocess.run(
+        [sys.executable, "-m", "batch", *map(str, args)],
+        cwd=folder,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def test_batch_writes_a_blend_that_reopens_with_the_dance_and_hits_the_anchor(installed, tmp_path):
+    knee = (math.cos(math.radians(35)), math.sin(math.radians(35)), 0.0, 0.0)  # 70 degrees about x
+    anchors = tmp_path / "anchors.json"
+    anchors.write_text(json.dumps({"version": 1, "anchors": [{"frame": 121, "bones": {"l_knee": list(knee)}}]}))
+    out, bvh, sheet = tmp_path / "dance.blend", tmp_path / "dance.bvh", tmp_path / "sheet.png"
+    run = _batch(
+        installed, "--audio", SONG, "--anchors", anchors, "--out", out, "--bvh", bvh, "--preview", sheet,
+        "--resolution", "160x90",
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "search   [####################] 100.0%" in run.stderr and "anchors hit" in run.stderr
+    assert out.stat().st_size > 0 and bvh.stat().st_size > 0 and sheet.stat().st_size > 0
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    obj = bpy.data.objects["PC-Dance Dancer"]
+    action = obj.animation_data.action
+    bag = action.layers[0].strips[0].channelbag(action.slots[0])
+    assert len(bag.fcurves) == 22 * 4 + 3 and len(bag.fcurves[0].keyframe_points) == 288  # 12 s at 24 fps
+    editor = bpy.context.scene.sequence_editor
+    strips = editor.strips if hasattr(editor, "strips") else editor.sequences
+    assert [s.type for s in strips] == ["SOUND"]
+    bpy.context.scene.frame_set(121)
+    got = np.array(obj.pose.bones["l_knee"].rotation_quaternion)
+    assert min(np.abs(got - knee).max(), np.abs(got + knee).max()) < 1e-4
+    image = bpy.data.images.load(str(sheet))
+    assert tuple(image.size) == (4 * 160, 2 * 90)
+    bpy.ops.wm.read_homefile(use_empty=True)
+
+
+def test_batch_renders_a_video_with_the_song(installed, tmp_path):
+    video = tmp_path / "dance.mp4"
+    run = _batch(installed, "--audio", SONG, "--render", video, "--resolution", "64x36")
+    assert run.returncode == 0, run.stderr[-2000:]
+    data = video.read_bytes()
+    assert b"avc1" in data and b"mp4a" in data  # an H.264 video track and an AAC audio track
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--audio", "missing.ogg"], "--audio missing.ogg: file not found"),
+        (["--audio", SONG, "--armature", "Nobody"], "--armature Nobody: the scene has no armature"),
+        (["--audio", SONG, "--db", "nowhere.npz"], "nowhere.npz"),
+        (["--audio", SONG, "--out", "/no/such/folder/x.blend"], "--out /no/such/folder/x.blend: folder"),
+    ],
+)
+def test_batch_failures_exit_non_zero_with_the_error_on_stderr(installed, tmp_path, args, message):
+    run = _batch(installed, *args, "--bvh", tmp_path / "never.bvh")
+    assert run.returncode != 0
+    assert "error: " in run.stderr and message in run.stderr, run.stderr[-2000:]
+    assert not (tmp_path / "never.bvh").exists()
