@@ -44,8 +44,8 @@ def sample_action(scene, obj, action, fps: float | None = None):
             scene.frame_set(frame)
             world = obj.matrix_world
             posed = [world @ pb.matrix for pb in pose_bones]
-            tails = [world @ pose_bones[k].tail for k in leaves]
-            poses[i] = [np.array(m) for m in posed] + [with_head(posed[k], t) for k, t in zip(leaves, tails, strict=True)]
+            ends = [with_head(posed[k], world @ pose_bones[k].tail) for k in leaves]
+            poses[i] = [np.array(m) for m in posed] + ends
     finally:
         anim.action = previous[0]
         if previous[1] is not None and previous[0] is not None:
