@@ -142,11 +142,11 @@ def run(argv) -> int:
         settings.seed = args.seed
         request = generate_ops.gather(context)
         print(f"PC-Dance: {song.name} onto '{obj.name}'", file=sys.stderr)
-        dance, _db = generate_ops.run_core(request, progress=cli._progress_bar())
+        dance, db = generate_ops.run_core(request, progress=cli._progress_bar())
         report = generate_ops.apply_result(context, request, dance, time.perf_counter() - started)
         song_ops.add_song_strip(context.scene, str(song))
         print(f"PC-Dance: {report}", file=sys.stderr)
-        _outputs(bpy, args, pkg, context.scene, obj, dance)
+        _outputs(bpy, args, pkg, context.scene, obj, dance, db)
     except (errors.PCDanceError, ValueError, RuntimeError, generate_ops.UserError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 1
@@ -167,13 +167,15 @@ def _load_anchors(pose_anchor_file, path, obj):
             bone.rotation = anchor.bones.get(pose_bone.name, (1.0, 0.0, 0.0, 0.0))
 
 
-def _outputs(bpy, args, pkg, scene, obj, dance):
+def _outputs(bpy, args, pkg, scene, obj, dance, db):
     import numpy as np
 
     preview = importlib.import_module(f"{pkg}.operators.preview")
     if args.bvh:
         write_bvh = importlib.import_module(f"{pkg}.pcdance_addon.bvh_export").write_bvh
-        print(f"PC-Dance: BVH -> {write_bvh(dance.result.motion, Path(args.bvh).resolve())}", file=sys.stderr)
+        out = write_bvh(dance.result.motion, Path(args.bvh).resolve())
+        out.with_suffix(".txt").write_text(dance.path_summary(db) + "\n")
+        print(f"PC-Dance: BVH -> {out}, its path -> {out.with_suffix('.txt')}", file=sys.stderr)
     if args.render or args.preview:
         preview.ensure_camera(scene, obj, args.resolution)
         preview.use_workbench(scene)

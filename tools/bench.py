@@ -11,6 +11,7 @@
 """
 
 import argparse
+import importlib
 import json
 import resource
 import subprocess
@@ -254,26 +255,23 @@ def search_once(spec: str) -> None:
 
 def bench_keyframes() -> None:
     """A 3-min dance written with foreach_set, against per-key keyframe_insert on a 10-s clip."""
-    import importlib.util
-
     import bpy
     import numpy as np
 
+    from batch import load_addon
     from pcdance_addon import DEFAULT_DATABASE
     from pcdance_addon.compose import compose
     from pcdance_addon.database import load_database
     from pcdance_addon.skeleton import JOINT_NAMES, OFFSETS, PARENTS, REST_PELVIS_HEIGHT
 
-    spec = importlib.util.spec_from_file_location("action_writer", REPO / "operators" / "action_writer.py")
-    aw = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(aw)
+    aw = importlib.import_module(f"{load_addon().__name__}.operators.action_writer")
     bpy.ops.wm.read_homefile(use_empty=True)
     db = load_database(DEFAULT_DATABASE)
     path = np.random.default_rng(0).integers(0, db.n_units, 90)  # 90 units = 180 s
     motion = compose(db, path).motion
     obj = aw.create_dancer(bpy.context, JOINT_NAMES, PARENTS, OFFSETS, REST_PELVIS_HEIGHT)
     t0 = time.perf_counter()
-    aw.write_action(obj, motion.local_rot, motion.root_pos, 30.0, 30.0, "bench", JOINT_NAMES)
+    aw.write_action(obj, motion, 30.0, "bench", JOINT_NAMES)
     fast = time.perf_counter() - t0
     keys_fast = motion.n_frames * (4 * len(JOINT_NAMES) + 3)
     # The slow way on 10 s: set each pose, keyframe_insert every channel of every bone per frame.

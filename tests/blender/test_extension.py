@@ -45,9 +45,15 @@ def test_summary_operator_reports_a_bad_file(fresh_scene, tmp_path):
 
 
 def test_unregister_and_register_again(fresh_scene, installed):
+    lists = [n for n in dir(bpy.app.handlers) if isinstance(getattr(bpy.app.handlers, n), list)]
+    handlers = {n: len(getattr(bpy.app.handlers, n)) for n in lists}
     addon_utils.disable(installed, default_set=True)
-    assert not hasattr(bpy.types, "PCDANCE_PT_main")
-    assert not hasattr(bpy.types, "PCDANCE_OT_database_summary")
+    left = [name for name in dir(bpy.types) if name.upper().startswith(("PCDANCE", "PCDANCE_"))]
+    assert left == [], left  # every operator, panel, list and property group
+    assert not hasattr(bpy.types.Scene, "pcdance") and not hasattr(bpy.types.Object, "pcdance_anchors")
+    assert not hasattr(bpy.types.Object, "pcdance_anchor_index")
+    after = {k: len(getattr(bpy.app.handlers, k)) for k in handlers}
+    assert all(after[k] <= handlers[k] for k in handlers)  # no handler left behind
     addon_utils.enable(installed, default_set=True)
     assert hasattr(bpy.types, "PCDANCE_PT_main")
     assert bpy.ops.pcdance.database_summary() == {"FINISHED"}
