@@ -129,6 +129,70 @@ RIG_TABLES: dict[str, dict[str, str]] = {
         "left",
         "right",
     ),
+    # MikuMikuDance models as mmd_tools imports them (Japanese names). 'センター' (centre) is the
+    # parent of both the upper and the lower body, so it plays the pelvis.
+    "mmd": _sided(
+        {
+            "pelvis": "センター",
+            "spine1": "上半身",
+            "spine2": "上半身2",
+            "spine3": "上半身3",
+            "neck": "首",
+            "head": "頭",
+            "{s}_collar": "{s}肩",
+            "{s}_shoulder": "{s}腕",
+            "{s}_elbow": "{s}ひじ",
+            "{s}_wrist": "{s}手首",
+            "{s}_hip": "{s}足",
+            "{s}_knee": "{s}ひざ",
+            "{s}_ankle": "{s}足首",
+            "{s}_foot": "{s}つま先",
+        },
+        "左",
+        "右",
+    ),
+    # The same with mmd_tools' English translation of the names.
+    "mmd_english": _sided(
+        {
+            "pelvis": "center",
+            "spine1": "upper body",
+            "spine2": "upper body2",
+            "spine3": "upper body3",
+            "neck": "neck",
+            "head": "head",
+            "{s}_collar": "shoulder_{s}",
+            "{s}_shoulder": "arm_{s}",
+            "{s}_elbow": "elbow_{s}",
+            "{s}_wrist": "wrist_{s}",
+            "{s}_hip": "leg_{s}",
+            "{s}_knee": "knee_{s}",
+            "{s}_ankle": "ankle_{s}",
+            "{s}_foot": "toe_{s}",
+        },
+        "L",
+        "R",
+    ),
+    # Rigify's deform bones (a generated rig, or one exported with only its DEF- bones).
+    "rigify": _sided(
+        {
+            "pelvis": "DEF-spine",
+            "spine1": "DEF-spine.001",
+            "spine2": "DEF-spine.002",
+            "spine3": "DEF-spine.003",
+            "neck": "DEF-spine.004",
+            "head": "DEF-spine.006",
+            "{s}_collar": "DEF-shoulder.{s}",
+            "{s}_shoulder": "DEF-upper_arm.{s}",
+            "{s}_elbow": "DEF-forearm.{s}",
+            "{s}_wrist": "DEF-hand.{s}",
+            "{s}_hip": "DEF-thigh.{s}",
+            "{s}_knee": "DEF-shin.{s}",
+            "{s}_ankle": "DEF-foot.{s}",
+            "{s}_foot": "DEF-toe.{s}",
+        },
+        "L",
+        "R",
+    ),
 }
 RIG_TABLES["pcdance"] = {name: name for name in JOINT_NAMES}
 
@@ -159,7 +223,8 @@ def detect_mapping(source_names: list[str], path: str = "") -> tuple[str, dict[s
     if missing:
         if n_essential == 0:
             raise InputFileError(
-                path, "no joint names this add-on recognises (CMU, Mixamo, SMPL): give an explicit joint mapping"
+                path,
+                "no joint names this add-on recognises (CMU, Mixamo, SMPL, MMD, Rigify): give an explicit joint mapping",
             )
         raise InputFileError(
             path, f"closest rig '{rig}' lacks essential joints {', '.join(missing)}: give an explicit joint mapping"
