@@ -3,13 +3,14 @@
 
 import bpy
 
-from . import anchor_ops, dancer_ops, database_ops, generate_ops, song_ops
+from . import anchor_ops, bone_map_ops, dancer_ops, database_ops, generate_ops, song_ops
 
 classes = (
     *song_ops.classes,
     *database_ops.classes,
     *dancer_ops.classes,
     *anchor_ops.classes,
+    *bone_map_ops.classes,
     *generate_ops.classes,
 )
 

@@ -3,13 +3,13 @@
 
 Keys are written the fast way that Blender 4.4+ and 5.0 share: a slotted action, one layer, one
 keyframe strip, its channelbag, F-curves filled with ``keyframe_points.add`` and ``foreach_set``.
-The rotation maths (canonical <-> pose bone) is the core's (``rig_pose``).
+The retargeting maths (canonical motion -> this rig's pose bones) is the core's (``retarget``).
 """
 
 import bpy
 import numpy as np
 
-from ..pcdance_addon.rig_pose import C, basis_to_canonical, canonical_to_basis
+from ..pcdance_addon.rig_pose import C
 
 BONE_TIP = 0.08  # m: length of the leaf bones (head, wrists, toes), which have no child joint
 
@@ -61,40 +61,28 @@ def _leaf_direction(j, parents, heads):
     return d / max(np.linalg.norm(d), 1e-9)
 
 
-def rest_matrices(obj, bone_names) -> np.ndarray:
-    """Rest orientation of the named bones in armature space, [J, 3, 3]."""
-    return np.array([np.array(obj.data.bones[n].matrix_local.to_3x3()) for n in bone_names])
+def write_action(obj, motion, fps_scene: float, name: str, binding, frame_start: int = 1):
+    """Write a canonical motion onto ``obj`` through ``binding`` (its bone map) in a new action.
 
-
-def check_bones(obj, bone_names) -> None:
-    """Raise ValueError naming the bones ``obj`` lacks."""
-    missing = [n for n in bone_names if n not in obj.data.bones]
-    if missing:
-        raise ValueError(f"armature '{obj.name}' has no bones named {', '.join(missing)}")
-
-
-def write_action(obj, motion, fps_scene: float, name: str, bone_names, frame_start: int = 1):
-    """Write a canonical motion into a new action on ``obj``, resampled to the scene's frame rate.
-
-    Bones are matched by name to ``bone_names`` (the canonical joints); every scene frame gets a
-    key. The previous action stays in ``bpy.data`` (kept with a fake user) so nothing the user had
-    is lost. Returns the action.
+    The motion is resampled to the scene's frame rate and every scene frame gets a key. The mapped
+    bones and the bones above them get rotation keys, the root bone its location. The previous
+    action stays in ``bpy.data`` (kept with a fake user) so nothing the user had is lost.
+    Returns (action, the core's RetargetedMotion).
     """
-    check_bones(obj, bone_names)
+    from ..pcdance_addon.retarget import retarget
+
     motion = motion.resampled(fps_scene)
-    rest = rest_matrices(obj, bone_names)
-    quats, loc = canonical_to_basis(
-        motion.local_rot, motion.root_pos, rest, np.array(obj.data.bones[bone_names[0]].head_local)
-    )
+    out = retarget(binding, motion.local_rot, motion.root_pos)
     frames = frame_start + np.arange(motion.n_frames, dtype=np.float64)
     channels = []
-    for j, bone_name in enumerate(bone_names):
-        channels += [(f'pose.bones["{bone_name}"].rotation_quaternion', i, bone_name, quats[:, j, i]) for i in range(4)]
-    channels += [(f'pose.bones["{bone_names[0]}"].location', i, bone_names[0], loc[:, i]) for i in range(3)]
+    for k, bone in enumerate(out.bones):
+        channels += [(f'pose.bones["{bone}"].rotation_quaternion', i, bone, out.quats[:, k, i]) for i in range(4)]
+    root = out.root_bone
+    channels += [(f'pose.bones["{root}"].location', i, root, out.root_location[:, i]) for i in range(3)]
     action = keyed_action(obj, name, frames, channels)
-    for bone_name in bone_names:
-        obj.pose.bones[bone_name].rotation_mode = "QUATERNION"
-    return action
+    for bone in out.bones:
+        obj.pose.bones[bone].rotation_mode = "QUATERNION"
+    return action, out
 
 
 def keyed_action(obj, name: str, frames: np.ndarray, channels):
@@ -125,16 +113,3 @@ def keyed_action(obj, name: str, frames: np.ndarray, channels):
     obj.animation_data.action = action
     obj.animation_data.action_slot = slot
     return action
-
-
-def canonical_anchor_pose(obj, anchor, bone_names) -> np.ndarray:
-    """An anchor stored on the dancer (bone rotations by name) as canonical local rotations [J, 3, 3]."""
-    stored = {b.name: tuple(b.rotation) for b in anchor.bones}
-    quats = np.array([stored.get(n, (1.0, 0.0, 0.0, 0.0)) for n in bone_names])
-    return basis_to_canonical(quats, rest_matrices(obj, bone_names))
-
-
-def canonical_current_pose(obj, bone_names) -> np.ndarray:
-    """The armature's current pose (its bones' basis rotations) as canonical local rotations [J, 3, 3]."""
-    quats = np.array([tuple(obj.pose.bones[n].matrix_basis.to_quaternion()) for n in bone_names])
-    return basis_to_canonical(quats, rest_matrices(obj, bone_names))

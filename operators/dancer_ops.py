@@ -19,12 +19,14 @@ class PCDANCE_OT_create_dancer(bpy.types.Operator):
         from ..pcdance_addon import skeleton
         from .action_writer import create_dancer
         from .dancer_body import add_body
+        from .rig_binding import store_map
 
         if context.mode != "OBJECT":
             bpy.ops.object.mode_set(mode="OBJECT")
         obj = create_dancer(
             context, skeleton.JOINT_NAMES, skeleton.PARENTS, skeleton.OFFSETS, skeleton.REST_PELVIS_HEIGHT
         )
+        store_map(obj, {name: name for name in skeleton.JOINT_NAMES})
         if self.with_body:
             add_body(context, obj)
         self.report({"INFO"}, f"Added '{obj.name}' with {len(obj.data.bones)} bones")

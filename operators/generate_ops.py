@@ -23,6 +23,7 @@ class Request:
     """Everything the core needs, gathered from the scene before any work starts."""
 
     armature: str
+    binding: object  # the core's retarget.Binding of the armature and its bone map
     song: str
     database: str | None
     settings: object
@@ -36,10 +37,9 @@ class UserError(Exception):
 
 def gather(context) -> Request:
     """Read and check the scene's settings, the armature and its anchors; raise UserError if unusable."""
-    from ..pcdance_addon import skeleton
     from ..pcdance_addon.errors import SettingError
     from ..pcdance_addon.synthesize import Anchor
-    from .action_writer import canonical_anchor_pose
+    from .rig_binding import RigError, anchor_to_canonical, binding_for
 
     scene = context.scene
     settings = scene.pcdance
@@ -48,12 +48,10 @@ def gather(context) -> Request:
         raise UserError("Select an armature to dance (or use Create Dancer)")
     if not settings.song:
         raise UserError("Choose a song first (PC-Dance panel, Song)")
-    missing = [n for n in skeleton.JOINT_NAMES if n not in obj.data.bones]
-    if missing:
-        raise UserError(
-            f"'{obj.name}' lacks the canonical bones {', '.join(missing[:4])}...: "
-            "use Create Dancer (other rigs come with retargeting)"
-        )
+    try:
+        binding = binding_for(obj)
+    except RigError as exc:
+        raise UserError(f"{exc} (edit the Bone Map, or use Create Dancer)") from None
     try:
         synthesis = settings.synthesis_settings()
         synthesis.check()
@@ -66,10 +64,11 @@ def gather(context) -> Request:
             continue
         if anchor.frame < SONG_START_FRAME:
             raise UserError(f"Anchor at frame {anchor.frame} is before the song starts (frame {SONG_START_FRAME})")
-        pose = canonical_anchor_pose(obj, anchor, skeleton.JOINT_NAMES)
+        pose = anchor_to_canonical(binding, anchor)
         anchors.append(Anchor((anchor.frame - SONG_START_FRAME) / fps, pose, f"at frame {anchor.frame}"))
     return Request(
         armature=obj.name,
+        binding=binding,
         song=bpy.path.abspath(settings.song),
         database=bpy.path.abspath(settings.database) if settings.database else None,
         settings=synthesis,
@@ -94,15 +93,14 @@ def run_core(request: Request, progress=None, cancel=None):
 
 def apply_result(context, request: Request, dance, seconds: float) -> str:
     """Write the dance into a new action on the armature, set the frame range; returns the report."""
-    from ..pcdance_addon import skeleton
     from .action_writer import write_action
+    from .rig_binding import constrained_bones
 
     scene = context.scene
     obj = bpy.data.objects[request.armature]
     motion = dance.result.motion
-    action = write_action(
-        obj, motion, request.fps, f"Dance {Path(request.song).stem}", skeleton.JOINT_NAMES, SONG_START_FRAME
-    )
+    name = f"Dance {Path(request.song).stem}"
+    action, moved = write_action(obj, motion, request.fps, name, request.binding, SONG_START_FRAME)
     scene.frame_start = SONG_START_FRAME
     scene.frame_end = SONG_START_FRAME + int(round(motion.duration * request.fps)) - 1
     r = dance.result
@@ -110,6 +108,11 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     if r.anchor_error_cm:
         text += f", {len(r.anchor_error_cm)} anchors hit within {max(a for _, a in r.anchor_error_cm):.2g} cm"
     text += f", {seconds:.1f} s"
+    if request.binding.family != "pcdance":
+        text += f"; retargeted ({request.binding.family}), feet lifted up to {moved.foot_lift_cm:.1f} cm"
+    constrained = constrained_bones(obj, request.binding)
+    if constrained:
+        text += f"; warning: constraints on {', '.join(constrained[:3])} override the keys: mute them to see the dance"
     scene.pcdance.last_report = text
     return text
 

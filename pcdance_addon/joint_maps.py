@@ -224,7 +224,7 @@ def detect_mapping(source_names: list[str], path: str = "") -> tuple[str, dict[s
         if n_essential == 0:
             raise InputFileError(
                 path,
-                "no joint names this add-on recognises (CMU, Mixamo, SMPL, MMD, Rigify): give an explicit joint mapping",
+                "no joint names this add-on recognises (CMU, Mixamo, SMPL, MMD, Rigify): give an explicit mapping",
             )
         raise InputFileError(
             path, f"closest rig '{rig}' lacks essential joints {', '.join(missing)}: give an explicit joint mapping"

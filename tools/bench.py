@@ -264,14 +264,16 @@ def bench_keyframes() -> None:
     from pcdance_addon.database import load_database
     from pcdance_addon.skeleton import JOINT_NAMES, OFFSETS, PARENTS, REST_PELVIS_HEIGHT
 
-    aw = importlib.import_module(f"{load_addon().__name__}.operators.action_writer")
+    addon = load_addon().__name__
+    aw = importlib.import_module(f"{addon}.operators.action_writer")
+    rig_binding = importlib.import_module(f"{addon}.operators.rig_binding")
     bpy.ops.wm.read_homefile(use_empty=True)
     db = load_database(DEFAULT_DATABASE)
     path = np.random.default_rng(0).integers(0, db.n_units, 90)  # 90 units = 180 s
     motion = compose(db, path).motion
     obj = aw.create_dancer(bpy.context, JOINT_NAMES, PARENTS, OFFSETS, REST_PELVIS_HEIGHT)
     t0 = time.perf_counter()
-    aw.write_action(obj, motion, 30.0, "bench", JOINT_NAMES)
+    aw.write_action(obj, motion, 30.0, "bench", rig_binding.binding_for(obj))
     fast = time.perf_counter() - t0
     keys_fast = motion.n_frames * (4 * len(JOINT_NAMES) + 3)
     # The slow way on 10 s: set each pose, keyframe_insert every channel of every bone per frame.

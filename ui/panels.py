@@ -75,6 +75,35 @@ class PCDANCE_PT_dancer(_PCDancePanel, bpy.types.Panel):
         self.layout.operator("pcdance.create_dancer", icon="ADD")
 
 
+class PCDANCE_UL_bone_map(bpy.types.UIList):
+    """Bone map: canonical joint, and the armature's bone picked from its bones."""
+
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
+        row = layout.row(align=True)
+        row.label(text=item.name)
+        row.prop_search(item, "bone", data.data, "bones", text="")
+
+
+class PCDANCE_PT_bone_map(_PCDancePanel, bpy.types.Panel):
+    bl_label = "Bone Map"
+    bl_parent_id = "PCDANCE_PT_main"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        obj = context.active_object
+        if obj is None or obj.type != "ARMATURE":
+            layout.label(text="Select an armature")
+            return
+        row = layout.row(align=True)
+        row.operator("pcdance.detect_bone_map", icon="VIEWZOOM")
+        row.operator("pcdance.check_bone_map", icon="CHECKMARK")
+        layout.template_list("PCDANCE_UL_bone_map", "", obj, "pcdance_bone_map", obj, "pcdance_bone_map_index", rows=6)
+        row = layout.row(align=True)
+        row.operator("pcdance.import_bone_map", icon="IMPORT")
+        row.operator("pcdance.export_bone_map", icon="EXPORT")
+
+
 class PCDANCE_UL_anchors(bpy.types.UIList):
     """Anchors: frame, enabled, jump to it."""
 
@@ -135,5 +164,7 @@ classes = (
     PCDANCE_PT_advanced,
     PCDANCE_PT_database,
     PCDANCE_PT_dancer,
+    PCDANCE_PT_bone_map,
     PCDANCE_UL_anchors,
+    PCDANCE_UL_bone_map,
 )

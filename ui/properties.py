@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The add-on's data: scene settings at ``scene.pcdance`` (Rigify's pattern) and anchors on armatures.
 
-Anchors live on the armature object (``object.pcdance_anchors``), so they are saved with the rig
-and travel with it between files. Each stores the pose as the bones' own rotations, by bone name.
+Anchors and the bone map live on the armature object (``object.pcdance_anchors``,
+``object.pcdance_bone_map``), so they are saved with the rig and travel with it between files. An
+anchor stores the pose as the bones' own rotations, by bone name.
 """
 
 import bpy
@@ -22,6 +23,14 @@ def _anchors_changed(self, context):
     from ..operators.anchor_ops import sync_markers
 
     sync_markers(context.scene, context.active_object)
+
+
+class PCDanceBoneMapItem(bpy.types.PropertyGroup):
+    """One canonical joint (``name``) and the armature bone that plays it."""
+
+    bone: bpy.props.StringProperty(
+        name="Bone", description="The armature's bone for this joint; empty when the rig has none"
+    )
 
 
 class PCDanceAnchorBone(bpy.types.PropertyGroup):
@@ -174,7 +183,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         )
 
 
-classes = (PCDanceAnchorBone, PCDanceAnchor, PCDanceSettings)
+classes = (PCDanceBoneMapItem, PCDanceAnchorBone, PCDanceAnchor, PCDanceSettings)
 
 
 def register():
@@ -183,9 +192,13 @@ def register():
     bpy.types.Scene.pcdance = bpy.props.PointerProperty(type=PCDanceSettings)
     bpy.types.Object.pcdance_anchors = bpy.props.CollectionProperty(type=PCDanceAnchor)
     bpy.types.Object.pcdance_anchor_index = bpy.props.IntProperty(name="Active Anchor", default=0)
+    bpy.types.Object.pcdance_bone_map = bpy.props.CollectionProperty(type=PCDanceBoneMapItem)
+    bpy.types.Object.pcdance_bone_map_index = bpy.props.IntProperty(name="Active Joint", default=0)
 
 
 def unregister():
+    del bpy.types.Object.pcdance_bone_map_index
+    del bpy.types.Object.pcdance_bone_map
     del bpy.types.Object.pcdance_anchor_index
     del bpy.types.Object.pcdance_anchors
     del bpy.types.Scene.pcdance

@@ -24,6 +24,10 @@ def _dancer_and_motion(installed):
     return aw, sk, obj, motion
 
 
+def _binding(installed, obj):
+    return importlib.import_module(f"{installed}.operators.rig_binding").binding_for(obj)
+
+
 def _bone_heads(obj, names, frame):
     bpy.context.scene.frame_set(frame)
     ev = obj.evaluated_get(bpy.context.evaluated_depsgraph_get())
@@ -32,7 +36,7 @@ def _bone_heads(obj, names, frame):
 
 def test_written_action_reproduces_the_motion(fresh_scene, installed):
     aw, sk, obj, motion = _dancer_and_motion(installed)
-    action = aw.write_action(obj, motion, 30.0, "dance", sk.JOINT_NAMES)
+    action = aw.write_action(obj, motion, 30.0, "dance", _binding(installed, obj))[0]
     assert obj.animation_data.action == action
     assert all(pb.rotation_mode == "QUATERNION" for pb in obj.pose.bones)
     positions = sk.forward_kinematics(motion.local_rot, motion.root_pos) @ aw.C.T
@@ -42,7 +46,7 @@ def test_written_action_reproduces_the_motion(fresh_scene, installed):
 
 def test_other_scene_rates_get_the_motion_resampled_not_sped_up(fresh_scene, installed):
     aw, sk, obj, motion = _dancer_and_motion(installed)
-    action = aw.write_action(obj, motion, 24.0, "dance24", sk.JOINT_NAMES)
+    action = aw.write_action(obj, motion, 24.0, "dance24", _binding(installed, obj))[0]
     bag = action.layers[0].strips[0].channelbag(action.slots[0])
     keys = bag.fcurves[0].keyframe_points
     # 6 s of motion: 144 keys on whole frames 1..144 at 24 fps.
@@ -58,8 +62,8 @@ def test_other_scene_rates_get_the_motion_resampled_not_sped_up(fresh_scene, ins
 
 def test_previous_action_is_kept(fresh_scene, installed):
     aw, sk, obj, motion = _dancer_and_motion(installed)
-    first = aw.write_action(obj, motion, 30.0, "first", sk.JOINT_NAMES)
-    second = aw.write_action(obj, motion, 30.0, "second", sk.JOINT_NAMES)
+    first = aw.write_action(obj, motion, 30.0, "first", _binding(installed, obj))[0]
+    second = aw.write_action(obj, motion, 30.0, "second", _binding(installed, obj))[0]
     assert first.name in bpy.data.actions and first.use_fake_user
     assert obj.animation_data.action == second
 
@@ -71,8 +75,9 @@ def test_an_armature_without_the_bones_is_refused(fresh_scene, installed):
     bpy.context.collection.objects.link(other)
     import pytest
 
-    with pytest.raises(ValueError, match="has no bones named pelvis"):
-        aw.write_action(other, motion, 30.0, "x", sk.JOINT_NAMES)
+    rb = importlib.import_module(f"{installed}.operators.rig_binding")
+    with pytest.raises(rb.RigError, match="armature 'other': no joint names this add-on recognises"):
+        aw.write_action(other, motion, 30.0, "x", rb.binding_for(other))
     assert "x" not in bpy.data.actions
 
 

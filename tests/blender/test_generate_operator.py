@@ -45,7 +45,7 @@ def test_generate_refuses_bad_settings_and_adds_nothing(fresh_scene, tmp_path):
     bpy.context.collection.objects.link(other)
     bpy.context.view_layer.objects.active = other
     bpy.context.scene.pcdance.song = str(SONG)
-    with pytest.raises(RuntimeError, match="lacks the canonical bones"):
+    with pytest.raises(RuntimeError, match="'rig': no joint names this add-on recognises"):
         bpy.ops.pcdance.generate()
 
 
@@ -53,11 +53,14 @@ def _bag(action):
     return action.layers[0].strips[0].channelbag(action.slots[0])
 
 
+def _rest(obj, names):
+    return np.array([np.array(obj.data.bones[n].matrix_local.to_3x3()) for n in names])
+
+
 def test_the_keyframes_are_the_cores_motion(fresh_scene, installed):
     """Every F-curve holds exactly the pose-bone values of the core's dance for the same settings."""
     generate = importlib.import_module(f"{installed}.pcdance_addon.generate")
     rig_pose = importlib.import_module(f"{installed}.pcdance_addon.rig_pose")
-    aw = importlib.import_module(f"{installed}.operators.action_writer")
     sk = importlib.import_module(f"{installed}.pcdance_addon.skeleton")
     obj = _dancer()
     scene = bpy.context.scene
@@ -67,7 +70,7 @@ def test_the_keyframes_are_the_cores_motion(fresh_scene, installed):
     dance, _db = generate.generate(SONG, settings=scene.pcdance.synthesis_settings())
     motion = dance.result.motion.resampled(scene.render.fps / scene.render.fps_base)
     quats, loc = rig_pose.canonical_to_basis(
-        motion.local_rot, motion.root_pos, aw.rest_matrices(obj, sk.JOINT_NAMES), np.array(obj.data.bones[0].head_local)
+        motion.local_rot, motion.root_pos, _rest(obj, sk.JOINT_NAMES), np.array(obj.data.bones[0].head_local)
     )
     bag = _bag(obj.animation_data.action)
     for j, name in enumerate(sk.JOINT_NAMES):
