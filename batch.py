@@ -8,6 +8,8 @@ Options:
   --audio SONG        the music (required)
   --armature NAME     the armature to dance (default: the active one, else the only one; none: a
                       PC-Dance dancer with a body is created)
+  --bone-map FILE     the armature's bone map (JSON {canonical joint: bone name}), instead of the one
+                      stored on it or detected from its bone names
   --anchors FILE      anchor poses (JSON: scene frames and pose-bone rotations by bone name, see
                       pcdance_addon/pose_anchor_file.py); they replace the armature's anchors
   --db FILE           motion database (default: the one that ships)
@@ -40,6 +42,7 @@ def _arguments(argv):
     parser = argparse.ArgumentParser(prog="batch.py", description="PC-Dance headless")
     parser.add_argument("--audio", required=True)
     parser.add_argument("--armature")
+    parser.add_argument("--bone-map")
     parser.add_argument("--anchors")
     parser.add_argument("--db")
     parser.add_argument("--seed", type=int, default=0)
@@ -132,6 +135,12 @@ def run(argv) -> int:
             bpy.ops.object.mode_set(mode="OBJECT")
         obj = _choose_armature(bpy, args.armature, addon)
         context.view_layer.objects.active = obj
+        if args.bone_map:
+            rig_binding = importlib.import_module(f"{pkg}.operators.rig_binding")
+            try:
+                rig_binding.store_map(obj, rig_binding.load_map_file(Path(args.bone_map).resolve(), obj))
+            except rig_binding.RigError as exc:
+                raise ValueError(f"--bone-map {args.bone_map}: {exc}") from None
         if args.anchors:
             _load_anchors(importlib.import_module(f"{pkg}.pcdance_addon.pose_anchor_file"), args.anchors, obj)
         settings = context.scene.pcdance

@@ -129,6 +129,27 @@ RIG_TABLES: dict[str, dict[str, str]] = {
         "left",
         "right",
     ),
+    # SMPL-like rigs with short side prefixes (Pelvis, L_Hip, R_Knee, ...).
+    "smpl_short": _sided(
+        {
+            "pelvis": "Pelvis",
+            "spine1": "Spine1",
+            "spine2": "Spine2",
+            "spine3": "Spine3",
+            "neck": "Neck",
+            "head": "Head",
+            "{s}_collar": "{s}_Collar",
+            "{s}_shoulder": "{s}_Shoulder",
+            "{s}_elbow": "{s}_Elbow",
+            "{s}_wrist": "{s}_Wrist",
+            "{s}_hip": "{s}_Hip",
+            "{s}_knee": "{s}_Knee",
+            "{s}_ankle": "{s}_Ankle",
+            "{s}_foot": "{s}_Foot",
+        },
+        "L",
+        "R",
+    ),
     # MikuMikuDance models as mmd_tools imports them (Japanese names). 'センター' (centre) is the
     # parent of both the upper and the lower body, so it plays the pelvis.
     "mmd": _sided(
@@ -215,16 +236,18 @@ def detect_mapping(source_names: list[str], path: str = "") -> tuple[str, dict[s
     best = None
     for rig, table in RIG_TABLES.items():
         mapping = {c: by_norm[normalise_name(s)] for c, s in table.items() if normalise_name(s) in by_norm}
-        score = (sum(c in mapping for c in ESSENTIAL_JOINTS), len(mapping))
+        # Ties (tables that differ only in case) go to the table spelt exactly as the rig is.
+        exact = sum(table[c] == b for c, b in mapping.items())
+        score = (sum(c in mapping for c in ESSENTIAL_JOINTS), len(mapping), exact)
         if best is None or score > best[0]:
             best = (score, rig, mapping)
-    (n_essential, _), rig, mapping = best
+    (n_essential, _, _), rig, mapping = best
     missing = [c for c in ESSENTIAL_JOINTS if c not in mapping]
     if missing:
         if n_essential == 0:
             raise InputFileError(
                 path,
-                "no joint names this add-on recognises (CMU, Mixamo, SMPL, MMD, Rigify): give an explicit mapping",
+                "no joint names this add-on knows (CMU, Mixamo, SMPL, MMD, Rigify): give an explicit joint mapping",
             )
         raise InputFileError(
             path, f"closest rig '{rig}' lacks essential joints {', '.join(missing)}: give an explicit joint mapping"

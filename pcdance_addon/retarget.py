@@ -88,12 +88,13 @@ def detect_bone_map(rig: TargetRig) -> tuple[str, dict[str, str]]:
 
 def family_of(mapping: dict[str, str]) -> str:
     """Which name table a map matches best (for the report), or 'custom'."""
-    best, score = "custom", 0
+    best, score = "custom", (0, 0)
     for family, table in RIG_TABLES.items():
         hits = sum(normalise_name(table.get(j, "")) == normalise_name(b) for j, b in mapping.items())
-        if hits > score:
-            best, score = family, hits
-    return best if score == len(mapping) else "custom"
+        exact = sum(table.get(j) == b for j, b in mapping.items())
+        if (hits, exact) > score:
+            best, score = family, (hits, exact)
+    return best if score[0] == len(mapping) else "custom"
 
 
 def bind(rig: TargetRig, mapping: dict[str, str]) -> Binding:
@@ -137,7 +138,7 @@ def bind(rig: TargetRig, mapping: dict[str, str]) -> Binding:
     canonical_leg = np.mean([np.linalg.norm(OFFSETS[k]) + np.linalg.norm(OFFSETS[a]) for k, a in ((4, 7), (5, 8))])
     feet = [int(bone_of[j]) for j in FEET if bone_of[j] >= 0]
     chain_child = {}
-    for j in range(N_JOINTS):
+    for j in np.nonzero(bone_of >= 0)[0].tolist():
         k = j
         while k in NEXT_ON_CHAIN:
             k = NEXT_ON_CHAIN[k]

@@ -76,7 +76,7 @@ def test_an_armature_without_the_bones_is_refused(fresh_scene, installed):
     import pytest
 
     rb = importlib.import_module(f"{installed}.operators.rig_binding")
-    with pytest.raises(rb.RigError, match="armature 'other': no joint names this add-on recognises"):
+    with pytest.raises(rb.RigError, match="armature 'other': no joint names this add-on knows"):
         aw.write_action(other, motion, 30.0, "x", rb.binding_for(other))
     assert "x" not in bpy.data.actions
 

@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Batch mode end to end: the installed extension's batch.py under the bpy module, in a fresh process."""
 
+import importlib
 import json
 import math
 import os
@@ -81,3 +82,43 @@ def test_batch_failures_exit_non_zero_with_the_error_on_stderr(installed, tmp_pa
     assert run.returncode != 0
     assert "error: " in run.stderr and message in run.stderr, run.stderr[-2000:]
     assert not (tmp_path / "never.bvh").exists()
+
+
+def test_batch_dances_a_named_armature_with_a_bone_map_file(installed, tmp_path):
+    """A rig whose names no table knows: refused without a map, danced with --bone-map."""
+    from tests.blender import rigs
+
+    sk = importlib.import_module(f"{installed}.pcdance_addon.skeleton")
+    bpy.ops.wm.read_homefile(use_empty=True)
+    rig = rigs.smpl_like(bpy.context, sk)
+    mapping = {}
+    for k, bone in enumerate(rig.data.bones):
+        mapping[next(j for j in sk.JOINT_NAMES if rigs_name(j) == bone.name)] = f"Bone.{k:03d}"
+    for k, bone in enumerate(list(rig.data.bones)):
+        bone.name = f"Bone.{k:03d}"
+    scene_file = tmp_path / "rig.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(scene_file))
+    bpy.ops.wm.read_homefile(use_empty=True)
+    base = ["--blend", scene_file, "--audio", SONG, "--armature", "SMPL Body"]
+    refused = _batch(installed, *base, "--out", tmp_path / "never.blend")
+    assert refused.returncode != 0 and "no joint names this add-on knows" in refused.stderr
+    bone_map = tmp_path / "map.json"
+    bone_map.write_text(json.dumps(mapping))
+    out = tmp_path / "danced.blend"
+    run = _batch(installed, *base, "--bone-map", bone_map, "--out", out)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "retargeted (custom)" in run.stderr
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    action = bpy.data.objects["SMPL Body"].animation_data.action
+    assert action is not None and action.name.startswith("Dance xmoto")
+    bpy.ops.wm.read_homefile(use_empty=True)
+
+
+def rigs_name(joint: str) -> str:
+    """The SMPL-like rig's name for a canonical joint (tests/blender/rigs.py: smpl_like)."""
+    short = {"pelvis": "Pelvis", "spine1": "Spine1", "spine2": "Spine2", "spine3": "Spine3", "neck": "Neck"}
+    short["head"] = "Head"
+    if joint in short:
+        return short[joint]
+    side, part = joint.split("_")
+    return f"{side.upper()}_{part.capitalize()}"

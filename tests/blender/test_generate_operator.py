@@ -45,7 +45,7 @@ def test_generate_refuses_bad_settings_and_adds_nothing(fresh_scene, tmp_path):
     bpy.context.collection.objects.link(other)
     bpy.context.view_layer.objects.active = other
     bpy.context.scene.pcdance.song = str(SONG)
-    with pytest.raises(RuntimeError, match="'rig': no joint names this add-on recognises"):
+    with pytest.raises(RuntimeError, match="'rig': no joint names this add-on knows"):
         bpy.ops.pcdance.generate()
 
 

@@ -79,7 +79,7 @@ def test_unmappable_and_bad_mappings(salsa_bvh):
     src = load_bvh(salsa_bvh)
     renamed = load_bvh(salsa_bvh)
     renamed.names = [f"bone{i}" for i in range(len(renamed.names))]
-    with pytest.raises(InputFileError, match="no joint names this add-on recognises"):
+    with pytest.raises(InputFileError, match="no joint names this add-on knows"):
         canonicalize(renamed)
     partial = load_bvh(salsa_bvh)
     partial.names = [n if n != "lShin" else "knee_thing" for n in partial.names]

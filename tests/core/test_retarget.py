@@ -105,5 +105,5 @@ def test_bad_bone_maps_are_named():
     with pytest.raises(SettingError, match="'l_knee' .* is not below 'l_hip'.*parent chain differs"):
         bind(crossed, full)
     nameless = TargetRig("blob", [f"Bone.{k:03d}" for k in range(22)], list(PARENTS), rig.rest_heads, rig.rest_rots)
-    with pytest.raises(SettingError, match="armature 'blob': no joint names this add-on recognises"):
+    with pytest.raises(SettingError, match="armature 'blob': no joint names this add-on knows"):
         detect_bone_map(nameless)

@@ -1,0 +1,169 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Retargeting in Blender: each rig family gets the dance with the canonical bone directions and its
+feet on the floor; anchors set on a non-canonical rig are hit on that rig; bad rigs are refused."""
+
+import importlib
+import json
+import math
+
+import bpy
+import numpy as np
+import pytest
+from mathutils import Quaternion
+
+from tests.blender import rigs
+from tests.conftest import FIXTURES
+
+SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
+C = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])
+
+
+def _core(installed):
+    sk = importlib.import_module(f"{installed}.pcdance_addon.skeleton")
+    generate = importlib.import_module(f"{installed}.pcdance_addon.generate")
+    rig_binding = importlib.import_module(f"{installed}.operators.rig_binding")
+    return sk, generate, rig_binding
+
+
+def _world_heads(obj, frames):
+    """World-space head of every bone at each frame, [F, B, 3], from Blender's own evaluation."""
+    scene = bpy.context.scene
+    out = []
+    for f in frames:
+        scene.frame_set(int(f))
+        bpy.context.view_layer.update()
+        out.append([np.array(obj.matrix_world @ pb.head) for pb in obj.pose.bones])
+    return np.array(out)
+
+
+def _angles(a, b):
+    a = a / np.linalg.norm(a, axis=-1, keepdims=True)
+    b = b / np.linalg.norm(b, axis=-1, keepdims=True)
+    return np.degrees(np.arccos(np.clip(np.sum(a * b, axis=-1), -1.0, 1.0)))
+
+
+@pytest.mark.parametrize("family", list(rigs.FAMILIES))
+def test_each_rig_family_dances_the_canonical_directions_with_feet_on_the_floor(fresh_scene, installed, family):
+    sk, generate, rig_binding = _core(installed)
+    scene = bpy.context.scene
+    scene.render.fps = 30
+    obj = rigs.FAMILIES[family](bpy.context, sk)
+    scene.pcdance.song = str(SONG)
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    assert f"retargeted ({family})" in scene.pcdance.last_report
+    binding = rig_binding.binding_for(obj)
+    motion = generate.generate(SONG, settings=scene.pcdance.synthesis_settings())[0].result.motion
+    canonical = motion.positions()
+    frames = np.arange(0, motion.n_frames, 7)
+    heads = _world_heads(obj, frames + 1)
+    index = {pb.name: k for k, pb in enumerate(obj.pose.bones)}
+    bone = {j: index[binding.rig.bone_names[b]] for j, b in enumerate(binding.bone_of) if b >= 0}
+    pairs = list(binding.chain_child.items())
+    got = np.stack([heads[:, bone[k]] - heads[:, bone[j]] for j, k in pairs], axis=1)
+    rot = np.array(obj.matrix_world.to_3x3().normalized())
+    want = np.stack([canonical[frames, k] - canonical[frames, j] for j, k in pairs], axis=1) @ (rot @ C).T
+    angle = _angles(got, want)
+    # Feet: the lowest mapped foot joint over the floor, against the canonical one scaled to the rig.
+    world_scale = obj.matrix_world.to_scale()[0]
+    feet = [bone[j] for j in sk.FEET if j in bone]
+    floor = world_scale * binding.floor + obj.matrix_world.translation.z
+    have = heads[:, feet, 2].min(axis=1) - floor
+    expect = world_scale * binding.scale * canonical[frames][:, [j for j in sk.FEET if j in bone], 1].min(axis=1)
+    foot_cm = 100 * np.abs(have - expect).max()
+    print(f"\n{family}: {len(binding.mapping)} joints mapped, {len(pairs)} bone directions, max angle "
+          f"{angle.max():.2g} deg (mean {angle.mean():.2g}), foot height error {foot_cm:.2g} cm, "
+          f"leg scale {binding.scale:.3g}")  # fmt: skip
+    assert angle.max() < 2.0
+    assert foot_cm < 1.0
+
+
+def _pose_anchor(obj, names):
+    pb = obj.pose.bones
+    pb[names["l_knee"]].rotation_mode = "QUATERNION"
+    pb[names["l_knee"]].rotation_quaternion = Quaternion((1, 0, 0), math.radians(60))
+    pb[names["r_shoulder"]].rotation_mode = "QUATERNION"
+    pb[names["r_shoulder"]].rotation_quaternion = Quaternion((0, 0, 1), math.radians(40))
+    pb[names["spine3"]].rotation_mode = "QUATERNION"
+    pb[names["spine3"]].rotation_quaternion = Quaternion((0, 1, 0), math.radians(20))
+
+
+def test_anchors_set_on_a_mixamo_rig_are_hit_on_that_rig(fresh_scene, installed):
+    sk, generate, rig_binding = _core(installed)
+    costs = importlib.import_module(f"{installed}.pcdance_addon.costs")
+    scene = bpy.context.scene
+    scene.render.fps = 30
+    obj = rigs.mixamo(bpy.context, sk)
+    assert bpy.ops.pcdance.detect_bone_map() == {"FINISHED"}
+    names = {item.name: item.bone for item in obj.pcdance_bone_map}
+    frame = 151
+    scene.frame_set(frame)
+    _pose_anchor(obj, names)
+    order = [names[j] for j in sk.JOINT_NAMES]
+    bpy.context.view_layer.update()
+    want = np.array([np.array(obj.pose.bones[n].head) for n in order])
+    assert bpy.ops.pcdance.add_anchor() == {"FINISHED"}
+    scene.pcdance.song = str(SONG)
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    scene.frame_set(frame)
+    bpy.context.view_layer.update()
+    got = np.array([np.array(obj.pose.bones[n].head) for n in order])
+    # Armature space (cm here, the rig is at 0.01 scale) -> canonical axes, root-relative, facing +z.
+    a, b = costs.facing_poses(got @ C), costs.facing_poses(want @ C)
+    error_cm = np.linalg.norm((a - b).reshape(-1, 3), axis=-1).mean() * obj.matrix_world.to_scale()[0] * 100
+    print(f"\nanchor on the Mixamo rig: mean joint error {error_cm:.2g} cm")
+    assert error_cm < 0.5
+
+
+def test_bone_map_presets_round_trip_and_bad_maps_are_refused(fresh_scene, installed, tmp_path):
+    sk, _generate, _rb = _core(installed)
+    obj = rigs.smpl_like(bpy.context, sk)
+    assert bpy.ops.pcdance.detect_bone_map() == {"FINISHED"}
+    preset = tmp_path / "smpl.json"
+    assert bpy.ops.pcdance.export_bone_map(filepath=str(preset)) == {"FINISHED"}
+    saved = json.loads(preset.read_text())
+    assert saved["l_knee"] == "L_Knee" and len(saved) == 22
+    obj.pcdance_bone_map.clear()
+    assert bpy.ops.pcdance.import_bone_map(filepath=str(preset)) == {"FINISHED"}
+    assert {i.name: i.bone for i in obj.pcdance_bone_map}["l_knee"] == "L_Knee"
+    bad = tmp_path / "bad.json"
+    for mapping, message in (
+        ({**saved, "l_knee": "Tail"}, "has no bone 'Tail'"),
+        ({**saved, "r_knee": "L_Knee"}, "'L_Knee' is mapped to both"),
+        ({k: v for k, v in saved.items() if k != "l_ankle"}, "essential joints not mapped: l_ankle"),
+    ):
+        bad.write_text(json.dumps(mapping))
+        with pytest.raises(RuntimeError, match=message):
+            bpy.ops.pcdance.import_bone_map(filepath=str(bad))
+    # A duplicate made by editing the list in the panel is caught before anything is written.
+    next(i for i in obj.pcdance_bone_map if i.name == "r_knee").bone = "L_Knee"
+    bpy.context.scene.pcdance.song = str(SONG)
+    with pytest.raises(RuntimeError, match="'L_Knee' is mapped to both"):
+        bpy.ops.pcdance.generate()
+    assert obj.animation_data is None or obj.animation_data.action is None
+
+
+def test_unusable_rigs_are_refused_with_nothing_written(fresh_scene, installed):
+    sk, _generate, _rb = _core(installed)
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    obj = rigs.smpl_like(bpy.context, sk)
+    obj.scale = (1.0, 1.0, 2.0)
+    with pytest.raises(RuntimeError, match="non-uniform or negative scale"):
+        bpy.ops.pcdance.generate()
+    obj.scale = (1.0, 1.0, 1.0)
+    # A knee parented to the pelvis instead of the thigh.
+    bpy.ops.object.mode_set(mode="EDIT")
+    obj.data.edit_bones["L_Knee"].parent = obj.data.edit_bones["Pelvis"]
+    bpy.ops.object.mode_set(mode="OBJECT")
+    with pytest.raises(RuntimeError, match="'L_Knee' \\(l_knee\\) is not below 'L_Hip'.*parent chain differs"):
+        bpy.ops.pcdance.generate()
+    nameless = rigs._build(bpy.context, "Blob", [(f"Bone.{k:03d}", None, *_segment(k)) for k in range(4)])
+    with pytest.raises(RuntimeError, match="'Blob': no joint names this add-on knows"):
+        bpy.ops.pcdance.generate()
+    assert len(bpy.data.actions) == 0 and nameless.animation_data is None
+
+
+def _segment(k):
+    from mathutils import Vector
+
+    return Vector((k, 0, 0)), Vector((k, 0, 1))
