@@ -41,6 +41,15 @@ class SearchResult:
     step_costs: dict  # per-step terms along the path: 'transition', 'node', 'range', 'repetition'
 
 
+def _run_starts(sorted_ids: np.ndarray) -> np.ndarray:
+    """True where a run of equal ids starts (np.r_ is slow on the small arrays of each step)."""
+    out = np.empty(len(sorted_ids), dtype=bool)
+    if len(out):
+        out[0] = True
+        np.not_equal(sorted_ids[1:], sorted_ids[:-1], out=out[1:])
+    return out
+
+
 def _segment_argmin(values: np.ndarray, dst: np.ndarray, starts: np.ndarray, n_nodes: int):
     """Per destination node: the minimum of ``values`` over its edges and the edge that attains it."""
     best = np.full(n_nodes, np.inf)
@@ -51,8 +60,9 @@ def _segment_argmin(values: np.ndarray, dst: np.ndarray, starts: np.ndarray, n_n
     nodes = dst[starts]
     best[nodes] = group_min
     hit = np.flatnonzero(values == best[dst])
-    first = np.r_[True, dst[hit][1:] != dst[hit][:-1]]
-    edge[dst[hit[first]]] = hit[first]
+    hit_dst = dst[hit]
+    first = _run_starts(hit_dst)
+    edge[hit_dst[first]] = hit[first]
     return best, edge
 
 
@@ -75,76 +85,84 @@ def viterbi(
     p = max(int(w.window) - 1, 0)
 
     acc = node_cost[0].astype(np.float64).copy()
-    # Per state: position over the floor (x, z) and heading as a unit complex number, so an edge
-    # needs gathers and multiplies, not trigonometry.
-    px, pz = displacement[:, 0].astype(np.float64).copy(), displacement[:, 1].astype(np.float64).copy()
-    hc, hs = np.cos(turn), np.sin(turn)
-    tc, ts = np.cos(turn), np.sin(turn)
-    acc += w.lambda6 * np.hypot(px, pz)
+    # Per state: position over the floor as a complex number x + iz, and heading as a unit complex
+    # number, so an edge needs a gather, an add and an abs, not trigonometry. Playing unit j from
+    # position P and heading H ends at P + conj(H) D_j, heading H T_j; the range after it is
+    # |P + conj(H) D_j| = |P H + D_j|, so each state only needs P H once per step.
+    disp_c = displacement[:, 0].astype(np.float64) + 1j * displacement[:, 1].astype(np.float64)
+    turn_c = np.exp(1j * np.asarray(turn, dtype=np.float64))
+    pos, head = disp_c.copy(), turn_c.copy()
+    acc += w.lambda6 * np.abs(pos)
     # The last p nodes of each state's path, one row per window slot (contiguous for fast gathers).
     history = np.full((p, n_nodes), -1, dtype=np.int32)
     if p:
         history[-1] = np.arange(n_nodes)
     back = np.full((n_steps, n_nodes), -1, dtype=np.int32)
-    # Per-edge work is memory-bound: float32 halves the traffic, and preallocated buffers with
-    # in-place operations avoid a temporary per operation. Accumulated costs stay float64.
+    # Per-edge work is memory-bound: float32 halves the traffic. Accumulated costs stay float64.
     f32 = np.float32
-    dx, dz = displacement[dst, 0].astype(f32), displacement[dst, 1].astype(f32)
+    n_edges = len(src)
+    disp_node = disp_c.astype(np.complex64)
     edge_fixed = (w.lambda4 * gap).astype(f32)
     repeat_weight = w.lambda7 * w.alpha
-    # Repetition touches few edges (at most p per state): find them by key instead of testing every
-    # edge against every window slot.
-    key = src.astype(np.int64) * n_nodes + dst
-    key_order = np.argsort(key, kind="stable")
-    sorted_key = key[key_order]
-    owners = np.repeat(np.arange(n_nodes, dtype=np.int64), p)
-    n_edges = len(src)
-    # |p + R(h) d|^2 = |p|^2 + |d|^2 + 2 (dx u + dz v) with u, v per state: the range term needs three
-    # gathers and a few multiplies per edge, and the new positions only for the chosen edges.
-    d_sq = dx * dx + dz * dz
-    tmp, cand = np.empty(n_edges, f32), np.empty(n_edges, f32)
+    # Pruning, exact. The range term of an edge lies between 0 and lambda6 (|P_src| + |D_dst|), and
+    # the repetition term is at least 0. So an edge whose carried cost plus gap alone ("base") exceeds
+    # its node's smallest base + lambda6 (max |P| + |D|) cannot beat that smallest edge unless the
+    # repetition term lands on it; only the edges that pass get the range and repetition terms. A
+    # node whose best passing edge ends above that bound (repetition did land) is searched in full.
+    # Most edges therefore cost a gather, an add and a compare per step.
+    counts = np.diff(np.r_[starts, n_edges]) if len(starts) else np.zeros(0, int)
+    seg_nodes = dst[starts] if len(starts) else np.zeros(0, int)
+    seg_margin = (f32(w.lambda6) * np.abs(disp_node[seg_nodes])).astype(f32)
+
+    def exact(edges, base_of):
+        """Full eq. 17 step cost of ``edges`` (sorted by destination) from their base costs."""
+        es, ed = src[edges], dst[edges]
+        c = np.abs(rotated[es] + disp_node[ed])
+        c *= f32(w.lambda6)
+        c += base_of
+        if p and repeat_weight:
+            c += f32(repeat_weight) * (np.take(history, es, axis=1) == ed).sum(axis=0, dtype=f32)
+        return c, ed
+
     for t in range(1, n_steps):
-        u = (px * hc - pz * hs).astype(f32)
-        v = (px * hs + pz * hc).astype(f32)
-        q = (px * px + pz * pz).astype(f32)
-        np.multiply(dx, u[src], out=cand)
-        np.multiply(dz, v[src], out=tmp)
-        cand += tmp
-        cand *= f32(2.0)
-        cand += d_sq
-        cand += q[src]
-        np.maximum(cand, f32(0.0), out=cand)
-        np.sqrt(cand, out=cand)
-        cand *= f32(w.lambda6)
-        cand += edge_fixed
-        cand += (w.lambda3 * acc).astype(f32)[src]
-        if p and repeat_weight and len(sorted_key):
-            seen = history.T.reshape(-1)
-            valid = seen >= 0
-            wanted = owners[valid] * n_nodes + seen[valid]
-            at = np.minimum(np.searchsorted(sorted_key, wanted), len(sorted_key) - 1)
-            hit = sorted_key[at] == wanted
-            np.add.at(cand, key_order[at[hit]], f32(repeat_weight))
-        best, edge = _segment_argmin(cand, dst, starts, n_nodes)
+        rotated = (pos * head).astype(np.complex64)
+        base = (w.lambda3 * acc).astype(f32)[src]
+        base += edge_fixed
+        if len(starts):
+            finite = np.isfinite(acc)
+            r_max = f32(np.max(np.abs(pos), where=finite, initial=0.0))
+            # A hair over the bound, for float32 rounding in the range term.
+            limit = np.minimum.reduceat(base, starts) + (f32(w.lambda6) * r_max + seg_margin) * f32(1.0001)
+            kept = np.flatnonzero(base <= np.repeat(limit, counts))
+        else:
+            limit, kept = np.zeros(0, f32), np.zeros(0, dtype=np.int64)
+        cand, kd = exact(kept, base[kept])
+        best, k_edge = _segment_argmin(cand, kd, np.flatnonzero(_run_starts(kd)), n_nodes)
+        edge = np.where(k_edge >= 0, kept[np.maximum(k_edge, 0)], -1)
+        # Where repetition pushed the best passing edge above the bound, a pruned edge may be better.
+        redo = np.flatnonzero(best[seg_nodes] > limit)
+        if len(redo):
+            lengths = counts[redo]
+            full = np.arange(lengths.sum()) + np.repeat(starts[redo] - np.cumsum(lengths) + lengths, lengths)
+            c_full, d_full = exact(full, base[full])
+            b2, e2 = _segment_argmin(c_full, d_full, np.flatnonzero(_run_starts(d_full)), n_nodes)
+            nodes = seg_nodes[redo]
+            best[nodes], edge[nodes] = b2[nodes], full[e2[nodes]]
         reached = np.flatnonzero(edge >= 0)
-        e = edge[reached]
+        prev = src[edge[reached]]
         acc = np.full(n_nodes, np.inf)
         acc[reached] = best[reached] + node_cost[t, reached]
-        prev = src[e]
         back[t, reached] = prev
-        new_px, new_pz = np.zeros(n_nodes), np.zeros(n_nodes)
-        c, s_ = hc[prev], hs[prev]
-        new_px[reached] = px[prev] + c * dx[e] + s_ * dz[e]
-        new_pz[reached] = pz[prev] - s_ * dx[e] + c * dz[e]
-        new_hc, new_hs = np.ones(n_nodes), np.zeros(n_nodes)
-        new_hc[reached] = hc[prev] * tc[reached] - hs[prev] * ts[reached]
-        new_hs[reached] = hs[prev] * tc[reached] + hc[prev] * ts[reached]
+        new_pos, new_head = np.zeros(n_nodes, complex), np.ones(n_nodes, complex)
+        h_prev = head[prev]
+        new_pos[reached] = pos[prev] + np.conj(h_prev) * disp_c[reached]
+        new_head[reached] = h_prev * turn_c[reached]
         if p:
             new_history = np.full_like(history, -1)
             new_history[:-1, reached] = history[1:, prev]
             new_history[-1, reached] = reached
             history = new_history
-        px, pz, hc, hs = new_px, new_pz, new_hc, new_hs
+        pos, head = new_pos, new_head
     if not np.isfinite(acc).any():
         raise ValueError("no path of the song's length exists in the motion graph (every cost is infinite)")
     path = np.empty(n_steps, dtype=int)

@@ -185,7 +185,7 @@ def bench_search() -> None:
     from pcdance_addon.search import SearchWeights, viterbi
 
     print("search (Viterbi over edges, all eq. 17 path terms on)")
-    print("  edges       song   nodes    time (s)  peak MB | paper (s)  paper / ours")
+    print("  edges       song   nodes   first (s)  best of 5  peak MB | paper (s)  paper / ours (best)")
     grid = [(100_000, 60), (100_000, 120), (200_000, 60), (200_000, 120), (1_000_000, 60), (1_000_000, 300)]
     grid += [(10_000_000, 300)]
     for n_edges, seconds in grid:
@@ -198,8 +198,12 @@ def bench_search() -> None:
         )
         r = json.loads(out.stdout.strip().splitlines()[-1])
         paper = PAPER_TABLE4.get((n_edges, seconds))
-        ratio = f"{paper:6.2f}  {paper / r['time']:8.0f}x" if paper else "     -          -"
-        print(f"  {n_edges:>10,}  {seconds:4d} s {r['nodes']:7d}  {r['time']:9.3f}  {r['peak_mb']:7.0f} | {ratio}")
+        ratio = f"{paper:6.2f}  {paper / r['best']:8.0f}x" if paper else "     -          -"
+        best = f"{r['best']:9.3f}" if n_edges <= 1_000_000 else "        -"
+        print(
+            f"  {n_edges:>10,}  {seconds:4d} s {r['nodes']:7d}  {r['time']:9.3f}  {best}  {r['peak_mb']:7.0f} | {ratio}"
+        )
+    print("  targets here: 100k edges / 60 s under 0.030 s; 10M / 300 s under 30 s in under 2 GB")
     from pcdance_addon import DEFAULT_DATABASE
     from pcdance_addon.database import load_database
     from pcdance_addon.motion_graph import build_graph
@@ -246,11 +250,15 @@ def search_once(spec: str) -> None:
     node_cost = rng.uniform(0, 50, (steps, graph.n_nodes))
     disp = rng.normal(0, 0.5, (graph.n_nodes, 2))
     turn = rng.uniform(-1, 1, graph.n_nodes)
-    t0 = time.perf_counter()
-    viterbi(graph, node_cost, disp, turn)
-    elapsed = time.perf_counter() - t0
+    times = []
+    # The first run in a fresh process pays numpy's warm-up (page faults of the first allocations);
+    # later runs show the steady state an add-on session sees. Small cases are run five times.
+    for _ in range(5 if n_edges <= 1_000_000 else 1):
+        t0 = time.perf_counter()
+        viterbi(graph, node_cost, disp, turn)
+        times.append(time.perf_counter() - t0)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(json.dumps({"time": elapsed, "peak_mb": peak, "nodes": graph.n_nodes}))
+    print(json.dumps({"time": times[0], "best": min(times), "peak_mb": peak, "nodes": graph.n_nodes}))
 
 
 def bench_keyframes() -> None:
