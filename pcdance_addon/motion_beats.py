@@ -2,7 +2,9 @@
 """Motion beats and the beat alignment score (Bailando's protocol, times in seconds).
 
 Motion beats are the local minima of the mean joint speed after Gaussian smoothing (sigma 5 frames
-at 60 fps = 1/12 s). The beat alignment score is the mean over music beats of
+at 60 fps = 1/12 s). For ballroom dance, whose gliding steps keep the body moving through the beat,
+:func:`rise_fall_beats` gives the lowest points of the body's rise and fall instead (the "down" a
+waltz takes on its first beat). The beat alignment score is the mean over music beats of
 exp(-d^2 / (2 sigma^2)), d the distance to the nearest motion beat, sigma 3 frames at 60 fps = 0.05 s.
 """
 
@@ -12,6 +14,7 @@ from scipy.signal import argrelextrema
 
 SMOOTH_SECONDS = 5 / 60
 BAS_SIGMA_SECONDS = 3 / 60
+RISE_FALL_SMOOTH_SECONDS = 0.06
 
 
 def motion_beats(positions: np.ndarray, fps: float) -> np.ndarray:
@@ -20,6 +23,16 @@ def motion_beats(positions: np.ndarray, fps: float) -> np.ndarray:
     smooth = gaussian_filter1d(speed, SMOOTH_SECONDS * fps)
     minima = argrelextrema(smooth, np.less)[0]
     return (minima + 0.5) / fps  # a speed sample sits between two frames
+
+
+def rise_fall_beats(positions: np.ndarray, fps: float, up_axis: int = 1, prominence: float = 0.005) -> np.ndarray:
+    """Times (s) of the lowest points of the body's rise and fall: minima of the smoothed mean joint
+    height of positions [T, J, 3] (metres) at least ``prominence`` deep."""
+    from scipy.signal import find_peaks
+
+    height = gaussian_filter1d(positions[:, :, up_axis].mean(axis=1), RISE_FALL_SMOOTH_SECONDS * fps)
+    minima, _ = find_peaks(-height, distance=max(int(0.2 * fps), 1), prominence=prominence)
+    return minima / fps
 
 
 def beat_alignment_score(music_beats: np.ndarray, dance_beats: np.ndarray) -> float:

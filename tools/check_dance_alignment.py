@@ -1,16 +1,23 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Do the Dance with Melody dances move on their songs' beats, and is ``start_position`` right?
 
-    python -m tools.check_dance_alignment [--limit N]
+    python -m tools.check_dance_alignment [--limit N] [--write]
 
-Per dance with a song: the beat alignment score (Bailando's BAS, motion beats = minima of the
-mean joint speed) of the song's madmom beats against the dance's motion beats, placed with
-``start_position`` (skeleton frame i plays at (start + i) / 25 s); the same dance against every
-other song (each placed with its own start), averaged: the chance level; the offset within half a
-beat that maximises the score, with the score there; and the phase locking R (the length of the
-mean of exp(2 pi i phase) of the motion beats on the song's beat grid: 1 when every motion beat
-falls at the same point of the beat, about 1 / sqrt(count) when they fall anywhere), which does
-not depend on a constant offset.
+Two kinds of motion beat: the minima of the mean joint speed (Bailando's, made for street dance)
+and the lowest points of the body's rise and fall (``rise_fall_beats``: ballroom dancers glide
+through the beat, but go down on it). Two measures against the song's madmom beats, with the dance
+placed by ``start_position`` (frame i at (start + s i) / 25 s):
+
+- phase locking R: the length of the mean of exp(2 pi i phase) of the motion beats on the song's
+  beat grid; 1 when every motion beat falls at the same point of the beat, about 1 / sqrt(count)
+  when they fall anywhere. It ignores a constant offset but not a wrong rate: a dance whose clock
+  runs 1 % off drifts by a beat within a minute and locks to nothing.
+- Bailando's beat alignment score (BAS) at the offset within half a beat that maximises it.
+
+Chance levels come from the same dance against every other song (each placed with its own
+start), given the same freedom (scale, offset). The check scans the time scale s per dance, takes
+the median over dances as the set's clock correction, then the offset per dance, and with
+``--write`` records both in tools/dance_with_melody_alignment.json.
 """
 
 import argparse
@@ -20,47 +27,46 @@ from dataclasses import dataclass
 import numpy as np
 
 from pcdance_addon.dance_with_melody import FPS, read_points
-from pcdance_addon.motion_beats import beat_alignment_score, motion_beats
+from pcdance_addon.motion_beats import beat_alignment_score, motion_beats, rise_fall_beats
 from tools.shared_data import REPO, data_set
 from tools.song_beats import cached_beats
 
-OFFSETS_FILE = REPO / "tools" / "dance_with_melody_offsets.json"
+ALIGNMENT_FILE = REPO / "tools" / "dance_with_melody_alignment.json"
+SCALES = np.round(np.arange(0.96, 1.0401, 0.002), 4)
 OFFSET_STEP = 0.01
 
 
 @dataclass
-class AlignmentCheck:
+class Dance:
     name: str
-    bas_real: float
-    bas_shuffled: float
-    best_offset: float
-    bas_best: float
+    start: float  # s, from start_position
+    length: float  # s of motion
+    speed_beats: np.ndarray  # s, dance time
+    fall_beats: np.ndarray
+    beats: np.ndarray  # s, song time
     tempo: float
-    locking: float
-    locking_shuffled: float
 
 
-def _dances():
-    folders = sorted(p for p in data_set("dance-with-melody").iterdir() if (p / "audio.mp3").exists())
+def load_dances() -> list[Dance]:
     out = []
-    for folder in folders:
+    for folder in sorted(p for p in data_set("dance-with-melody").iterdir() if (p / "audio.mp3").exists()):
         start = json.loads((folder / "config.json").read_text())["start_position"] / FPS
         points = read_points(folder / "skeletons.json") / 100.0
         beats, tempo = cached_beats(folder / "audio.mp3")
-        out.append((folder.name, start, motion_beats(points, FPS), len(points) / FPS, beats, tempo))
+        out.append(
+            Dance(
+                folder.name, start, len(points) / FPS, motion_beats(points, FPS), rise_fall_beats(points, FPS),
+                beats, tempo,
+            )
+        )  # fmt: skip
     return out
 
 
-def _score(music_beats, start, dance_beats, length, offset=0.0):
-    """BAS of music beats shifted into dance time, over the beats inside the dance."""
-    t = music_beats - start + offset
-    return beat_alignment_score(t[(t > 0.5) & (t < length - 0.5)], dance_beats)
-
-
-def phase_locking(music_beats, start, dance_beats) -> float:
-    """Phase locking R of motion beats on the music beat grid (see the module docstring)."""
+def phase_locking(music_beats, start, dance_beats, scale=1.0) -> float:
+    """Phase locking R of motion beats (dance time, scaled) on the music beat grid (song time)."""
     t = np.sort(music_beats - start)
-    inside = dance_beats[(dance_beats > t[0]) & (dance_beats < t[-1])] if len(t) > 1 else []
+    d = np.asarray(dance_beats) * scale
+    inside = d[(d > t[0]) & (d < t[-1])] if len(t) > 1 else []
     if len(inside) == 0:
         return 0.0
     idx = np.searchsorted(t, inside) - 1
@@ -68,54 +74,85 @@ def phase_locking(music_beats, start, dance_beats) -> float:
     return float(np.abs(np.mean(np.exp(2j * np.pi * phase))))
 
 
-def check_all(limit=None) -> list[AlignmentCheck]:
-    dances = _dances()[:limit] if limit else _dances()
-    checks = []
-    for k, (name, start, dance_beats, length, beats, tempo) in enumerate(dances):
-        real = _score(beats, start, dance_beats, length)
-        others = [_score(b, s, dance_beats, length) for j, (_, s, _, _, b, _) in enumerate(dances) if j != k]
-        half_beat = 30.0 / tempo
-        n_steps = int(half_beat / OFFSET_STEP)
-        grid = np.arange(-n_steps, n_steps + 1) * OFFSET_STEP  # symmetric, so offset 0 is on it
-        scores = [_score(beats, start, dance_beats, length, d) for d in grid]
-        best = int(np.argmax(scores))
-        lock = phase_locking(beats, start, dance_beats)
-        lock_others = [phase_locking(b, s, dance_beats) for j, (_, s, _, _, b, _) in enumerate(dances) if j != k]
-        checks.append(
-            AlignmentCheck(
-                name, real, float(np.mean(others)), float(grid[best]), scores[best], tempo, lock, np.mean(lock_others)
-            )
+def bas(music_beats, start, dance_beats, length, scale=1.0, offset=0.0) -> float:
+    """BAS of the music beats inside the dance, in scaled dance time shifted by ``offset``."""
+    t = (music_beats - start) + offset
+    return beat_alignment_score(t[(t > 0.5) & (t < scale * length - 0.5)], np.asarray(dance_beats) * scale)
+
+
+def best_offset(d: Dance, beats, start, scale) -> tuple[float, float]:
+    """The offset within half a beat (of this song) that maximises BAS, and the BAS there."""
+    half = 30.0 / d.tempo
+    grid = np.arange(-int(half / OFFSET_STEP), int(half / OFFSET_STEP) + 1) * OFFSET_STEP
+    scores = [bas(beats, start, d.fall_beats, d.length, scale, o) for o in grid]
+    k = int(np.argmax(scores))
+    return float(grid[k]), float(scores[k])
+
+
+def check(dances: list[Dance]) -> dict:
+    others = [[e for e in dances if e is not d] for d in dances]
+    rows = []
+    for d, rest in zip(dances, others, strict=True):
+        scan = [phase_locking(d.beats, d.start, d.fall_beats, s) for s in SCALES]
+        rows.append({"name": d.name, "tempo": d.tempo, "best_scale": float(SCALES[int(np.argmax(scan))])})
+        for kind, beats in (("speed", d.speed_beats), ("fall", d.fall_beats)):
+            rows[-1][f"R_{kind}"] = phase_locking(d.beats, d.start, beats)
+            rows[-1][f"R_{kind}_shuffled"] = float(np.mean([phase_locking(e.beats, e.start, beats) for e in rest]))
+    scale = float(np.median([r["best_scale"] for r in rows]))
+    for d, rest, row in zip(dances, others, rows, strict=True):
+        row["R_fall_scaled"] = phase_locking(d.beats, d.start, d.fall_beats, scale)
+        row["R_fall_scaled_shuffled"] = float(
+            np.mean([phase_locking(e.beats, e.start, d.fall_beats, scale) for e in rest])
         )
-    return checks
+        row["offset"], row["BAS_best"] = best_offset(d, d.beats, d.start, scale)
+        row["BAS_at_start"] = bas(d.beats, d.start, d.fall_beats, d.length, scale)
+        row["BAS_best_shuffled"] = float(np.mean([best_offset(d, e.beats, e.start, scale)[1] for e in rest[:8]]))
+    return {"scale": scale, "rows": rows}
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--limit", type=int, default=None)
-    parser.add_argument("--write-offsets", action="store_true", help=f"record the offsets in {OFFSETS_FILE.name}")
+    parser.add_argument("--write", action="store_true", help=f"record scale and offsets in {ALIGNMENT_FILE.name}")
     args = parser.parse_args(argv)
-    checks = check_all(args.limit)
-    print("| dance | tempo (bpm) | BAS real | BAS shuffled | best offset (s) | BAS at best | R real | R shuffled |")
+    dances = load_dances()[: args.limit] if args.limit else load_dances()
+    result = check(dances)
+    rows, scale = result["rows"], result["scale"]
+    print("| dance | tempo | R speed (shuffled) | R fall (shuffled) | best scale | R fall at set scale (shuffled) "
+          "| offset (s) | BAS at best offset (shuffled) |")  # fmt: skip
     print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
-    for c in checks:
+    for r in rows:
         print(
-            f"| {c.name} | {c.tempo:.1f} | {c.bas_real:.3f} | {c.bas_shuffled:.3f} | {c.best_offset:+.2f} | "
-            f"{c.bas_best:.3f} | {c.locking:.3f} | {c.locking_shuffled:.3f} |"
+            f"| {r['name']} | {r['tempo']:.1f} | {r['R_speed']:.3f} ({r['R_speed_shuffled']:.3f}) | "
+            f"{r['R_fall']:.3f} ({r['R_fall_shuffled']:.3f}) | {r['best_scale']:.3f} | "
+            f"{r['R_fall_scaled']:.3f} ({r['R_fall_scaled_shuffled']:.3f}) | {r['offset']:+.2f} | "
+            f"{r['BAS_best']:.3f} ({r['BAS_best_shuffled']:.3f}) |"
         )
-    real = np.array([c.bas_real for c in checks])
-    shuffled = np.array([c.bas_shuffled for c in checks])
-    offsets = np.array([c.best_offset for c in checks])
+
+    def mean(key):
+        return float(np.mean([r[key] for r in rows]))
+
+    wins = sum(r["R_fall_scaled"] > r["R_fall_scaled_shuffled"] for r in rows)
+    bas_wins = sum(r["BAS_best"] > r["BAS_best_shuffled"] for r in rows)
     print(
-        f"\n{len(checks)} dances: BAS real {real.mean():.3f} vs shuffled {shuffled.mean():.3f} "
-        f"(real higher in {int((real > shuffled).sum())} of {len(checks)}); best offsets median "
-        f"{np.median(offsets):+.2f} s, |offset| <= 0.05 s in {int((np.abs(offsets) <= 0.05).sum())}; "
-        f"phase locking R real {np.mean([c.locking for c in checks]):.3f} vs shuffled "
-        f"{np.mean([c.locking_shuffled for c in checks]):.3f}"
+        f"\n{len(rows)} dances. Phase locking at start_position and 25 fps: speed minima R {mean('R_speed'):.3f} "
+        f"vs shuffled {mean('R_speed_shuffled'):.3f}; rise-and-fall R {mean('R_fall'):.3f} vs "
+        f"{mean('R_fall_shuffled'):.3f}.\nClock: the best time scale per dance has median {scale:.3f} "
+        f"(frame i at start + {scale:.3f} i / 25 s, i.e. {FPS / scale:.2f} fps); at that scale rise-and-fall R "
+        f"{mean('R_fall_scaled'):.3f} vs shuffled {mean('R_fall_scaled_shuffled'):.3f} (real higher in {wins} of "
+        f"{len(rows)}).\nOffset: BAS at start_position {mean('BAS_at_start'):.3f}, at the best offset within half a "
+        f"beat {mean('BAS_best'):.3f} vs shuffled with the same freedom {mean('BAS_best_shuffled'):.3f} (real "
+        f"higher in {bas_wins} of {len(rows)}); "
+        f"median offset {np.median([r['offset'] for r in rows]):+.2f} s."
     )
-    if args.write_offsets:
-        table = {c.name: round(c.best_offset, 2) for c in checks}
-        OFFSETS_FILE.write_text(json.dumps(table, indent=1, sort_keys=True) + "\n")
-        print(f"wrote {OFFSETS_FILE}")
+    if args.write:
+        table = {
+            "time_scale": scale,
+            "offsets": {r["name"]: round(r["offset"], 2) for r in rows},
+            "best_scale_per_dance": {r["name"]: r["best_scale"] for r in rows},
+        }
+        ALIGNMENT_FILE.write_text(json.dumps(table, indent=1, sort_keys=True) + "\n")
+        print(f"wrote {ALIGNMENT_FILE}")
 
 
 if __name__ == "__main__":

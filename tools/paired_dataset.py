@@ -10,9 +10,12 @@ so dance unit u starts at music frame 4 start + 200 u of the 100-fps feature gri
 the song's end are dropped. The split is by whole dances, stratified by style, seeded, and written
 to a file that training and evaluation share.
 
-Note (see tools/check_dance_alignment.py): the dances' motion beats showed no beat-level lock with
-the songs' beats at ``start_position`` or any offset tried, so these pairs are right at the scale
-of a unit (style) but not known to be right at the scale of a beat.
+Note (see tools/check_dance_alignment.py): read at 25 fps from ``start_position`` the dances do not
+lock to their songs' beats; read with the set's clock correction recorded in
+tools/dance_with_melody_alignment.json (frame i at start + 1.014 i / 25 s) their rise and fall does.
+These pairs, which the shipped encoders were trained on, still use 25 fps: right at the scale of a
+unit early in each excerpt, up to about 1 s (half a unit) off at its end. The next training should
+read the alignment file.
 """
 
 import argparse

@@ -35,12 +35,24 @@ def test_xmoto_tracks_have_plausible_steady_beats(xmoto):
 
 def test_dance_with_melody_alignment_check_runs():
     shared_data_set("dance-with-melody")
-    from tools.check_dance_alignment import check_all
+    from tools.check_dance_alignment import SCALES, check, load_dances
 
-    checks = check_all(limit=4)
-    assert len(checks) == 4
-    for c in checks:
-        assert 0.0 <= c.bas_real <= 1.0 and 0.0 <= c.bas_shuffled <= 1.0
-        assert 0.0 <= c.locking <= 1.0
-        assert abs(c.best_offset) <= 30.0 / c.tempo + 1e-9
-        assert c.bas_best >= c.bas_real - 1e-12  # the scan includes offset 0
+    dances = load_dances()[:4]
+    result = check(dances)
+    assert SCALES[0] <= result["scale"] <= SCALES[-1] and len(result["rows"]) == 4
+    for d, r in zip(dances, result["rows"], strict=True):
+        for key in ("R_speed", "R_fall", "R_fall_scaled", "R_fall_scaled_shuffled", "BAS_best", "BAS_at_start"):
+            assert 0.0 <= r[key] <= 1.0, key
+        assert abs(r["offset"]) <= 30.0 / d.tempo + 1e-9
+        assert r["BAS_best"] >= r["BAS_at_start"] - 1e-12  # the scan includes offset 0
+
+
+def test_phase_locking_is_one_on_the_beat_and_lost_with_a_wrong_clock():
+    from tools.check_dance_alignment import phase_locking
+
+    music = np.arange(0.0, 60.0, 0.5)
+    on_beat = music[music > 3.0][::2] - 2.0 + 0.1  # every other beat, 0.1 s late, start 2 s
+    assert phase_locking(music, 2.0, on_beat) > 0.999
+    # The same dance read with a clock 2 % off drifts through every phase of the beat.
+    assert phase_locking(music, 2.0, on_beat / 1.02) < 0.3
+    assert phase_locking(music, 2.0, on_beat / 1.02, scale=1.02) > 0.999
