@@ -1,0 +1,98 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Dance with Melody for the evaluation: the encoder issue's split, the test dances with their song
+excerpts (features, beats), and the training dances as a motion database.
+
+Each test dance is read with the set's clock correction and offset (tools/dance_with_melody_alignment.json):
+skeleton frame i plays at song time start + scale * i / 25 + offset. The excerpt is the song under
+the dance, in whole 2-s units; the real dance is resampled onto that clock at 30 fps.
+"""
+
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from pcdance_addon.audio import decode
+from pcdance_addon.beats import track
+from pcdance_addon.database import MotionDatabase, build_database, load_database, save_database
+from pcdance_addon.dance_with_melody import FPS as DANCE_FPS
+from pcdance_addon.dance_with_melody import load_dance
+from pcdance_addon.motion import TARGET_FPS, CanonicalMotion
+from pcdance_addon.music_features import FRAME_RATE, FRAMES_PER_UNIT, song_frames, unit_count, unit_features
+from tools.shared_data import REPO, data_set
+
+STYLES = ("C", "R", "T", "W")
+SPLIT = REPO / "tools" / "split.json"
+ALIGNMENT = REPO / "tools" / "dance_with_melody_alignment.json"
+CACHE = REPO / "build" / "eval"
+
+
+@dataclass
+class TestSong:
+    name: str
+    style: str  # C, R, T or W
+    logmel: np.ndarray  # [N, 1, 96, 200]
+    rhythm: np.ndarray  # [N, 2, 200]
+    beats: np.ndarray  # s, excerpt time
+    real: CanonicalMotion  # the real dance on the excerpt's clock, 30 fps, N units long
+
+    @property
+    def n_units(self) -> int:
+        return len(self.logmel)
+
+
+def split(limit_train: int | None = None, limit_test: int | None = None) -> tuple[list[str], list[str]]:
+    data = json.loads(SPLIT.read_text())
+    return data["train"][:limit_train], data["test"][:limit_test]
+
+
+def _alignment() -> tuple[float, dict]:
+    if not ALIGNMENT.exists():
+        return 1.0, {}
+    data = json.loads(ALIGNMENT.read_text())
+    return float(data["time_scale"]), data.get("offsets", {})
+
+
+def test_song(name: str, max_units: int | None = None) -> TestSong:
+    """One held-out dance with the features and beats of the song excerpt under it."""
+    folder = data_set("dance-with-melody") / name
+    dance = load_dance(folder)
+    scale, offsets = _alignment()
+    t0 = (dance.start_position or 0) / DANCE_FPS + offsets.get(name, 0.0)
+    # On the song's clock the dance lasts scale times longer: resample it as if recorded at 25 / scale.
+    real = CanonicalMotion(dance.motion.local_rot, dance.motion.root_pos, DANCE_FPS / scale, dict(dance.motion.source))
+    real = real.resampled(TARGET_FPS)
+    song = decode(folder / "audio.mp3")
+    n_song, _ = unit_count(len(song.audio))
+    frames = song_frames(song.audio, n_song)
+    beats = track(song.beat_audio, frames["onset"], n_song * FRAMES_PER_UNIT).beats
+    first = int(round(t0 * FRAME_RATE))
+    n = min(real.n_frames // 60, (frames["onset"].shape[-1] - first) // FRAMES_PER_UNIT)
+    if max_units:
+        n = min(n, max_units)
+    span = slice(first, first + n * FRAMES_PER_UNIT)
+    logmel, rhythm = unit_features({k: v[..., span] for k, v in frames.items()}, n)
+    excerpt_beats = beats[(beats >= t0) & (beats < t0 + 2.0 * n)] - t0
+    real = CanonicalMotion(real.local_rot[: 60 * n], real.root_pos[: 60 * n], TARGET_FPS, real.source)
+    return TestSong(name, name.split("_")[1], logmel, rhythm, excerpt_beats, real)
+
+
+def training_database(names: list[str]) -> tuple[MotionDatabase, np.ndarray]:
+    """The training dances as a database (no embeddings), cached, and each unit's style letter."""
+    CACHE.mkdir(parents=True, exist_ok=True)
+    key = hashlib.sha256("\n".join(names).encode()).hexdigest()[:12]
+    path = CACHE / f"train_db_{len(names)}_{key}.npz"
+    if path.exists():
+        db = load_database(path)
+    else:
+        motions = []
+        for name in names:
+            clip = load_dance(data_set("dance-with-melody") / name)
+            clip.motion.source["name"] = name
+            motions.append(clip.motion)
+        db = build_database(motions)
+        save_database(db, path)
+    styles = np.array([Path(db.sources[int(k)]["name"]).name.split("_")[1] for k in db.source_index])
+    return db, styles
