@@ -16,9 +16,9 @@ import numpy as np
 
 from pcdance_addon.audio import decode
 from pcdance_addon.beats import track
-from pcdance_addon.database import MotionDatabase, build_database, load_database, save_database
 from pcdance_addon.dance_with_melody import FPS as DANCE_FPS
 from pcdance_addon.dance_with_melody import load_dance
+from pcdance_addon.database import MotionDatabase, build_database, load_database, save_database
 from pcdance_addon.motion import TARGET_FPS, CanonicalMotion
 from pcdance_addon.music_features import FRAME_RATE, FRAMES_PER_UNIT, song_frames, unit_count, unit_features
 from tools.shared_data import REPO, data_set
