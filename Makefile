@@ -10,7 +10,7 @@ PY := $(VENV)/bin/python
 PY45 := $(VENV45)/bin/python
 EXT_TEST_DIR := build/ext-test
 
-.PHONY: setup demo test lint format test-core test-blender extension extension-test models train bench clean
+.PHONY: setup demo test lint format test-core test-blender extension extension-test models train eval bench clean
 
 setup: $(VENV)/.installed $(VENV45)/.installed
 
@@ -68,6 +68,19 @@ train: $(VENV)/.installed
 	$(PY) -m tools.train_encoders --epochs 0 --report build/train/random.json
 	$(PY) -m tools.write_model_card
 	$(PY) -m tools.build_default_db
+
+# The evaluation (issue: the paper's tables): the ablation encoders are trained once into build/eval,
+# then every row runs on the held-out Dance with Melody dances; writes reports/eval.md and figures.
+EVAL := build/eval
+eval: $(VENV)/.installed
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-train.txt
+	mkdir -p $(EVAL)
+	test -f build/pairs.npz || $(PY) -m tools.paired_dataset
+	test -f $(EVAL)/encoders_no_triplet/music_encoder.onnx || \
+		$(PY) -m tools.train_encoders --no-triplet --out $(EVAL)/encoders_no_triplet --report $(EVAL)/encoders_no_triplet.json
+	test -f $(EVAL)/encoders_no_rhythm/music_encoder.onnx || \
+		$(PY) -m tools.train_encoders --no-rhythm --out $(EVAL)/encoders_no_rhythm --report $(EVAL)/encoders_no_rhythm.json
+	$(PY) -m tools.evaluate --out reports
 
 bench: $(VENV)/.installed
 	$(PY) -m tools.bench

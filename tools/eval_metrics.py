@@ -165,7 +165,9 @@ def normalise(reference: np.ndarray, *others: np.ndarray):
 def frechet_distance(a: np.ndarray, b: np.ndarray) -> float:
     """FID between feature sets a [N, D] and b [M, D] (Gaussian fits, scipy's matrix square root)."""
     mu_a, mu_b = a.mean(axis=0), b.mean(axis=0)
-    cov_a, cov_b = np.cov(a, rowvar=False), np.cov(b, rowvar=False)
+    # A tiny ridge keeps the square root defined when a set has fewer samples than dimensions.
+    ridge = 1e-6 * np.eye(a.shape[1])
+    cov_a, cov_b = np.cov(a, rowvar=False) + ridge, np.cov(b, rowvar=False) + ridge
     root = np.real(linalg.sqrtm(cov_a @ cov_b))
     return float(np.sum((mu_a - mu_b) ** 2) + np.trace(cov_a + cov_b - 2.0 * root))
 

@@ -1,0 +1,25 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The evaluation harness end to end on a tiny subset of Dance with Melody, so it cannot rot."""
+
+import numpy as np
+
+from tests.conftest import shared_data_set
+
+
+def test_the_harness_runs_every_row_and_writes_the_report(tmp_path):
+    shared_data_set("dance-with-melody")
+    from tools.evaluate import ROWS, run
+
+    results = run(tmp_path, seeds=1, tiny=True)
+    assert list(results) == [row.name for row in ROWS]
+    for name, per_seed in results.items():
+        r = per_seed[0]
+        assert np.isfinite([r["FID_k"], r["FID_g"], r["Div_k"], r["BAS"], r["PFC"]]).all(), name
+        assert 0.0 <= r["Style acc"] <= 1.0 and 0.0 <= r["BAS"] <= 1.0
+    # The real dances are the same whatever the seed; anchors are hit.
+    before, after = results["PC-Dance with 3 anchors"][0]["Anchor cm (before / after)"]
+    assert after < 1e-6 < before
+    report = (tmp_path / "eval.md").read_text()
+    assert "| PC-Dance (full) |" in report and "Command: `python -m tools.evaluate --tiny`" in report
+    for figure in ("beats.png", "cost_terms.png", "cut_smoothing.png", "fid.png"):
+        assert (tmp_path / figure).stat().st_size > 1000 and f"]({figure})" in report

@@ -1,0 +1,434 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""`make eval`: the paper's comparison (its Tables 2 and 3) on Dance with Melody's held-out dances.
+
+    python -m tools.evaluate [--out reports] [--seeds 3] [--tiny]
+
+Every row dances the same held-out songs from the same database (the training split's dances);
+rows with randomness run with several seeds and report mean and spread. The ablation encoders
+(without triplet loss, without rhythm alignment) are trained by `make eval` into build/eval; with
+--tiny (the test's setting: 4 training dances, 2 songs of 12 s, 1 seed) rows whose encoders are
+missing use the shipped ones and say so.
+
+Writes reports/eval.md (tables, settings, the command) and PNG figures beside it.
+"""
+
+import argparse
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from pcdance_addon import MODELS_DIR
+from pcdance_addon.compose import compose
+from pcdance_addon.dance_features import foot_skating
+from pcdance_addon.encoders import embed_dance, embed_music
+from pcdance_addon.motion_beats import beat_alignment_score, motion_beats
+from pcdance_addon.motion_graph import build_graph
+from pcdance_addon.synthesize import Anchor, SynthesisSettings, synthesize
+from tools import eval_data
+from tools.eval_metrics import diversity, frechet_distance, geometric_features, jerk, kinetic_features, normalise, pfc
+from tools.shared_data import REPO
+
+WINDOW_FRAMES = 120  # features per 4-s window: 8 test dances are too few for a whole-dance covariance
+ENCODERS = {
+    "full": MODELS_DIR,
+    "no_triplet": REPO / "build" / "eval" / "encoders_no_triplet",
+    "no_rhythm": REPO / "build" / "eval" / "encoders_no_rhythm",
+}
+
+
+@dataclass
+class Row:
+    name: str
+    kind: str  # real, random, retrieval, pcdance
+    encoders: str = "full"
+    settings: dict = field(default_factory=dict)
+    anchors: bool = False
+    seeded: bool = True
+
+
+ROWS = [
+    Row("Real dances (test split)", "real", seeded=False),
+    Row("Random walk on the motion graph", "random"),
+    Row("Style retrieval, no transitions", "retrieval", seeded=False),
+    Row("PC-Dance (full)", "pcdance"),
+    Row("without triplet loss", "pcdance", encoders="no_triplet"),
+    Row("without rhythm alignment", "pcdance", encoders="no_rhythm"),
+    Row("without adaptive graph", "pcdance", settings={"theta": -2.0, "general_fraction": 1.0}),
+    Row("without smoothing", "pcdance", settings={"blend_frames": 0}),
+    Row("PC-Dance with 3 anchors", "pcdance", anchors=True),
+]
+
+
+@dataclass
+class Dance:
+    """One generated (or real) dance for one song, with what the metrics need."""
+
+    song: str
+    positions: np.ndarray  # [T, 22, 3] at 30 fps
+    cuts: np.ndarray
+    predicted_styles: np.ndarray | None = None  # per 2-s unit, by the evaluation's style classifier
+    terms: dict | None = None
+    anchor_error: list = field(default_factory=list)
+    path: np.ndarray | None = None
+
+
+class Harness:
+    def __init__(self, tiny: bool, seeds: int):
+        train, test = eval_data.split(4, 2) if tiny else eval_data.split()
+        self.tiny = tiny
+        self.seeds = list(range(1 if tiny else seeds))
+        self.db, self.unit_styles = eval_data.training_database(train)
+        self.graph = build_graph(self.db)
+        self.songs = [eval_data.test_song(name, max_units=6 if tiny else None) for name in test]
+        self.embedded = {}
+        self.notes = []
+        # The evaluation's style classifier: nearest style centroid in the full dance encoder's space,
+        # from the real training units only.
+        style, _ = self.db_embeddings("full")
+        unit = style / np.linalg.norm(style, axis=1, keepdims=True)
+        self.classes = sorted(set(self.unit_styles))
+        self.centroids = np.stack([unit[self.unit_styles == c].mean(axis=0) for c in self.classes])
+
+    def encoder_dir(self, name: str) -> Path:
+        path = ENCODERS[name]
+        if not (path / "music_encoder.onnx").exists():
+            if not self.tiny:
+                raise SystemExit(f"{path}: ablation encoders missing: run make eval (it trains them)")
+            note = f"`{name}` encoders not trained here: the row uses the shipped encoders (tiny run)"
+            if note not in self.notes:
+                self.notes.append(note)
+            return MODELS_DIR
+        return path
+
+    def db_embeddings(self, name: str):
+        if name not in self.embedded:
+            self.embedded[name] = embed_dance(self.db.rot6d, self.db.rhythm, self.encoder_dir(name))
+        return self.embedded[name]
+
+    def classify(self, rot6d, rhythm):
+        """Style letter per unit: the nearest training-style centroid."""
+        style, _ = embed_dance(rot6d, rhythm, MODELS_DIR)
+        style = style / np.linalg.norm(style, axis=1, keepdims=True)
+        return np.array(self.classes)[np.argmax(style @ self.centroids.T, axis=1)]
+
+    def run_row(self, row: Row, seed: int) -> list[Dance]:
+        out = []
+        rng = np.random.default_rng(seed)
+        for song in self.songs:
+            if row.kind == "real":
+                motion, cuts, extra = song.real, np.zeros(0, int), {}
+            elif row.kind == "random":
+                path = [int(rng.integers(self.db.n_units))]
+                for _ in range(song.n_units - 1):
+                    succ = self.graph.src == path[-1]
+                    options = self.graph.dst[succ]
+                    path.append(int(rng.choice(options)) if len(options) else int(rng.integers(self.db.n_units)))
+                composed = compose(self.db, path)
+                motion, cuts, extra = composed.motion, composed.cuts, {"path": np.array(path)}
+            elif row.kind == "retrieval":
+                music_style, _ = embed_music(song.logmel, song.rhythm, self.encoder_dir("full"))
+                dance_style, _ = self.db_embeddings("full")
+                m = music_style / np.linalg.norm(music_style, axis=1, keepdims=True)
+                d = dance_style / np.linalg.norm(dance_style, axis=1, keepdims=True)
+                path = np.argmax(m @ d.T, axis=1)
+                composed = compose(self.db, path)
+                motion, cuts, extra = composed.motion, composed.cuts, {"path": path}
+            else:
+                enc = self.encoder_dir(row.encoders)
+                music_style, music_rhythm = embed_music(song.logmel, song.rhythm, enc)
+                dance_style, dance_rhythm = self.db_embeddings(row.encoders)
+                settings = SynthesisSettings(seed=seed, **row.settings)
+                anchors = []
+                if row.anchors:
+                    for frac in (0.25, 0.5, 0.75):
+                        t = round(frac * song.n_units * 2.0 * 30) / 30.0
+                        anchors.append(Anchor(t, song.real.local_rot[int(round(t * 30))], f"at {t:.1f} s"))
+                result = synthesize(
+                    self.db, self.graph, music_style, music_rhythm, dance_style, dance_rhythm, anchors, settings
+                )
+                motion, cuts = result.motion, result.cuts
+                extra = {"terms": result.terms, "anchor_error": result.anchor_error_cm, "path": result.path}
+            units = _units_of(motion)
+            dance = Dance(song.name, motion.positions(), np.asarray(cuts), **extra)
+            dance.predicted_styles = self.classify(*units) if units is not None else None
+            out.append(dance)
+        return out
+
+
+def _units_of(motion):
+    """rot6d [N, 6, 22, 60] and rhythm [N, 5, 60] of a 30-fps motion cut in 2-s units."""
+    from pcdance_addon.units import cut_units
+
+    if motion.n_frames < 60:
+        return None
+    units = cut_units(motion)
+    return units.rot6d, units.rhythm
+
+
+def _windows(positions: np.ndarray):
+    return [positions[k : k + WINDOW_FRAMES] for k in range(0, len(positions) - WINDOW_FRAMES + 1, WINDOW_FRAMES)]
+
+
+def _features(dances: list[Dance]):
+    kin, geo = [], []
+    for d in dances:
+        for w in _windows(d.positions):
+            w = w - w[:1, :1]  # relative to the window's first root position, as Bailando does
+            kin.append(kinetic_features(w, 30.0))
+            geo.append(geometric_features(w, 30.0))
+    return np.array(kin), np.array(geo)
+
+
+def row_metrics(h: Harness, dances: list[Dance], reference) -> dict:
+    kin, geo = _features(dances)
+    ref_k, ref_g = reference
+    rk, k = normalise(ref_k, kin)
+    rg, g = normalise(ref_g, geo)
+    songs = {s.name: s for s in h.songs}
+    bas = [beat_alignment_score(songs[d.song].beats, motion_beats(d.positions, 30.0)) for d in dances]
+    correct = []
+    for d in dances:
+        if d.predicted_styles is not None:
+            correct += list(d.predicted_styles == songs[d.song].style)
+    skating = [foot_skating(d.positions, 30.0).mean() for d in dances]
+    jerk_cut, jerk_in = [], []
+    for d in dances:
+        j = jerk(d.positions, 30.0)
+        near = np.zeros(len(j), dtype=bool)
+        for c in d.cuts:
+            near[max(0, c - 3) : c + 2] = True
+        if near.any():
+            jerk_cut.append(j[near].mean())
+        jerk_in.append(j[~near].mean())
+    out = {
+        "FID_k": frechet_distance(rk, k),
+        "FID_g": frechet_distance(rg, g),
+        "Div_k": diversity(k),
+        "Div_g": diversity(g),
+        "BAS": float(np.mean(bas)),
+        "Style acc": float(np.mean(correct)) if correct else float("nan"),
+        "Skating (cm/s)": 100 * float(np.mean(skating)),
+        "PFC": float(np.mean([pfc(d.positions, 30.0) for d in dances])),
+        "Jerk at cuts": float(np.mean(jerk_cut)) if jerk_cut else float("nan"),
+        "Jerk inside": float(np.mean(jerk_in)),
+    }
+    errors = [e for d in dances for e in d.anchor_error]
+    if errors:
+        out["Anchor cm (before / after)"] = (
+            float(np.mean([b for b, _ in errors])),
+            float(np.mean([a for _, a in errors])),
+        )
+    return out
+
+
+COLUMNS = [
+    "FID_k",
+    "FID_g",
+    "Div_k",
+    "Div_g",
+    "BAS",
+    "Style acc",
+    "Skating (cm/s)",
+    "PFC",
+    "Jerk at cuts",
+    "Jerk inside",
+]
+
+
+def _cell(values) -> str:
+    values = [v for v in values if not (isinstance(v, float) and np.isnan(v))]
+    if not values:
+        return "-"
+    if len(values) == 1:
+        return f"{values[0]:.3g}"
+    return f"{np.mean(values):.3g} ± {np.std(values):.2g}"
+
+
+def run(out_dir: Path, seeds: int, tiny: bool) -> dict:
+    start = time.perf_counter()
+    h = Harness(tiny, seeds)
+    ref = _reference(h)
+    results, dances_by_row = {}, {}
+    for row in ROWS:
+        per_seed = []
+        for seed in h.seeds if row.seeded else [0]:
+            dances = h.run_row(row, seed)
+            per_seed.append(row_metrics(h, dances, ref))
+            dances_by_row.setdefault(row.name, dances)
+        results[row.name] = per_seed
+        print(f"{row.name}: {per_seed[0]}", file=sys.stderr)
+    elapsed = time.perf_counter() - start
+    out_dir.mkdir(parents=True, exist_ok=True)
+    figures = _figures(h, dances_by_row, results, out_dir)
+    _write_report(h, results, figures, out_dir, elapsed, tiny)
+    return results
+
+
+def _reference(h: Harness):
+    """Features of the real training dances (the reference set), in 4-s windows of whole dances."""
+    kin, geo = [], []
+    for k in range(len(h.db.sources)):
+        units = np.flatnonzero(h.db.source_index == k)
+        positions = np.concatenate([h.db.positions[u] for u in units])
+        for w in _windows(positions):
+            w = w - w[:1, :1]
+            kin.append(kinetic_features(w, 30.0))
+            geo.append(geometric_features(w, 30.0))
+    return np.array(kin), np.array(geo)
+
+
+def _figures(h: Harness, dances: dict, results: dict, out: Path) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = []
+    song = h.songs[0]
+    full = dances["PC-Dance (full)"][0]
+    real = dances["Real dances (test split)"][0]
+    # 1. Music beats against motion beats.
+    fig, ax = plt.subplots(figsize=(10, 2.6))
+    span = min(20.0, song.n_units * 2.0)
+    for b in song.beats[song.beats < span]:
+        ax.axvline(b, color="0.75", lw=1)
+    for y, (label, d) in enumerate((("real", real), ("PC-Dance", full))):
+        mb = motion_beats(d.positions, 30.0)
+        mb = mb[mb < span]
+        ax.plot(mb, np.full(len(mb), y), "|", ms=18, mew=2, label=label)
+    ax.set_yticks([0, 1], ["real dance", "PC-Dance"])
+    ax.set_xlabel(f"time in {song.name}'s excerpt (s); grey: music beats (madmom)")
+    ax.set_title("Music beats against motion beats (minima of joint speed)")
+    fig.tight_layout()
+    fig.savefig(out / "beats.png", dpi=110)
+    names.append("beats.png")
+    plt.close(fig)
+    # 2. The cost terms along the chosen path.
+    fig, ax = plt.subplots(figsize=(10, 3))
+    steps = np.arange(len(full.path)) * 2.0
+    for term, values in full.terms.items():
+        ax.plot(steps, values, marker=".", label=term)
+    ax.set_xlabel("song time (s)")
+    ax.set_ylabel("cost")
+    ax.set_title(f"Eq. 17 terms along PC-Dance's path for {song.name}")
+    ax.legend(ncol=4, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "cost_terms.png", dpi=110)
+    names.append("cost_terms.png")
+    plt.close(fig)
+    # 3. A cut before and after smoothing.
+    fig = _cut_strip(h, full, plt)
+    fig.savefig(out / "cut_smoothing.png", dpi=110)
+    names.append("cut_smoothing.png")
+    plt.close(fig)
+    # 4. FID per row.
+    fig, ax = plt.subplots(figsize=(10, 3.4))
+    rows = list(results)
+    x = np.arange(len(rows))
+    for k, key in enumerate(("FID_k", "FID_g")):
+        means = [np.mean([r[key] for r in results[name]]) for name in rows]
+        ax.bar(x + (k - 0.5) * 0.4, means, 0.4, label=key)
+    ax.set_xticks(x, [n.replace(" (", "\n(").replace(", ", ",\n") for n in rows], fontsize=7)
+    ax.set_ylabel("FID (lower is closer to real)")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(out / "fid.png", dpi=110)
+    names.append("fid.png")
+    plt.close(fig)
+    return names
+
+
+def _cut_strip(h: Harness, full: Dance, plt):
+    """Stick figures (side view) around PC-Dance's first cut, composed with and without smoothing."""
+    from pcdance_addon.skeleton import PARENTS
+
+    smooth = compose(h.db, full.path, 4)
+    raw = compose(h.db, full.path, 0)
+    cut = int(smooth.cuts[0]) if len(smooth.cuts) else 60
+    frames = list(range(max(cut - 4, 0), min(cut + 4, smooth.motion.n_frames)))
+    fig, axes = plt.subplots(2, len(frames), figsize=(1.4 * len(frames), 4.2), sharey=True)
+    for r, (label, composed) in enumerate((("no smoothing", raw), ("smoothed", smooth))):
+        pos = composed.motion.positions()
+        for c, f in enumerate(frames):
+            ax = axes[r, c]
+            p = pos[f] - pos[f, 0] * [1, 0, 1]
+            for j, parent in enumerate(PARENTS):
+                if parent >= 0:
+                    ax.plot([p[parent, 0], p[j, 0]], [p[parent, 1], p[j, 1]], color="C0" if r else "C3", lw=2)
+            ax.set_xlim(-0.8, 0.8)
+            ax.set_aspect("equal")
+            ax.set_xticks([])
+            ax.set_title(f"{f - cut:+d}", fontsize=8)
+            if c == 0:
+                ax.set_ylabel(label)
+    fig.suptitle("Frames around a cut (0 = first frame of the next unit), front view")
+    fig.tight_layout()
+    return fig
+
+
+def _write_report(h: Harness, results: dict, figures: list[str], out: Path, elapsed: float, tiny: bool) -> None:
+    lines = [
+        "# Evaluation on Dance with Melody (held-out dances)",
+        "",
+        f"Command: `python -m tools.evaluate{' --tiny' if tiny else ''}` (`make eval`), {elapsed:.0f} s here.",
+        "",
+        f"Songs: {len(h.songs)} held-out dances of tools/split.json ({', '.join(s.name for s in h.songs)}), "
+        f"{sum(s.n_units for s in h.songs) * 2} s of music in all. Database: the {len(h.db.sources)} training "
+        f"dances, {h.db.n_units} units, graph of {h.graph.n_edges} edges. Seeds: {len(h.seeds)} for the rows "
+        "with randomness (mean ± standard deviation over seeds).",
+        "",
+        "| row | " + " | ".join(COLUMNS) + " |",
+        "| --- |" + " ---: |" * len(COLUMNS),
+    ]
+    for name, per_seed in results.items():
+        cells = [_cell([r[c] for r in per_seed]) for c in COLUMNS]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    anchors = [r for r in results.get("PC-Dance with 3 anchors", []) if "Anchor cm (before / after)" in r]
+    if anchors:
+        before = np.mean([r["Anchor cm (before / after)"][0] for r in anchors])
+        after = np.mean([r["Anchor cm (before / after)"][1] for r in anchors])
+        lines += [
+            "",
+            f"Anchor fidelity (3 anchors per song, poses of the real dance): mean joint error {before:.2f} cm "
+            f"before the blend, {after:.2g} cm after.",
+        ]
+    lines += [
+        "",
+        "## Metrics",
+        "",
+        "- FID_k, FID_g: Fréchet distance to the real training dances on kinetic and geometric features "
+        "(tools/eval_metrics.py, after AIST++), in 4-s windows, normalised by the real set's mean and std. Div_k, "
+        "Div_g: mean pairwise distance of a row's windows. This is the AIST++/Bailando protocol, not the paper's "
+        "own FID on motion-autoencoder features (no autoencoder is trained here).",
+        "- BAS: Bailando's beat alignment score of the excerpt's madmom beats against motion beats (minima of "
+        "the mean joint speed), sigma 0.05 s.",
+        "- Style acc: each 2-s unit classified by the nearest style centroid of the real training units in the "
+        "shipped dance encoder's space, against the song's style.",
+        "- Skating: mean horizontal speed of contact feet (cm/s). PFC: EDGE's physical foot contact score "
+        "(lower is better). Jerk (m/s³) within 2 frames of a cut and elsewhere.",
+        "",
+        "## Figures",
+        "",
+    ]
+    lines += [f"![{f}]({f})" for f in figures]
+    if h.notes:
+        lines += ["", "## Notes", ""] + [f"- {n}" for n in h.notes]
+    (out / "eval.md").write_text("\n".join(lines) + "\n")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=REPO / "reports")
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--tiny", action="store_true", help="4 training dances, 2 short songs, 1 seed")
+    args = parser.parse_args(argv)
+    run(args.out, args.seeds, args.tiny)
+    print(f"wrote {args.out / 'eval.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
