@@ -64,6 +64,11 @@ def test_song(name: str, max_units: int | None = None) -> TestSong:
     # On the song's clock the dance lasts scale times longer: resample it as if recorded at 25 / scale.
     real = CanonicalMotion(dance.motion.local_rot, dance.motion.root_pos, DANCE_FPS / scale, dict(dance.motion.source))
     real = real.resampled(TARGET_FPS)
+    if t0 < 0:
+        # The dance starts before the song's first sample: drop that part of it.
+        skip = int(np.ceil(-t0 * TARGET_FPS))
+        real = CanonicalMotion(real.local_rot[skip:], real.root_pos[skip:], TARGET_FPS, real.source)
+        t0 += skip / TARGET_FPS
     song = decode(folder / "audio.mp3")
     n_song, _ = unit_count(len(song.audio))
     frames = song_frames(song.audio, n_song)

@@ -369,6 +369,45 @@ def _cut_strip(h: Harness, full: Dance, plt):
     return fig
 
 
+CLAIMS = [
+    # (claim, row a, row b, metric, a should be lower?)
+    ("PC-Dance is closer to real dances than a random walk on the graph (FID_k)", "PC-Dance (full)",
+     "Random walk on the motion graph", "FID_k", True),
+    ("... and on geometric features (FID_g)", "PC-Dance (full)", "Random walk on the motion graph", "FID_g", True),
+    ("PC-Dance is closer to real dances than style retrieval without transitions (FID_k)", "PC-Dance (full)",
+     "Style retrieval, no transitions", "FID_k", True),
+    ("PC-Dance matches the song's style better than a random walk", "PC-Dance (full)",
+     "Random walk on the motion graph", "Style acc", False),
+    ("PC-Dance is more diverse than style retrieval (Div_k)", "PC-Dance (full)", "Style retrieval, no transitions",
+     "Div_k", False),
+    ("The triplet loss helps: without it FID_k is higher", "PC-Dance (full)", "without triplet loss", "FID_k", True),
+    ("The triplet loss helps: without it style accuracy is lower", "PC-Dance (full)", "without triplet loss",
+     "Style acc", False),
+    ("Rhythm alignment helps: without it the beat alignment is lower", "PC-Dance (full)", "without rhythm alignment",
+     "BAS", False),
+    ("The adaptive graph helps style: without it style accuracy is lower", "PC-Dance (full)",
+     "without adaptive graph", "Style acc", False),
+    ("Smoothing removes the jolt at cuts (jerk at cuts)", "PC-Dance (full)", "without smoothing", "Jerk at cuts", True),
+]  # fmt: skip
+
+
+def _claims(results: dict) -> list[str]:
+    """Each claim with both rows' means and whether it holds (beyond the seeds' spread) here."""
+    lines = ["| claim | PC-Dance or full | other row | holds here |", "| --- | ---: | ---: | --- |"]
+    for claim, a, b, metric, lower in CLAIMS:
+        va = [r[metric] for r in results.get(a, []) if np.isfinite(r[metric])]
+        vb = [r[metric] for r in results.get(b, []) if np.isfinite(r[metric])]
+        if not va or not vb:
+            lines.append(f"| {claim} | - | - | not measurable here |")
+            continue
+        ma, mb = np.mean(va), np.mean(vb)
+        spread = max(np.std(va), np.std(vb))
+        better = ma < mb if lower else ma > mb
+        verdict = "yes" if better and abs(ma - mb) > spread else ("no" if not better else "within the seeds' spread")
+        lines.append(f"| {claim} | {ma:.3g} | {mb:.3g} | {verdict} |")
+    return lines
+
+
 def _write_report(h: Harness, results: dict, figures: list[str], out: Path, elapsed: float, tiny: bool) -> None:
     lines = [
         "# Evaluation on Dance with Melody (held-out dances)",
@@ -395,6 +434,7 @@ def _write_report(h: Harness, results: dict, figures: list[str], out: Path, elap
             f"Anchor fidelity (3 anchors per song, poses of the real dance): mean joint error {before:.2f} cm "
             f"before the blend, {after:.2g} cm after.",
         ]
+    lines += ["", "## The paper's claims on this data", ""] + _claims(results)
     lines += [
         "",
         "## Metrics",
@@ -409,6 +449,17 @@ def _write_report(h: Harness, results: dict, figures: list[str], out: Path, elap
         "shipped dance encoder's space, against the song's style.",
         "- Skating: mean horizontal speed of contact feet (cm/s). PFC: EDGE's physical foot contact score "
         "(lower is better). Jerk (m/s³) within 2 frames of a cut and elsewhere.",
+        "",
+        "## Reading the table",
+        "",
+        "- The reference set of both FIDs is the training dances, which are also the database. Rows built from "
+        "database units (random walk, PC-Dance) reuse that very motion, so they can score below the real test "
+        "dances, which are other dances: the real row is the distance between two sets of real dances, not a "
+        "lower bound for graph methods.",
+        "- PC-Dance's seed only breaks near-ties in the node costs, so its spread over seeds is near zero; the "
+        "random walk's spread is the real variation of a stochastic baseline.",
+        "- The style classifier is the shipped dance encoder with class centroids of the training units; 7 of "
+        "the 8 test songs are waltzes, so style accuracy is mostly about waltz songs.",
         "",
         "## Figures",
         "",
