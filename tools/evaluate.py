@@ -458,8 +458,9 @@ def _write_report(h: Harness, results: dict, figures: list[str], out: Path, elap
         "lower bound for graph methods.",
         "- PC-Dance's seed only breaks near-ties in the node costs, so its spread over seeds is near zero; the "
         "random walk's spread is the real variation of a stochastic baseline.",
-        "- The style classifier is the shipped dance encoder with class centroids of the training units; 7 of "
-        "the 8 test songs are waltzes, so style accuracy is mostly about waltz songs.",
+        "- The style classifier is the shipped dance encoder with class centroids of the training units; "
+        f"{sum(s.style == 'W' for s in h.songs)} of the {len(h.songs)} test songs are waltzes, so style accuracy "
+        "is mostly about waltz songs.",
         "",
         "## Figures",
         "",
