@@ -121,6 +121,7 @@ def test_a_cancelled_generation_changes_nothing(fresh_scene, installed):
     assert job.start().wait(60)
     level, message = ops.finish_generation(bpy.context, request, job, 0.0)
     assert level == "WARNING" and "cancelled" in message
+    assert not bpy.ops.pcdance.cancel_generation.poll()  # nothing running: the Cancel button is off
     assert obj.animation_data is None and len(bpy.data.actions) == 0 and scene.frame_end == frame_end
     # The same ending with a job that ran to the end writes the dance.
     job = jobs.BackgroundJob(ops.run_core, request).start()

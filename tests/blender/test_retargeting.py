@@ -122,7 +122,10 @@ def test_bone_map_presets_round_trip_and_bad_maps_are_refused(fresh_scene, insta
     assert bpy.ops.pcdance.export_bone_map(filepath=str(preset)) == {"FINISHED"}
     saved = json.loads(preset.read_text())
     assert saved["l_knee"] == "L_Knee" and len(saved) == 22
+    assert bpy.ops.pcdance.check_bone_map() == {"FINISHED"}
     obj.pcdance_bone_map.clear()
+    with pytest.raises(RuntimeError, match="no bone map yet"):
+        bpy.ops.pcdance.export_bone_map(filepath=str(tmp_path / "empty.json"))
     assert bpy.ops.pcdance.import_bone_map(filepath=str(preset)) == {"FINISHED"}
     assert {i.name: i.bone for i in obj.pcdance_bone_map}["l_knee"] == "L_Knee"
     bad = tmp_path / "bad.json"
