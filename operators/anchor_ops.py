@@ -8,12 +8,9 @@ rebuilt from the anchors after every change, so they never drift from the list.
 
 import bpy
 
+from .active_armature import ArmatureOperator, active_armature
+
 MARKER_PREFIX = "PC-Dance anchor"
-
-
-def _armature(context):
-    obj = context.active_object
-    return obj if obj is not None and obj.type == "ARMATURE" else None
 
 
 def store_pose(anchor, obj) -> None:
@@ -36,22 +33,14 @@ def sync_markers(scene, obj) -> None:
             scene.timeline_markers.new(f"{MARKER_PREFIX} {k + 1}", frame=anchor.frame)
 
 
-class _AnchorOperator(bpy.types.Operator):
-    bl_options = {"REGISTER", "UNDO"}
-
-    @classmethod
-    def poll(cls, context):
-        return _armature(context) is not None
-
-
-class PCDANCE_OT_add_anchor(_AnchorOperator):
+class PCDANCE_OT_add_anchor(ArmatureOperator):
     """Store the armature's current pose as an anchor at the current frame (replacing one already there)"""
 
     bl_idname = "pcdance.add_anchor"
     bl_label = "Add Anchor"
 
     def execute(self, context):
-        obj = _armature(context)
+        obj = active_armature(context)
         frame = context.scene.frame_current
         anchors = obj.pcdance_anchors
         index = next((k for k, a in enumerate(anchors) if a.frame == frame), None)
@@ -67,11 +56,11 @@ class PCDANCE_OT_add_anchor(_AnchorOperator):
         return {"FINISHED"}
 
 
-class _IndexedAnchorOperator(_AnchorOperator):
+class _IndexedAnchorOperator(ArmatureOperator):
     index: bpy.props.IntProperty(name="Anchor", default=-1, description="Anchor index; -1 for the active one")
 
     def anchor(self, context):
-        obj = _armature(context)
+        obj = active_armature(context)
         index = self.index if self.index >= 0 else obj.pcdance_anchor_index
         if not 0 <= index < len(obj.pcdance_anchors):
             self.report({"ERROR"}, f"'{obj.name}' has no anchor {index + 1}")

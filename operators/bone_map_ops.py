@@ -7,30 +7,18 @@ from pathlib import Path
 import bpy
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
+from .active_armature import ArmatureOperator, active_armature
 from .rig_binding import RigError, binding_for, detect_and_store, load_map_file, store_map, stored_map
 
 
-def _armature(context):
-    obj = context.active_object
-    return obj if obj is not None and obj.type == "ARMATURE" else None
-
-
-class _BoneMapOperator(bpy.types.Operator):
-    bl_options = {"REGISTER", "UNDO"}
-
-    @classmethod
-    def poll(cls, context):
-        return _armature(context) is not None
-
-
-class PCDANCE_OT_detect_bone_map(_BoneMapOperator):
+class PCDANCE_OT_detect_bone_map(ArmatureOperator):
     """Fill the bone map from the armature's bone names (Mixamo, CMU, MMD, Rigify, SMPL and others)"""
 
     bl_idname = "pcdance.detect_bone_map"
     bl_label = "Detect Bone Map"
 
     def execute(self, context):
-        obj = _armature(context)
+        obj = active_armature(context)
         try:
             family = detect_and_store(obj)
             binding = binding_for(obj)
@@ -43,7 +31,7 @@ class PCDANCE_OT_detect_bone_map(_BoneMapOperator):
         return {"FINISHED"}
 
 
-class PCDANCE_OT_check_bone_map(_BoneMapOperator):
+class PCDANCE_OT_check_bone_map(ArmatureOperator):
     """Check the bone map as edited: every bone exists, none is used twice, the chains hang right"""
 
     bl_idname = "pcdance.check_bone_map"
@@ -51,7 +39,7 @@ class PCDANCE_OT_check_bone_map(_BoneMapOperator):
     bl_options = {"REGISTER"}
 
     def execute(self, context):
-        obj = _armature(context)
+        obj = active_armature(context)
         try:
             binding = binding_for(obj, stored_map(obj))
         except RigError as exc:
@@ -61,7 +49,7 @@ class PCDANCE_OT_check_bone_map(_BoneMapOperator):
         return {"FINISHED"}
 
 
-class PCDANCE_OT_export_bone_map(_BoneMapOperator, ExportHelper):
+class PCDANCE_OT_export_bone_map(ArmatureOperator, ExportHelper):
     """Save the bone map as a preset file (JSON: canonical joint -> bone name)"""
 
     bl_idname = "pcdance.export_bone_map"
@@ -73,7 +61,7 @@ class PCDANCE_OT_export_bone_map(_BoneMapOperator, ExportHelper):
     def execute(self, context):
         from ..pcdance_addon.files import atomic_write
 
-        obj = _armature(context)
+        obj = active_armature(context)
         mapping = stored_map(obj)
         if not mapping:
             self.report({"ERROR"}, f"'{obj.name}' has no bone map yet: Detect Bone Map first")
@@ -84,7 +72,7 @@ class PCDANCE_OT_export_bone_map(_BoneMapOperator, ExportHelper):
         return {"FINISHED"}
 
 
-class PCDANCE_OT_import_bone_map(_BoneMapOperator, ImportHelper):
+class PCDANCE_OT_import_bone_map(ArmatureOperator, ImportHelper):
     """Load a bone map preset file onto the armature (checked against its bones first)"""
 
     bl_idname = "pcdance.import_bone_map"
@@ -95,7 +83,7 @@ class PCDANCE_OT_import_bone_map(_BoneMapOperator, ImportHelper):
     def execute(self, context):
         from ..pcdance_addon.errors import PCDanceError
 
-        obj = _armature(context)
+        obj = active_armature(context)
         try:
             mapping = load_map_file(self.filepath, obj)
         except (PCDanceError, RigError) as exc:

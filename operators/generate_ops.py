@@ -13,6 +13,7 @@ from pathlib import Path
 
 import bpy
 
+from .active_armature import active_armature
 from .song_ops import SONG_START_FRAME, scene_fps
 
 _running = {"job": None}  # the one generation in progress, for the Cancel button
@@ -43,8 +44,8 @@ def gather(context) -> Request:
 
     scene = context.scene
     settings = scene.pcdance
-    obj = context.active_object
-    if obj is None or obj.type != "ARMATURE":
+    obj = active_armature(context)
+    if obj is None:
         raise UserError("Select an armature to dance (or use Create Dancer)")
     if not settings.song:
         raise UserError("Choose a song first (PC-Dance panel, Song)")
@@ -148,8 +149,7 @@ class PCDANCE_OT_generate(bpy.types.Operator):
 
     @classmethod
     def poll(cls, context):
-        obj = context.active_object
-        return obj is not None and obj.type == "ARMATURE" and _running["job"] is None
+        return active_armature(context) is not None and _running["job"] is None
 
     def execute(self, context):
         from ..pcdance_addon.errors import PCDanceError

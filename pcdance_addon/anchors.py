@@ -42,16 +42,21 @@ def save_anchors(anchors: list[Anchor], path) -> Path:
     return path
 
 
-def load_anchors(path) -> list[Anchor]:
-    """Read an anchor file; every problem names the file, the anchor and the joint."""
-    path = Path(path)
+def anchor_items(path, version: int = VERSION) -> list:
+    """The 'anchors' list of an anchor file (either format), after checking the file's shape and version."""
     data = read_json(path, "anchor file")
     if not isinstance(data, dict) or not isinstance(data.get("anchors"), list):
         raise InputFileError(path, "needs an 'anchors' list")
-    if data.get("version", VERSION) != VERSION:
-        raise InputFileError(path, f"anchor file version {data.get('version')}, this add-on reads {VERSION}")
+    if data.get("version", version) != version:
+        raise InputFileError(path, f"anchor file version {data.get('version')}, this add-on reads {version}")
+    return data["anchors"]
+
+
+def load_anchors(path) -> list[Anchor]:
+    """Read an anchor file; every problem names the file, the anchor and the joint."""
+    path = Path(path)
     anchors = []
-    for k, item in enumerate(data["anchors"]):
+    for k, item in enumerate(anchor_items(path)):
         where = f"anchor {k}"
         if not isinstance(item, dict) or not isinstance(item.get("time"), (int, float)):
             raise InputFileError(path, f"{where} needs a numeric 'time' (seconds)")

@@ -255,19 +255,28 @@ def detect_mapping(source_names: list[str], path: str = "") -> tuple[str, dict[s
     return rig, mapping
 
 
-def check_mapping(mapping: dict[str, str], source_names: list[str], path: str = "") -> dict[str, str]:
-    """Validate an explicit mapping {canonical joint: source name}; returns it unchanged."""
+def check_mapping(
+    mapping: dict[str, str], source_names: list[str], path: str = "", setting: str = "joint mapping", owner=None
+) -> dict[str, str]:
+    """Validate an explicit mapping {canonical joint: source name}; returns it unchanged.
+
+    Names the file (``path``) when a source name is missing; with ``owner`` (e.g. "armature 'Rig'")
+    the map is a setting of that owner instead, and every problem is a SettingError on ``setting``.
+    """
     for canon, src in mapping.items():
         if canon not in JOINT_NAMES:
-            raise SettingError("joint mapping", f"'{canon}' is not a canonical joint (one of {', '.join(JOINT_NAMES)})")
+            raise SettingError(setting, f"'{canon}' is not a canonical joint (one of {', '.join(JOINT_NAMES)})")
         if src not in source_names:
+            if owner:
+                raise SettingError(setting, f"{owner} has no bone '{src}' (mapped to '{canon}')")
             raise InputFileError(path, f"the joint mapping names '{src}' for '{canon}', which the file does not have")
     used = {}
     for canon, src in mapping.items():
         if src in used:
-            raise SettingError("joint mapping", f"'{src}' is mapped to both '{used[src]}' and '{canon}'")
+            raise SettingError(setting, f"'{src}' is mapped to both '{used[src]}' and '{canon}'")
         used[src] = canon
     missing = [c for c in ESSENTIAL_JOINTS if c not in mapping]
     if missing:
-        raise SettingError("joint mapping", f"essential joints not mapped: {', '.join(missing)}")
+        where = f"{owner}: " if owner else ""
+        raise SettingError(setting, f"{where}essential joints not mapped: {', '.join(missing)}")
     return mapping

@@ -17,8 +17,9 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from .anchors import anchor_items
 from .errors import InputFileError
-from .files import atomic_write, read_json
+from .files import atomic_write
 
 VERSION = 1
 
@@ -51,14 +52,9 @@ def save_pose_anchors(anchors: list[PoseAnchor], path) -> Path:
 def load_pose_anchors(path, bone_names=None) -> list[PoseAnchor]:
     """Read an anchor file; ``bone_names`` (the rig's bones) lets a misspelt bone be named in the error."""
     path = Path(path)
-    data = read_json(path, "anchor file")
-    if not isinstance(data, dict) or not isinstance(data.get("anchors"), list):
-        raise InputFileError(path, "needs an 'anchors' list")
-    if data.get("version", VERSION) != VERSION:
-        raise InputFileError(path, f"anchor file version {data.get('version')}, this add-on reads {VERSION}")
     known = set(bone_names) if bone_names is not None else None
     anchors, frames = [], set()
-    for k, item in enumerate(data["anchors"]):
+    for k, item in enumerate(anchor_items(path, VERSION)):
         where = f"anchor {k}"
         if not isinstance(item, dict) or not isinstance(item.get("frame"), int) or isinstance(item["frame"], bool):
             raise InputFileError(path, f"{where} needs a whole-number 'frame'")

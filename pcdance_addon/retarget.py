@@ -28,10 +28,10 @@ import numpy as np
 
 from .canonicalize import _place_joints, _rest_alignment
 from .errors import SettingError
-from .joint_maps import RIG_TABLES, detect_mapping, normalise_name
+from .joint_maps import RIG_TABLES, check_mapping, detect_mapping, normalise_name
 from .rig_pose import C, matrix_from_wxyz, quat_wxyz
 from .rotation import swing_between
-from .skeleton import ESSENTIAL_JOINTS, FEET, JOINT_INDEX, JOINT_NAMES, N_JOINTS, OFFSETS, PARENTS, forward_kinematics
+from .skeleton import FEET, JOINT_INDEX, JOINT_NAMES, N_JOINTS, OFFSETS, PARENTS, forward_kinematics
 from .source_motion import SourceMotion
 
 # Canonical chains along which a bone's direction is measured (joint -> next joint on the chain).
@@ -100,19 +100,7 @@ def family_of(mapping: dict[str, str]) -> str:
 def bind(rig: TargetRig, mapping: dict[str, str]) -> Binding:
     """Check ``mapping`` against ``rig`` and precompute the transfer; SettingError says what is wrong."""
     where = f"armature '{rig.name}'"
-    for joint, bone in mapping.items():
-        if joint not in JOINT_INDEX:
-            raise SettingError("bone map", f"'{joint}' is not a canonical joint (one of {', '.join(JOINT_NAMES)})")
-        if bone not in rig.bone_names:
-            raise SettingError("bone map", f"{where} has no bone '{bone}' (mapped to '{joint}')")
-    used: dict[str, str] = {}
-    for joint, bone in mapping.items():
-        if bone in used:
-            raise SettingError("bone map", f"bone '{bone}' is mapped to both '{used[bone]}' and '{joint}'")
-        used[bone] = joint
-    missing = [j for j in ESSENTIAL_JOINTS if j not in mapping]
-    if missing:
-        raise SettingError("bone map", f"{where}: essential joints not mapped: {', '.join(missing)}")
+    check_mapping(mapping, rig.bone_names, setting="bone map", owner=where)
     bone_of = np.full(N_JOINTS, -1)
     for joint, bone in mapping.items():
         bone_of[JOINT_INDEX[joint]] = rig.index(bone)
