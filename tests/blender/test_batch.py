@@ -122,3 +122,15 @@ def rigs_name(joint: str) -> str:
         return short[joint]
     side, part = joint.split("_")
     return f"{side.upper()}_{part.capitalize()}"
+
+
+def test_batch_py_run_as_blenders_python_script_reads_its_arguments_after_the_double_dash(installed, tmp_path):
+    """As `blender -b -P batch.py -- ...` runs it: the file as __main__, Blender's own arguments first."""
+    folder = Path(sys.modules[installed].__file__).parent
+    code = (
+        "import runpy, sys; "
+        f"sys.argv = ['blender', '-b', '-P', {str(folder / 'batch.py')!r}, '--', '--audio', 'missing.ogg']; "
+        f"runpy.run_path({str(folder / 'batch.py')!r}, run_name='__main__')"
+    )
+    run = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 1 and "error: --audio missing.ogg: file not found" in run.stderr, run.stderr[-2000:]
