@@ -21,8 +21,9 @@ Options:
   --resolution WxH    size of rendered frames when the scene has no camera (default 640x360)
   --blend IN.blend    (bpy module only) the scene to open first
 
-Progress goes to stderr as a text bar; any failure prints "error: ..." on stderr and exits 1, and
-nothing is written.
+Progress goes to stderr as a text bar; any failure prints "error: ..." on stderr and exits 1. Every
+input and output folder is checked and the dance made before the first file is written; the scene
+(--out) is saved last.
 """
 
 import argparse
@@ -85,7 +86,7 @@ def load_addon():
     return package
 
 
-def _choose_armature(bpy, name, addon):
+def _choose_armature(bpy, name):
     """The armature to dance, by name, active or only one; a new dancer when the scene has none."""
     context = bpy.context
     if name:
@@ -133,7 +134,7 @@ def run(argv) -> int:
         context = bpy.context
         if context.mode != "OBJECT":
             bpy.ops.object.mode_set(mode="OBJECT")
-        obj = _choose_armature(bpy, args.armature, addon)
+        obj = _choose_armature(bpy, args.armature)
         context.view_layer.objects.active = obj
         if args.bone_map:
             rig_binding = importlib.import_module(f"{pkg}.operators.rig_binding")

@@ -6,6 +6,8 @@ import contextlib
 import bpy
 import numpy as np
 
+from .song_ops import scene_fps
+
 
 def sample_action(scene, obj, action, fps: float | None = None):
     """The armature ``obj`` playing ``action`` as a core SourceMotion (every frame of the action's range).
@@ -51,7 +53,7 @@ def sample_action(scene, obj, action, fps: float | None = None):
         if previous[1] is not None and previous[0] is not None:
             anim.action_slot = previous[1]
         scene.frame_set(previous[2])
-    fps = fps or scene.render.fps / scene.render.fps_base
+    fps = fps or scene_fps(scene)
     return source_from_samples(f"{obj.name}/{action.name}", names, parents, np.array(rest), poses, fps)
 
 
@@ -71,7 +73,7 @@ def bvh_fps(path: str) -> float:
 
 
 @contextlib.contextmanager
-def imported_bvh(context, path: str):
+def imported_bvh(path: str):
     """The armature Blender's BVH importer makes of ``path`` (one BVH frame per scene frame); removed
     again, with its armature data and action, on exit."""
     before = set(bpy.data.objects)

@@ -162,7 +162,7 @@ class PCDANCE_OT_build_database_from_bvh(_BuildDatabase):
             sources = []
             for k, path in enumerate(paths):
                 fps = bvh_fps(path)
-                with imported_bvh(context, path) as obj:
+                with imported_bvh(path) as obj:
                     source = sample_action(context.scene, obj, obj.animation_data.action, fps)
                 source.path = path
                 sources.append(source)

@@ -14,7 +14,7 @@ from pathlib import Path
 import bpy
 
 from .active_armature import active_armature
-from .song_ops import SONG_START_FRAME, scene_fps
+from .song_ops import SONG_START_FRAME, scene_fps, song_end_frame
 
 _running = {"job": None}  # the one generation in progress, for the Cancel button
 
@@ -103,7 +103,7 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     name = f"Dance {Path(request.song).stem}"
     action, moved = write_action(obj, motion, request.fps, name, request.binding, SONG_START_FRAME)
     scene.frame_start = SONG_START_FRAME
-    scene.frame_end = SONG_START_FRAME + int(round(motion.duration * request.fps)) - 1
+    scene.frame_end = song_end_frame(request.fps, motion.duration)
     r = dance.result
     text = f"'{action.name}': {len(r.path)} units, {len(r.cuts)} cuts"
     if r.anchor_error_cm:

@@ -32,9 +32,9 @@ def refresh_song_info(settings) -> bool:
     return True
 
 
-def song_end_frame(scene, duration: float) -> int:
-    """The last scene frame the song sounds in."""
-    return SONG_START_FRAME + max(int(round(duration * scene_fps(scene))) - 1, 0)
+def song_end_frame(fps: float, duration: float) -> int:
+    """The last scene frame at ``fps`` that ``duration`` seconds from the song's start reach."""
+    return SONG_START_FRAME + max(int(round(duration * fps)) - 1, 0)
 
 
 class PCDANCE_OT_analyse_song(bpy.types.Operator):
@@ -77,7 +77,7 @@ class PCDANCE_OT_add_song_to_scene(bpy.types.Operator):
             return {"CANCELLED"}
         add_song_strip(scene, bpy.path.abspath(settings.song))
         scene.frame_start = SONG_START_FRAME
-        scene.frame_end = song_end_frame(scene, settings.song_duration)
+        scene.frame_end = song_end_frame(scene_fps(scene), settings.song_duration)
         self.report({"INFO"}, f"Song on the timeline, frames {scene.frame_start}-{scene.frame_end}")
         return {"FINISHED"}
 

@@ -31,7 +31,7 @@ from .errors import SettingError
 from .joint_maps import RIG_TABLES, check_mapping, detect_mapping, normalise_name
 from .rig_pose import C, matrix_from_wxyz, quat_wxyz
 from .rotation import swing_between
-from .skeleton import FEET, JOINT_INDEX, JOINT_NAMES, N_JOINTS, OFFSETS, PARENTS, forward_kinematics
+from .skeleton import FEET, JOINT_INDEX, JOINT_NAMES, N_JOINTS, OFFSETS, PARENTS, REST_PELVIS_HEIGHT, forward_kinematics
 from .source_motion import SourceMotion
 
 # Canonical chains along which a bone's direction is measured (joint -> next joint on the chain).
@@ -220,7 +220,8 @@ def retarget(binding: Binding, local_rot: np.ndarray, root_pos: np.ndarray) -> R
     g = _bone_world(binding, world, positions)
     # The pelvis bone's head follows the canonical pelvis, scaled; the root bone carries it there.
     pelvis = int(binding.bone_of[0])
-    want_pelvis = rig.rest_heads[pelvis] + binding.scale * ((positions[:, 0] @ C.T) - C @ _rest_pelvis())
+    rest_pelvis = np.array([0.0, REST_PELVIS_HEIGHT, 0.0])
+    want_pelvis = rig.rest_heads[pelvis] + binding.scale * ((positions[:, 0] @ C.T) - C @ rest_pelvis)
     pos = rig_forward_kinematics(binding, g, np.zeros((len(g), 3)))
     root_head = want_pelvis - pos[:, pelvis]
     pos = rig_forward_kinematics(binding, g, root_head)
@@ -231,16 +232,15 @@ def retarget(binding: Binding, local_rot: np.ndarray, root_pos: np.ndarray) -> R
     want = binding.scale * positions[:, feet, 1].min(axis=1)
     lift = want - have
     root_head = root_head + np.outer(lift, [0.0, 0.0, 1.0])
-    pos[..., 2] += lift[:, None]
+    pos = rig_forward_kinematics(binding, g, root_head)
 
-    quats = np.empty((len(g), len(binding.keyed), 4))
+    basis = np.empty((len(g), len(binding.keyed), 3, 3))
     for k, b in enumerate(binding.keyed):
         p = rig.parents[b]
         parent = g[:, p] if p >= 0 else np.broadcast_to(np.eye(3), g[:, b].shape)
         rest = rig.rest_rots[b]
-        basis = np.einsum("ba,tcb,tcd,de->tae", rest, parent, g[:, b], rest)  # R^T Gp^T Gb R
-        quats[:, k] = quat_wxyz(basis[:, None])[:, 0]
-    quats = _continuous(quats)
+        basis[:, k] = np.einsum("ba,tcb,tcd,de->tae", rest, parent, g[:, b], rest)  # R^T Gp^T Gb R
+    quats = quat_wxyz(basis)  # sign-continuous in time per bone
     r = binding.root_bone
     rest_head = rig.rest_heads[r]
     # Above the root bone nothing moves (its ancestors are keyed at rest), so its location is the
@@ -256,12 +256,6 @@ def retarget(binding: Binding, local_rot: np.ndarray, root_pos: np.ndarray) -> R
     )
 
 
-def _rest_pelvis() -> np.ndarray:
-    from .skeleton import REST_PELVIS_HEIGHT
-
-    return np.array([0.0, REST_PELVIS_HEIGHT, 0.0])
-
-
 def _canonical_world(local_rot: np.ndarray, root_pos: np.ndarray):
     """Canonical joint positions [T, 22, 3] and world rotations [T, 22, 3, 3], y up."""
     world = np.empty_like(local_rot)
@@ -269,15 +263,6 @@ def _canonical_world(local_rot: np.ndarray, root_pos: np.ndarray):
         p = PARENTS[j]
         world[:, j] = local_rot[:, j] if p < 0 else world[:, p] @ local_rot[:, j]
     return forward_kinematics(local_rot, root_pos), world
-
-
-def _continuous(q: np.ndarray) -> np.ndarray:
-    """Quaternion tracks [T, K, 4] without sign flips between neighbouring frames."""
-    flips = np.sign(np.sum(q[1:] * q[:-1], axis=-1))
-    flips[flips == 0] = 1
-    q = q.copy()
-    q[1:] *= np.cumprod(flips, axis=0)[..., None]
-    return q
 
 
 def pose_to_canonical(binding: Binding, pose: dict[str, tuple]) -> np.ndarray:

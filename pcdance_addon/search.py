@@ -81,7 +81,7 @@ def viterbi(
     if n_steps == 0:
         raise ValueError("the song has no units to search for")
     src, dst, gap = graph.src, graph.dst, graph.gap
-    starts = np.flatnonzero(np.r_[True, dst[1:] != dst[:-1]]) if len(dst) else np.array([], int)
+    starts = np.flatnonzero(_run_starts(dst))
     p = max(int(w.window) - 1, 0)
 
     acc = node_cost[0].astype(np.float64).copy()

@@ -172,10 +172,11 @@ def _windows(positions: np.ndarray):
     return [positions[k : k + WINDOW_FRAMES] for k in range(0, len(positions) - WINDOW_FRAMES + 1, WINDOW_FRAMES)]
 
 
-def _features(dances: list[Dance]):
+def _features(motions) -> tuple[np.ndarray, np.ndarray]:
+    """Kinetic and geometric features of every 4-s window of the given position arrays [T, 22, 3]."""
     kin, geo = [], []
-    for d in dances:
-        for w in _windows(d.positions):
+    for positions in motions:
+        for w in _windows(positions):
             w = w - w[:1, :1]  # relative to the window's first root position, as Bailando does
             kin.append(kinetic_features(w, 30.0))
             geo.append(geometric_features(w, 30.0))
@@ -183,7 +184,7 @@ def _features(dances: list[Dance]):
 
 
 def row_metrics(h: Harness, dances: list[Dance], reference) -> dict:
-    kin, geo = _features(dances)
+    kin, geo = _features(d.positions for d in dances)
     ref_k, ref_g = reference
     rk, k = normalise(ref_k, kin)
     rg, g = normalise(ref_g, geo)
@@ -269,15 +270,8 @@ def run(out_dir: Path, seeds: int, tiny: bool) -> dict:
 
 def _reference(h: Harness):
     """Features of the real training dances (the reference set), in 4-s windows of whole dances."""
-    kin, geo = [], []
-    for k in range(len(h.db.sources)):
-        units = np.flatnonzero(h.db.source_index == k)
-        positions = np.concatenate([h.db.positions[u] for u in units])
-        for w in _windows(positions):
-            w = w - w[:1, :1]
-            kin.append(kinetic_features(w, 30.0))
-            geo.append(geometric_features(w, 30.0))
-    return np.array(kin), np.array(geo)
+    dances = (h.db.positions[h.db.source_index == k].reshape(-1, 22, 3) for k in range(len(h.db.sources)))
+    return _features(dances)
 
 
 def _figures(h: Harness, dances: dict, results: dict, out: Path) -> list[str]:
