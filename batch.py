@@ -11,7 +11,7 @@ Options:
   --bone-map FILE     the armature's bone map (JSON {canonical joint: bone name}), instead of the one
                       stored on it or detected from its bone names
   --anchors FILE      anchor poses (JSON: scene frames and pose-bone rotations by bone name, see
-                      pcdance_addon/pose_anchor_file.py); they replace the armature's anchors
+                      pcdance_addon/formats/pose_anchor_file.py); they replace the armature's anchors
   --db FILE           motion database (default: the one that ships)
   --seed N            another dance for the same song
   --out OUT.blend     save the scene, the dance and the song strip
@@ -137,13 +137,13 @@ def run(argv) -> int:
         obj = _choose_armature(bpy, args.armature)
         context.view_layer.objects.active = obj
         if args.bone_map:
-            rig_binding = importlib.import_module(f"{pkg}.operators.rig_binding")
+            rig_binding = importlib.import_module(f"{pkg}.scene.rig_binding")
             try:
                 rig_binding.store_map(obj, rig_binding.load_map_file(Path(args.bone_map).resolve(), obj))
             except rig_binding.RigError as exc:
                 raise ValueError(f"--bone-map {args.bone_map}: {exc}") from None
         if args.anchors:
-            _load_anchors(importlib.import_module(f"{pkg}.pcdance_addon.pose_anchor_file"), args.anchors, obj)
+            _load_anchors(importlib.import_module(f"{pkg}.pcdance_addon.formats.pose_anchor_file"), args.anchors, obj)
         settings = context.scene.pcdance
         settings.song = str(song)
         if settings.song_error:
@@ -180,9 +180,9 @@ def _load_anchors(pose_anchor_file, path, obj):
 def _outputs(bpy, args, pkg, scene, obj, dance, db):
     import numpy as np
 
-    preview = importlib.import_module(f"{pkg}.operators.preview")
+    preview = importlib.import_module(f"{pkg}.scene.preview")
     if args.bvh:
-        write_bvh = importlib.import_module(f"{pkg}.pcdance_addon.bvh_export").write_bvh
+        write_bvh = importlib.import_module(f"{pkg}.pcdance_addon.formats.bvh_export").write_bvh
         out = write_bvh(dance.result.motion, Path(args.bvh).resolve())
         out.with_suffix(".txt").write_text(dance.path_summary(db) + "\n")
         print(f"PC-Dance: BVH -> {out}, its path -> {out.with_suffix('.txt')}", file=sys.stderr)

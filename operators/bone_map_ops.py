@@ -7,8 +7,8 @@ from pathlib import Path
 import bpy
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
+from ..scene.rig_binding import RigError, binding_for, detect_and_store, load_map_file, store_map, stored_map
 from .active_armature import ArmatureOperator, active_armature
-from .rig_binding import RigError, binding_for, detect_and_store, load_map_file, store_map, stored_map
 
 
 class PCDANCE_OT_detect_bone_map(ArmatureOperator):

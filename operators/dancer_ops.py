@@ -16,10 +16,10 @@ class PCDANCE_OT_create_dancer(bpy.types.Operator):
     )
 
     def execute(self, context):
-        from ..pcdance_addon import skeleton
-        from .action_writer import create_dancer
-        from .dancer_body import add_body
-        from .rig_binding import store_map
+        from ..pcdance_addon.motion import skeleton
+        from ..scene.action_writer import create_dancer
+        from ..scene.dancer_body import add_body
+        from ..scene.rig_binding import store_map
 
         if context.mode != "OBJECT":
             bpy.ops.object.mode_set(mode="OBJECT")

@@ -10,7 +10,8 @@ import bpy
 def _core():
     # The core is imported on use so that registering the add-on stays cheap.
     from .. import pcdance_addon
-    from ..pcdance_addon import database, errors
+    from ..pcdance_addon import errors
+    from ..pcdance_addon.formats import database
 
     return pcdance_addon, database, errors
 
@@ -55,8 +56,8 @@ def build_and_save(context, sources, out_path: str, report_progress) -> str:
 
     Nothing is written unless every source maps and the database builds.
     """
-    from ..pcdance_addon.canonicalize import canonicalize
-    from ..pcdance_addon.database import build_database, embed_units, save_database
+    from ..pcdance_addon.formats.database import build_database, embed_units, save_database
+    from ..pcdance_addon.rig.canonicalize import canonicalize
 
     motions = []
     for k, source in enumerate(sources):
@@ -109,7 +110,7 @@ class PCDANCE_OT_build_database_from_actions(_BuildDatabase):
     bl_label = "Build from Selected Armatures"
 
     def execute(self, context):
-        from .armature_sampling import sample_action
+        from ..scene.armature_sampling import sample_action
 
         rigs = [o for o in context.selected_objects if o.type == "ARMATURE"]
         if not rigs:
@@ -145,7 +146,7 @@ class PCDANCE_OT_build_database_from_bvh(_BuildDatabase):
         return {"RUNNING_MODAL"}
 
     def execute(self, context):
-        from .armature_sampling import bvh_fps, imported_bvh, sample_action
+        from ..scene.armature_sampling import bvh_fps, imported_bvh, sample_action
 
         paths = [str(Path(self.directory) / f.name) for f in self.files if f.name]
         if not paths:

@@ -39,8 +39,8 @@ class UserError(Exception):
 def gather(context) -> Request:
     """Read and check the scene's settings, the armature and its anchors; raise UserError if unusable."""
     from ..pcdance_addon.errors import SettingError
-    from ..pcdance_addon.synthesize import Anchor
-    from .rig_binding import RigError, anchor_to_canonical, binding_for
+    from ..pcdance_addon.synthesis.synthesize import Anchor
+    from ..scene.rig_binding import RigError, anchor_to_canonical, binding_for
 
     scene = context.scene
     settings = scene.pcdance
@@ -80,7 +80,7 @@ def gather(context) -> Request:
 
 def run_core(request: Request, progress=None, cancel=None):
     """The core pipeline for ``request``; returns (GeneratedDance, database). Never touches bpy."""
-    from ..pcdance_addon.generate import generate
+    from ..pcdance_addon.synthesis.generate import generate
 
     return generate(
         request.song,
@@ -94,8 +94,8 @@ def run_core(request: Request, progress=None, cancel=None):
 
 def apply_result(context, request: Request, dance, seconds: float) -> str:
     """Write the dance into a new action on the armature, set the frame range; returns the report."""
-    from .action_writer import write_action
-    from .rig_binding import constrained_bones
+    from ..scene.action_writer import write_action
+    from ..scene.rig_binding import constrained_bones
 
     scene = context.scene
     obj = bpy.data.objects[request.armature]

@@ -14,7 +14,7 @@ def scene_fps(scene) -> float:
 def refresh_song_info(settings) -> bool:
     """Analyse ``settings.song`` and fill the song fields; a problem goes to ``song_error``. True on success."""
     from ..pcdance_addon.errors import PCDanceError
-    from ..pcdance_addon.music import analyze_cached
+    from ..pcdance_addon.music.analysis import analyze_cached
 
     settings.song_duration, settings.song_tempo, settings.song_beats = 0.0, 0.0, 0
     settings.song_tracker, settings.song_error = "", ""

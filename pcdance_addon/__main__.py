@@ -87,7 +87,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         if args.command == "analyze":
-            from .music import analyze
+            from .music.analysis import analyze
 
             result = analyze(args.song, use_madmom=not args.no_madmom, progress=_progress_bar())
             summary = result.summary()
@@ -104,9 +104,9 @@ def main(argv=None) -> int:
                 for warning in summary["warnings"]:
                     print(f"  warning:  {warning}")
         elif args.command == "generate":
-            from .bvh_export import write_bvh
-            from .generate import generate
-            from .synthesize import SynthesisSettings
+            from .formats.bvh_export import write_bvh
+            from .synthesis.generate import generate
+            from .synthesis.synthesize import SynthesisSettings
 
             dance, db = generate(args.audio, args.db, args.anchors, SynthesisSettings(seed=args.seed), _progress_bar())
             out = write_bvh(dance.result.motion, args.out)
@@ -124,7 +124,7 @@ def main(argv=None) -> int:
             print("  time: " + ", ".join(f"{k} {v:.2f} s" for k, v in dance.timings.items()))
             print(f"  path: {summary}")
         elif args.command == "db-summary":
-            from .database import load_database
+            from .formats.database import load_database
 
             summary = load_database(args.db).summary()
             if args.json:
@@ -132,8 +132,8 @@ def main(argv=None) -> int:
             else:
                 _print_summary(summary, args.db)
         elif args.command == "build-db":
-            from .database import build_database, embed_units, save_database
-            from .loaders import load_clip
+            from .formats.database import build_database, embed_units, save_database
+            from .formats.motion_files import load_clip
 
             mapping = _read_mapping(args.mapping) if args.mapping else None
             motions = []

@@ -44,7 +44,7 @@ def write_song(source: Path, seconds: float, out: Path) -> Path:
 
 def analyse_once(path: str) -> None:
     """Child process: analyse twice, print timings and peak memory as JSON."""
-    from pcdance_addon.music import analyze
+    from pcdance_addon.music.analysis import analyze
 
     t0 = time.perf_counter()
     cold = analyze(path)
@@ -95,7 +95,7 @@ def bench_analysis(hour: bool) -> None:
 
 
 def bench_database() -> None:
-    from pcdance_addon.database import build_database, load_database, save_database
+    from pcdance_addon.formats.database import build_database, load_database, save_database
     from tools.build_default_db import load_default_motions
 
     t0 = time.perf_counter()
@@ -154,7 +154,7 @@ PAPER_TABLE4 = {(100_000, 60): 1.54, (100_000, 120): 3.20, (200_000, 60): 3.31, 
 def random_graph(n_edges: int, out_degree: int = 50, seed: int = 0):
     import numpy as np
 
-    from pcdance_addon.motion_graph import MotionGraph
+    from pcdance_addon.synthesis.graph import MotionGraph
 
     rng = np.random.default_rng(seed)
     n_nodes = max(n_edges // out_degree, 2)
@@ -182,7 +182,7 @@ def python_loop_viterbi(graph, node_cost, w):
 def bench_search() -> None:
     import numpy as np
 
-    from pcdance_addon.search import SearchWeights, viterbi
+    from pcdance_addon.synthesis.search import SearchWeights, viterbi
 
     print("search (Viterbi over edges, all eq. 17 path terms on)")
     print("  edges       song   nodes   first (s)  best of 5  peak MB | paper (s)  paper / ours (best)")
@@ -205,9 +205,9 @@ def bench_search() -> None:
         )
     print("  targets here: 100k edges / 60 s under 0.030 s; 10M / 300 s under 30 s in under 2 GB")
     from pcdance_addon import DEFAULT_DATABASE
-    from pcdance_addon.database import load_database
-    from pcdance_addon.motion_graph import build_graph
-    from pcdance_addon.synthesize import unit_travel
+    from pcdance_addon.formats.database import load_database
+    from pcdance_addon.synthesis.graph import build_graph
+    from pcdance_addon.synthesis.synthesize import unit_travel
 
     db = load_database(DEFAULT_DATABASE)
     t0 = time.perf_counter()
@@ -241,7 +241,7 @@ def bench_search() -> None:
 def search_once(spec: str) -> None:
     import numpy as np
 
-    from pcdance_addon.search import viterbi
+    from pcdance_addon.synthesis.search import viterbi
 
     n_edges, seconds = (int(v) for v in spec.split(","))
     graph = random_graph(n_edges)
@@ -268,13 +268,13 @@ def bench_keyframes() -> None:
 
     from batch import load_addon
     from pcdance_addon import DEFAULT_DATABASE
-    from pcdance_addon.compose import compose
-    from pcdance_addon.database import load_database
-    from pcdance_addon.skeleton import JOINT_NAMES, OFFSETS, PARENTS, REST_PELVIS_HEIGHT
+    from pcdance_addon.formats.database import load_database
+    from pcdance_addon.motion.skeleton import JOINT_NAMES, OFFSETS, PARENTS, REST_PELVIS_HEIGHT
+    from pcdance_addon.synthesis.compose import compose
 
     addon = load_addon().__name__
-    aw = importlib.import_module(f"{addon}.operators.action_writer")
-    rig_binding = importlib.import_module(f"{addon}.operators.rig_binding")
+    aw = importlib.import_module(f"{addon}.scene.action_writer")
+    rig_binding = importlib.import_module(f"{addon}.scene.rig_binding")
     bpy.ops.wm.read_homefile(use_empty=True)
     db = load_database(DEFAULT_DATABASE)
     path = np.random.default_rng(0).integers(0, db.n_units, 90)  # 90 units = 180 s
@@ -309,7 +309,7 @@ def bench_encoders() -> None:
     """Encoder inference for 150 units (a 5-min song), music and dance, after one warm-up run."""
     import numpy as np
 
-    from pcdance_addon.encoders import embed_dance, embed_music
+    from pcdance_addon.synthesis.encoders import embed_dance, embed_music
 
     rng = np.random.default_rng(0)
     logmel = rng.uniform(-1, 1, (150, 1, 96, 200)).astype(np.float32)

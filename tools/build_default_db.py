@@ -15,8 +15,8 @@ import sys
 import time
 from pathlib import Path
 
-from pcdance_addon.database import build_database, save_database
-from pcdance_addon.loaders import load_clip
+from pcdance_addon.formats.database import build_database, save_database
+from pcdance_addon.formats.motion_files import load_clip
 from tools.shared_data import REPO, data_set
 
 CMU_LICENSE = (
@@ -80,7 +80,7 @@ def load_default_motions(progress=print):
 def build(progress=print):
     """The default database (with dance embeddings when the encoders exist) and the round-trip errors."""
     from pcdance_addon import MODELS_DIR
-    from pcdance_addon.database import embed_units
+    from pcdance_addon.formats.database import embed_units
 
     motions, errors = load_default_motions(progress)
     db = build_database(motions)
@@ -93,7 +93,7 @@ def clip_round_trip_error(clip) -> float:
     """Max distance (file units) between the source joints and FK of the stored rotations."""
     import numpy as np
 
-    from pcdance_addon.skeleton import PARENTS, forward_kinematics_tree
+    from pcdance_addon.motion.skeleton import PARENTS, forward_kinematics_tree
 
     pos = forward_kinematics_tree(clip.local_rot, clip.root_pos_source, clip.clip_offsets, PARENTS)[0]
     return float(np.linalg.norm(pos - clip.source_positions, axis=-1).max())

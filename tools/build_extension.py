@@ -26,6 +26,7 @@ SHIPPED = (
     "blender_manifest.toml",
     "pcdance_addon",
     "operators",
+    "scene",
     "ui",
     "models",
     "README.md",

@@ -26,8 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pcdance_addon.dance_with_melody import FPS, read_points
-from pcdance_addon.motion_beats import beat_alignment_score, motion_beats, rise_fall_beats
+from pcdance_addon.motion.beats import beat_alignment_score, motion_beats, rise_fall_beats
+from tools.dance_with_melody import FPS, read_points
 from tools.shared_data import REPO, data_set
 from tools.song_beats import cached_beats
 

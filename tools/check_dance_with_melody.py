@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pcdance_addon.dance_with_melody import load_dance, read_points
+from tools.dance_with_melody import load_dance, read_points
 from tools.shared_data import data_set
 
 

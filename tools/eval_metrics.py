@@ -21,7 +21,7 @@
 import numpy as np
 from scipy import linalg
 
-from pcdance_addon.skeleton import JOINT_INDEX, OFFSETS
+from pcdance_addon.motion.skeleton import JOINT_INDEX, OFFSETS
 
 WINDOW = 2  # frames each side, as AIST++'s kinetic features
 # AIST++ names -> canonical joints (SMPL order, the same skeleton)

@@ -21,12 +21,12 @@ from pathlib import Path
 import numpy as np
 
 from pcdance_addon import MODELS_DIR
-from pcdance_addon.compose import compose
-from pcdance_addon.dance_features import foot_skating
-from pcdance_addon.encoders import embed_dance, embed_music
-from pcdance_addon.motion_beats import beat_alignment_score, motion_beats
-from pcdance_addon.motion_graph import build_graph
-from pcdance_addon.synthesize import Anchor, SynthesisSettings, synthesize
+from pcdance_addon.motion.beats import beat_alignment_score, motion_beats
+from pcdance_addon.motion.features import foot_skating
+from pcdance_addon.synthesis.compose import compose
+from pcdance_addon.synthesis.encoders import embed_dance, embed_music
+from pcdance_addon.synthesis.graph import build_graph
+from pcdance_addon.synthesis.synthesize import Anchor, SynthesisSettings, synthesize
 from tools import eval_data
 from tools.eval_metrics import diversity, frechet_distance, geometric_features, jerk, kinetic_features, normalise, pfc
 from tools.shared_data import REPO
@@ -160,7 +160,7 @@ class Harness:
 
 def _units_of(motion):
     """rot6d [N, 6, 22, 60] and rhythm [N, 5, 60] of a 30-fps motion cut in 2-s units."""
-    from pcdance_addon.units import cut_units
+    from pcdance_addon.motion.units import cut_units
 
     if motion.n_frames < 60:
         return None
@@ -337,7 +337,7 @@ def _figures(h: Harness, dances: dict, results: dict, out: Path) -> list[str]:
 
 def _cut_strip(h: Harness, full: Dance, plt):
     """Stick figures (side view) around PC-Dance's first cut, composed with and without smoothing."""
-    from pcdance_addon.skeleton import PARENTS
+    from pcdance_addon.motion.skeleton import PARENTS
 
     smooth = compose(h.db, full.path, 4)
     raw = compose(h.db, full.path, 0)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pcdance_addon.rhythm_labels import assign_labels, fit_centroids, save_centroids
+from tools.rhythm_labels import assign_labels, fit_centroids, save_centroids
 from tools.shared_data import data_set
 from tools.song_beats import cached_beat_features
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pcdance_addon.music import analyze
+from pcdance_addon.music.analysis import analyze
 from tools.shared_data import cache_dir
 
 

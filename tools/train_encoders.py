@@ -22,8 +22,8 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from pcdance_addon.rhythm_labels import assign_labels, fit_centroids, save_centroids
 from tools.encoder_models import DanceEncoder, Heads, MusicEncoder
+from tools.rhythm_labels import assign_labels, fit_centroids, save_centroids
 from tools.shared_data import REPO
 
 STYLES = ("C", "R", "T", "W")
@@ -91,7 +91,7 @@ def accuracy_report(pred, truth):
 
 def retrieval(ms, mr, ds, dr):
     """Rank of each music unit's own dance unit among all held-out dance units (style + rhythm distance)."""
-    from pcdance_addon.costs import embedding_distance
+    from pcdance_addon.synthesis.costs import embedding_distance
 
     dist = embedding_distance(ms, ds) + embedding_distance(mr, dr)
     ranks = (dist < np.diag(dist)[:, None]).sum(1) + 1

@@ -160,9 +160,9 @@ class PCDanceSettings(bpy.types.PropertyGroup):
 
     def synthesis_settings(self):
         """These settings as the core's SynthesisSettings."""
-        from ..pcdance_addon.costs import CostWeights
-        from ..pcdance_addon.search import SearchWeights
-        from ..pcdance_addon.synthesize import SynthesisSettings
+        from ..pcdance_addon.synthesis.costs import CostWeights
+        from ..pcdance_addon.synthesis.search import SearchWeights
+        from ..pcdance_addon.synthesis.synthesize import SynthesisSettings
 
         return SynthesisSettings(
             theta=self.theta,

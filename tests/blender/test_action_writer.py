@@ -8,11 +8,11 @@ import numpy as np
 
 
 def _modules(installed):
-    aw = importlib.import_module(f"{installed}.operators.action_writer")
+    aw = importlib.import_module(f"{installed}.scene.action_writer")
     core = importlib.import_module(f"{installed}.pcdance_addon")
-    database = importlib.import_module(f"{installed}.pcdance_addon.database")
-    compose = importlib.import_module(f"{installed}.pcdance_addon.compose")
-    skeleton = importlib.import_module(f"{installed}.pcdance_addon.skeleton")
+    database = importlib.import_module(f"{installed}.pcdance_addon.formats.database")
+    compose = importlib.import_module(f"{installed}.pcdance_addon.synthesis.compose")
+    skeleton = importlib.import_module(f"{installed}.pcdance_addon.motion.skeleton")
     return aw, core, database, compose, skeleton
 
 
@@ -25,7 +25,7 @@ def _dancer_and_motion(installed):
 
 
 def _binding(installed, obj):
-    return importlib.import_module(f"{installed}.operators.rig_binding").binding_for(obj)
+    return importlib.import_module(f"{installed}.scene.rig_binding").binding_for(obj)
 
 
 def _bone_heads(obj, names, frame):
@@ -75,7 +75,7 @@ def test_an_armature_without_the_bones_is_refused(fresh_scene, installed):
     bpy.context.collection.objects.link(other)
     import pytest
 
-    rb = importlib.import_module(f"{installed}.operators.rig_binding")
+    rb = importlib.import_module(f"{installed}.scene.rig_binding")
     with pytest.raises(rb.RigError, match="armature 'other': no joint names this add-on knows"):
         aw.write_action(other, motion, 30.0, "x", rb.binding_for(other))
     assert "x" not in bpy.data.actions

@@ -88,7 +88,7 @@ def test_batch_dances_a_named_armature_with_a_bone_map_file(installed, tmp_path)
     """A rig whose names no table knows: refused without a map, danced with --bone-map."""
     from tests.blender import rigs
 
-    sk = importlib.import_module(f"{installed}.pcdance_addon.skeleton")
+    sk = importlib.import_module(f"{installed}.pcdance_addon.motion.skeleton")
     bpy.ops.wm.read_homefile(use_empty=True)
     rig = rigs.smpl_like(bpy.context, sk)
     mapping = {}

@@ -18,7 +18,7 @@ def _relative(positions):
 
 
 def test_build_from_the_selected_armatures_action(fresh_scene, installed, tmp_path):
-    database = importlib.import_module(f"{installed}.pcdance_addon.database")
+    database = importlib.import_module(f"{installed}.pcdance_addon.formats.database")
     scene = bpy.context.scene
     scene.render.fps = 30
     assert bpy.ops.pcdance.create_dancer() == {"FINISHED"}
@@ -35,7 +35,7 @@ def test_build_from_the_selected_armatures_action(fresh_scene, installed, tmp_pa
     assert db.n_units == 6 and db.style_embedding.shape == (6, 32)
     assert scene.pcdance.database == str(out)
     # The units are the dance itself, root-relative, to well under a centimetre.
-    generate = importlib.import_module(f"{installed}.pcdance_addon.generate")
+    generate = importlib.import_module(f"{installed}.pcdance_addon.synthesis.generate")
     dance, _ = generate.generate(SONG, settings=scene.pcdance.synthesis_settings())
     want = _relative(dance.result.motion.positions()[:60])
     assert 100 * np.abs(_relative(db.positions[0]) - want).max() < 0.5
@@ -44,8 +44,8 @@ def test_build_from_the_selected_armatures_action(fresh_scene, installed, tmp_pa
 
 
 def test_build_from_bvh_files_matches_the_cores_own_reader(fresh_scene, installed, tmp_path):
-    database = importlib.import_module(f"{installed}.pcdance_addon.database")
-    loaders = importlib.import_module(f"{installed}.pcdance_addon.loaders")
+    database = importlib.import_module(f"{installed}.pcdance_addon.formats.database")
+    loaders = importlib.import_module(f"{installed}.pcdance_addon.formats.motion_files")
     scene = bpy.context.scene
     scene.render.fps = 30
     objects_before = set(bpy.data.objects.keys())

@@ -63,8 +63,8 @@ def test_music_analysis_runs_inside_blender(installed):
     """The core's music stage on the add-on's own bundled librosa and madmom (4.5 has no others)."""
     from tests.conftest import FIXTURES
 
-    music = importlib.import_module(f"{installed}.pcdance_addon.music")
-    beats = importlib.import_module(f"{installed}.pcdance_addon.beats")
+    music = importlib.import_module(f"{installed}.pcdance_addon.music.analysis")
+    beats = importlib.import_module(f"{installed}.pcdance_addon.music.beats")
     result = music.analyze(FIXTURES / "xmoto_madeirastew_trim.ogg")
     assert result.n_units == 6 and result.logmel.shape == (6, 1, 96, 200)
     assert result.tracker == beats.MADMOM

@@ -59,9 +59,9 @@ def _rest(obj, names):
 
 def test_the_keyframes_are_the_cores_motion(fresh_scene, installed):
     """Every F-curve holds exactly the pose-bone values of the core's dance for the same settings."""
-    generate = importlib.import_module(f"{installed}.pcdance_addon.generate")
-    rig_pose = importlib.import_module(f"{installed}.pcdance_addon.rig_pose")
-    sk = importlib.import_module(f"{installed}.pcdance_addon.skeleton")
+    generate = importlib.import_module(f"{installed}.pcdance_addon.synthesis.generate")
+    rig_pose = importlib.import_module(f"{installed}.pcdance_addon.rig.rig_pose")
+    sk = importlib.import_module(f"{installed}.pcdance_addon.motion.skeleton")
     obj = _dancer()
     scene = bpy.context.scene
     scene.pcdance.song = str(SONG)
@@ -144,7 +144,7 @@ def test_advanced_settings_reach_the_search(fresh_scene):
 
 def test_no_armature_and_a_database_from_other_encoders_are_refused(fresh_scene, installed, tmp_path):
     core = importlib.import_module(f"{installed}.pcdance_addon")
-    database = importlib.import_module(f"{installed}.pcdance_addon.database")
+    database = importlib.import_module(f"{installed}.pcdance_addon.formats.database")
     scene = bpy.context.scene
     scene.pcdance.song = str(SONG)
     assert not bpy.ops.pcdance.generate.poll()  # nothing selected: the button is greyed out

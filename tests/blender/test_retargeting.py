@@ -19,9 +19,9 @@ C = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])
 
 
 def _core(installed):
-    sk = importlib.import_module(f"{installed}.pcdance_addon.skeleton")
-    generate = importlib.import_module(f"{installed}.pcdance_addon.generate")
-    rig_binding = importlib.import_module(f"{installed}.operators.rig_binding")
+    sk = importlib.import_module(f"{installed}.pcdance_addon.motion.skeleton")
+    generate = importlib.import_module(f"{installed}.pcdance_addon.synthesis.generate")
+    rig_binding = importlib.import_module(f"{installed}.scene.rig_binding")
     return sk, generate, rig_binding
 
 
@@ -89,7 +89,7 @@ def _pose_anchor(obj, names):
 
 def test_anchors_set_on_a_mixamo_rig_are_hit_on_that_rig(fresh_scene, installed):
     sk, generate, rig_binding = _core(installed)
-    costs = importlib.import_module(f"{installed}.pcdance_addon.costs")
+    costs = importlib.import_module(f"{installed}.pcdance_addon.synthesis.costs")
     scene = bpy.context.scene
     scene.render.fps = 30
     obj = rigs.mixamo(bpy.context, sk)

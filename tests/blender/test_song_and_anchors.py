@@ -108,8 +108,8 @@ def _joint_positions(obj, frame, names):
 
 def test_anchor_round_trip_the_dance_takes_the_pose_set_in_pose_mode(fresh_scene, installed):
     """Set a pose, add an anchor, generate, read the pose back at that frame (root-relative, facing)."""
-    costs = importlib.import_module(f"{installed}.pcdance_addon.costs")
-    names = importlib.import_module(f"{installed}.pcdance_addon.skeleton").JOINT_NAMES
+    costs = importlib.import_module(f"{installed}.pcdance_addon.synthesis.costs")
+    names = importlib.import_module(f"{installed}.pcdance_addon.motion.skeleton").JOINT_NAMES
     obj = _dancer()
     scene = bpy.context.scene
     scene.pcdance.song = str(SONG)

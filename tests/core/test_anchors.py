@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from pcdance_addon.anchors import load_anchors, save_anchors
 from pcdance_addon.errors import InputFileError
-from pcdance_addon.synthesize import Anchor
+from pcdance_addon.formats.anchors import load_anchors, save_anchors
+from pcdance_addon.synthesis.synthesize import Anchor
 
 
 def test_round_trip(tmp_path):

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from pcdance_addon.armature_source import C, source_from_samples
 from pcdance_addon.errors import InputFileError
-from pcdance_addon.skeleton import JOINT_NAMES, OFFSETS, PARENTS, forward_kinematics_tree
+from pcdance_addon.motion.skeleton import JOINT_NAMES, OFFSETS, PARENTS, forward_kinematics_tree
+from pcdance_addon.rig.armature_source import C, source_from_samples
 
 
 def _samples(local, root, rest_rot):

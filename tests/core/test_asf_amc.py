@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from pcdance_addon.asf_amc import load_amc, load_asf
 from pcdance_addon.errors import InputFileError
+from pcdance_addon.formats.asf_amc import load_amc, load_asf
 
 
 def test_reads_the_ballet_fixture(ballet_amc):

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 
-from pcdance_addon.bvh import load_bvh
 from pcdance_addon.errors import InputFileError
+from pcdance_addon.formats.bvh import load_bvh
 
 TINY = """HIERARCHY
 ROOT Hips

@@ -1,10 +1,10 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 import numpy as np
 
-from pcdance_addon.bvh import load_bvh
-from pcdance_addon.bvh_export import write_bvh
-from pcdance_addon.canonicalize import canonicalize
-from pcdance_addon.loaders import load_clip
+from pcdance_addon.formats.bvh import load_bvh
+from pcdance_addon.formats.bvh_export import write_bvh
+from pcdance_addon.formats.motion_files import load_clip
+from pcdance_addon.rig.canonicalize import canonicalize
 
 
 def test_written_bvh_reads_back_to_the_same_motion(tmp_path, salsa_bvh):

@@ -2,12 +2,12 @@
 import numpy as np
 import pytest
 
-from pcdance_addon.asf_amc import load_amc
-from pcdance_addon.bvh import load_bvh
-from pcdance_addon.canonicalize import canonicalize
 from pcdance_addon.errors import InputFileError, SettingError
-from pcdance_addon.joint_maps import RIG_TABLES, detect_mapping, normalise_name
-from pcdance_addon.skeleton import JOINT_INDEX, PARENTS, children, forward_kinematics_tree
+from pcdance_addon.formats.asf_amc import load_amc
+from pcdance_addon.formats.bvh import load_bvh
+from pcdance_addon.motion.skeleton import JOINT_INDEX, PARENTS, children, forward_kinematics_tree
+from pcdance_addon.rig.canonicalize import canonicalize
+from pcdance_addon.rig.joint_maps import RIG_TABLES, detect_mapping, normalise_name
 
 
 def _round_trip(clip):

@@ -35,7 +35,7 @@ def test_build_db_and_bad_input(tmp_path, salsa_bvh):
 
 
 def test_build_db_with_an_explicit_mapping(tmp_path, salsa_bvh):
-    from pcdance_addon.joint_maps import RIG_TABLES
+    from pcdance_addon.rig.joint_maps import RIG_TABLES
 
     renamed = tmp_path / "renamed.bvh"
     text = salsa_bvh.read_text()

@@ -3,10 +3,10 @@ import numpy as np
 import pytest
 
 from pcdance_addon import DEFAULT_DATABASE
-from pcdance_addon.compose import compose, unit_rotations
-from pcdance_addon.database import load_database
-from pcdance_addon.rotation import yaw_of
-from pcdance_addon.skeleton import forward_kinematics
+from pcdance_addon.formats.database import load_database
+from pcdance_addon.motion.rotation import yaw_of
+from pcdance_addon.motion.skeleton import forward_kinematics
+from pcdance_addon.synthesis.compose import compose, unit_rotations
 
 
 @pytest.fixture(scope="module")

@@ -6,12 +6,12 @@ import json
 import numpy as np
 import pytest
 
-from pcdance_addon.bvh import load_bvh
-from pcdance_addon.canonicalize import canonicalize
-from pcdance_addon.dance_with_melody import HAND_OF, POINT_OF, load_dance, read_points
 from pcdance_addon.errors import InputFileError
-from pcdance_addon.skeleton import JOINT_INDEX as J
-from pcdance_addon.skeleton import PARENTS
+from pcdance_addon.formats.bvh import load_bvh
+from pcdance_addon.motion.skeleton import JOINT_INDEX as J
+from pcdance_addon.motion.skeleton import PARENTS
+from pcdance_addon.rig.canonicalize import canonicalize
+from tools.dance_with_melody import HAND_OF, POINT_OF, load_dance, read_points
 
 
 def _points_from_canonical(pos_cm: np.ndarray) -> np.ndarray:

@@ -5,17 +5,17 @@ import numpy as np
 import pytest
 
 from pcdance_addon import DEFAULT_DATABASE
-from pcdance_addon.database import (
+from pcdance_addon.errors import InputFileError
+from pcdance_addon.formats.database import (
     UNIT_ARRAYS,
     build_database,
     load_database,
     save_database,
 )
-from pcdance_addon.errors import InputFileError
-from pcdance_addon.loaders import load_clip
-from pcdance_addon.rotation import sixd_to_matrix
-from pcdance_addon.skeleton import forward_kinematics
-from pcdance_addon.units import UNIT_FRAMES, cut_units
+from pcdance_addon.formats.motion_files import load_clip
+from pcdance_addon.motion.rotation import sixd_to_matrix
+from pcdance_addon.motion.skeleton import forward_kinematics
+from pcdance_addon.motion.units import UNIT_FRAMES, cut_units
 
 
 @pytest.fixture

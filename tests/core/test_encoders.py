@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from pcdance_addon import MODELS_DIR
-from pcdance_addon.encoders import embed_dance, embed_music, encoder_hash
 from pcdance_addon.errors import InputFileError
+from pcdance_addon.synthesis.encoders import embed_dance, embed_music, encoder_hash
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +61,7 @@ def test_encoder_hash_is_stable():
 
 def test_shipped_database_carries_embeddings_of_the_shipped_encoders(tmp_path):
     from pcdance_addon import DEFAULT_DATABASE
-    from pcdance_addon.database import checked_embeddings, embed_units, load_database, save_database
+    from pcdance_addon.formats.database import checked_embeddings, embed_units, load_database, save_database
 
     db = load_database(DEFAULT_DATABASE)
     style, rhythm = checked_embeddings(db, DEFAULT_DATABASE)

@@ -4,7 +4,7 @@
 import numpy as np
 import pytest
 
-from pcdance_addon.skeleton import JOINT_INDEX, forward_kinematics
+from pcdance_addon.motion.skeleton import JOINT_INDEX, forward_kinematics
 from tools.eval_metrics import diversity, frechet_distance, geometric_features, jerk, kinetic_features, normalise, pfc
 
 

@@ -6,9 +6,9 @@ import sys
 
 import numpy as np
 
-from pcdance_addon.anchors import save_anchors
-from pcdance_addon.bvh import load_bvh
-from pcdance_addon.synthesize import Anchor
+from pcdance_addon.formats.anchors import save_anchors
+from pcdance_addon.formats.bvh import load_bvh
+from pcdance_addon.synthesis.synthesize import Anchor
 from tests.conftest import FIXTURES, REPO
 
 SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
@@ -30,8 +30,8 @@ def test_generate_writes_a_dance_as_long_as_the_song(tmp_path):
 
 def test_generate_hits_an_anchor(tmp_path):
     from pcdance_addon import DEFAULT_DATABASE
-    from pcdance_addon.compose import unit_rotations
-    from pcdance_addon.database import load_database
+    from pcdance_addon.formats.database import load_database
+    from pcdance_addon.synthesis.compose import unit_rotations
 
     pose = unit_rotations(load_database(DEFAULT_DATABASE), 42)[20]
     save_anchors([Anchor(5.0, pose)], tmp_path / "anchors.json")

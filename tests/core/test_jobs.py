@@ -6,8 +6,8 @@ import threading
 import pytest
 
 from pcdance_addon.errors import Cancelled
-from pcdance_addon.generate import generate
 from pcdance_addon.jobs import BackgroundJob
+from pcdance_addon.synthesis.generate import generate
 from tests.conftest import FIXTURES
 
 

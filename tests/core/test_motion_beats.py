@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from pcdance_addon.motion_beats import beat_alignment_score, motion_beats
+from pcdance_addon.motion.beats import beat_alignment_score, motion_beats
 
 
 def test_motion_beats_are_the_speed_minima():

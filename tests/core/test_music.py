@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 import soundfile as sf
 
-from pcdance_addon import beats as beats_module
-from pcdance_addon.audio import decode
-from pcdance_addon.beats import BEAT_FEATURE_DIM, LIBROSA, MADMOM
 from pcdance_addon.errors import InputFileError
-from pcdance_addon.music import analyze
-from pcdance_addon.rhythm_labels import assign_labels, fit_centroids, load_centroids, save_centroids
+from pcdance_addon.music import beats as beats_module
+from pcdance_addon.music.analysis import analyze
+from pcdance_addon.music.beats import BEAT_FEATURE_DIM, LIBROSA, MADMOM
+from pcdance_addon.music.decode import decode
 from tests.conftest import FIXTURES
+from tools.rhythm_labels import assign_labels, fit_centroids, load_centroids, save_centroids
 
 CLIP = FIXTURES / "xmoto_madeirastew_trim.ogg"
 
@@ -223,7 +223,7 @@ def test_rhythm_labels_seeded_and_stored(tmp_path):
 
 
 def test_chunked_features_equal_a_whole_song_pass(monkeypatch):
-    from pcdance_addon import music_features
+    from pcdance_addon.music import features as music_features
 
     song = decode(CLIP, with_beat_audio=False)
     whole = music_features.song_frames(song.audio, 6)

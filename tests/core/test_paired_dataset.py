@@ -4,8 +4,8 @@
 import numpy as np
 import soundfile as sf
 
-from pcdance_addon.bvh import load_bvh
-from pcdance_addon.canonicalize import canonicalize
+from pcdance_addon.formats.bvh import load_bvh
+from pcdance_addon.rig.canonicalize import canonicalize
 from tests.core.test_dance_with_melody import _points_from_canonical, _write_dance
 from tests.core.test_music import click_track
 from tools.paired_dataset import build, dance_pairs, stratified_split

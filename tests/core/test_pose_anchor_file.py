@@ -6,7 +6,7 @@ import json
 import pytest
 
 from pcdance_addon.errors import InputFileError
-from pcdance_addon.pose_anchor_file import PoseAnchor, load_pose_anchors, save_pose_anchors
+from pcdance_addon.formats.pose_anchor_file import PoseAnchor, load_pose_anchors, save_pose_anchors
 
 
 def test_round_trip(tmp_path):

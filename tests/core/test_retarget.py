@@ -7,12 +7,12 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from pcdance_addon import DEFAULT_DATABASE
-from pcdance_addon.compose import compose
-from pcdance_addon.database import load_database
 from pcdance_addon.errors import SettingError
-from pcdance_addon.retarget import TargetRig, bind, detect_bone_map, pose_to_canonical, retarget
-from pcdance_addon.rig_pose import C
-from pcdance_addon.skeleton import FEET, JOINT_INDEX, JOINT_NAMES, OFFSETS, PARENTS, REST_PELVIS_HEIGHT
+from pcdance_addon.formats.database import load_database
+from pcdance_addon.motion.skeleton import FEET, JOINT_INDEX, JOINT_NAMES, OFFSETS, PARENTS, REST_PELVIS_HEIGHT
+from pcdance_addon.rig.retarget import TargetRig, bind, detect_bone_map, pose_to_canonical, retarget
+from pcdance_addon.rig.rig_pose import C
+from pcdance_addon.synthesis.compose import compose
 
 
 @pytest.fixture(scope="module")

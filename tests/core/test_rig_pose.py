@@ -4,7 +4,7 @@
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from pcdance_addon.rig_pose import basis_to_canonical, canonical_to_basis, matrix_from_wxyz, quat_wxyz
+from pcdance_addon.rig.rig_pose import basis_to_canonical, canonical_to_basis, matrix_from_wxyz, quat_wxyz
 
 
 def test_basis_round_trip_is_the_identity():

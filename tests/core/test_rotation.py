@@ -2,7 +2,7 @@
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from pcdance_addon.rotation import (
+from pcdance_addon.motion.rotation import (
     matrix_to_6d,
     resample_rotations,
     sixd_to_matrix,

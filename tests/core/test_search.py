@@ -6,8 +6,8 @@ import itertools
 import numpy as np
 import pytest
 
-from pcdance_addon.motion_graph import MotionGraph, build_graph
-from pcdance_addon.search import SearchWeights, path_cost, viterbi
+from pcdance_addon.synthesis.graph import MotionGraph, build_graph
+from pcdance_addon.synthesis.search import SearchWeights, path_cost, viterbi
 
 
 def random_graph(rng, n_nodes, density):
@@ -72,7 +72,7 @@ def test_unreachable_length_is_a_clear_error():
 
 def test_graph_of_the_default_database():
     from pcdance_addon import DEFAULT_DATABASE
-    from pcdance_addon.database import load_database
+    from pcdance_addon.formats.database import load_database
 
     db = load_database(DEFAULT_DATABASE)
     graph = build_graph(db, delta=20.0)
@@ -83,7 +83,7 @@ def test_graph_of_the_default_database():
     # Natural edges (one frame apart in the source) have small gaps.
     assert np.median(graph.gap[graph.natural]) < 6.0
     # Blocked construction gives the same edges as one block.
-    from pcdance_addon import motion_graph
+    from pcdance_addon.synthesis import graph as motion_graph
 
     small = motion_graph.BLOCK_ROWS
     try:
@@ -95,7 +95,7 @@ def test_graph_of_the_default_database():
 
 
 def test_alternatives_are_distinct_and_start_with_the_best():
-    from pcdance_addon.search import alternatives
+    from pcdance_addon.synthesis.search import alternatives
 
     graph, node_cost, disp, turn = case(7, n_nodes=6, steps=6)
     best = viterbi(graph, node_cost, disp, turn)
@@ -111,8 +111,8 @@ def test_alternatives_are_distinct_and_start_with_the_best():
 
 def test_graph_cache_round_trips(tmp_path):
     from pcdance_addon import DEFAULT_DATABASE
-    from pcdance_addon.database import load_database
-    from pcdance_addon.motion_graph import cached_graph
+    from pcdance_addon.formats.database import load_database
+    from pcdance_addon.synthesis.graph import cached_graph
 
     db = load_database(DEFAULT_DATABASE)
     first = cached_graph(DEFAULT_DATABASE, db, cache_dir=tmp_path)
@@ -125,7 +125,7 @@ def test_graph_cache_round_trips(tmp_path):
 
 
 def test_segment_argmin_with_negative_values_ties_and_infinity():
-    from pcdance_addon.search import _segment_argmin
+    from pcdance_addon.synthesis.search import _segment_argmin
 
     values = np.array([3.0, -1.0, -1.0, np.inf, 2.5, -7.25, 0.0, np.inf], dtype=np.float32)
     dst = np.array([0, 0, 0, 1, 1, 2, 2, 4])

@@ -5,12 +5,12 @@ import numpy as np
 import pytest
 
 from pcdance_addon import DEFAULT_DATABASE
-from pcdance_addon.compose import unit_rotations
-from pcdance_addon.costs import CostWeights, embedding_distance, facing_poses
-from pcdance_addon.database import load_database
 from pcdance_addon.errors import SettingError
-from pcdance_addon.motion_graph import adaptive_nodes, build_graph, general_set, subgraph
-from pcdance_addon.synthesize import Anchor, SynthesisSettings, synthesize
+from pcdance_addon.formats.database import load_database
+from pcdance_addon.synthesis.compose import unit_rotations
+from pcdance_addon.synthesis.costs import CostWeights, embedding_distance, facing_poses
+from pcdance_addon.synthesis.graph import adaptive_nodes, build_graph, general_set, subgraph
+from pcdance_addon.synthesis.synthesize import Anchor, SynthesisSettings, synthesize
 
 
 @pytest.fixture(scope="module")
@@ -32,8 +32,8 @@ def test_embedding_distance_known_values():
 
 
 def test_facing_poses_ignore_heading_and_place():
-    from pcdance_addon.rotation import yaw_matrix
-    from pcdance_addon.skeleton import forward_kinematics
+    from pcdance_addon.motion.rotation import yaw_matrix
+    from pcdance_addon.motion.skeleton import forward_kinematics
 
     rng = np.random.default_rng(2)
     rot = np.broadcast_to(np.eye(3), (1, 22, 3, 3)).copy()
@@ -73,8 +73,8 @@ def test_the_anchor_term_steers_the_search(setup):
     result = synthesize(db, graph, music, music, dance, dance, anchors=[Anchor(4.5, pose)], settings=settings)
     before, _ = result.anchor_error_cm[0]
     plain = synthesize(db, graph, music, music, dance, dance)
-    from pcdance_addon.compose import compose
-    from pcdance_addon.synthesize import _anchor_error_cm
+    from pcdance_addon.synthesis.compose import compose
+    from pcdance_addon.synthesis.synthesize import _anchor_error_cm
 
     plain_error = _anchor_error_cm(compose(db, plain.path).motion, 135, Anchor(4.5, pose))
     assert before < plain_error
@@ -121,8 +121,8 @@ def test_feet_slide_no_more_at_cuts_than_inside_units(setup):
 
 
 def test_foot_skating_of_planted_and_sliding_feet():
-    from pcdance_addon.dance_features import foot_skating
-    from pcdance_addon.skeleton import forward_kinematics
+    from pcdance_addon.motion.features import foot_skating
+    from pcdance_addon.motion.skeleton import forward_kinematics
 
     rest = forward_kinematics(np.broadcast_to(np.eye(3), (40, 22, 3, 3)), np.zeros((40, 3)))
     rest[..., 1] -= rest[..., 1].min()  # toes on the floor

@@ -4,8 +4,8 @@
 import numpy as np
 import pytest
 
-from pcdance_addon.beats import MADMOM
-from pcdance_addon.music import analyze
+from pcdance_addon.music.analysis import analyze
+from pcdance_addon.music.beats import MADMOM
 from tests.conftest import shared_data_set
 
 

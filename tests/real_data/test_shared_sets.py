@@ -4,9 +4,9 @@
 import numpy as np
 
 from pcdance_addon import DEFAULT_DATABASE
-from pcdance_addon.database import load_database
-from pcdance_addon.loaders import load_clip
-from pcdance_addon.skeleton import JOINT_INDEX, PARENTS, forward_kinematics_tree
+from pcdance_addon.formats.database import load_database
+from pcdance_addon.formats.motion_files import load_clip
+from pcdance_addon.motion.skeleton import JOINT_INDEX, PARENTS, forward_kinematics_tree
 from tests.conftest import shared_data_set
 
 

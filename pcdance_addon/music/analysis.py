@@ -1,0 +1,126 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Music analysis, the first stage of the pipeline: any song in, the paper's features and beats out."""
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputFileError
+from .beats import beat_features, track
+from .decode import FEATURE_SR, decode
+from .features import FRAMES_PER_UNIT, UNIT_SAMPLES, song_frames, unit_count, unit_features
+
+UNIT_SECONDS = UNIT_SAMPLES / FEATURE_SR
+SILENT_LEVEL = -0.5
+
+
+@dataclass
+class MusicAnalysis:
+    """Everything later stages need from a song. Arrays have a leading unit axis N."""
+
+    path: str
+    duration: float  # seconds of audio (before padding)
+    logmel: np.ndarray  # [N, 1, 96, 200]
+    rhythm: np.ndarray  # [N, 2, 200] onset strength, RMS energy
+    beat_feature: np.ndarray  # [N, 32] what the rhythm pseudo-labels are clustered on
+    last_unit_partial: bool
+    beats: np.ndarray  # beat times, seconds
+    tempo_bpm: float
+    tracker: str
+    beat_activation: np.ndarray  # [N * 200] at 100 fps
+    timings: dict = field(default_factory=dict)  # seconds per stage: decode, features, beats
+    warnings: list = field(default_factory=list)
+
+    @property
+    def n_units(self) -> int:
+        return int(self.logmel.shape[0])
+
+    def summary(self) -> dict:
+        return {
+            "path": self.path,
+            "duration": round(self.duration, 3),
+            "units": self.n_units,
+            "last_unit_partial": self.last_unit_partial,
+            "tempo_bpm": round(self.tempo_bpm, 2),
+            "beats": int(len(self.beats)),
+            "tracker": self.tracker,
+            "timings": {k: round(v, 3) for k, v in self.timings.items()},
+            "warnings": self.warnings,
+        }
+
+
+def analyze(path, use_madmom: bool = True, progress=None) -> MusicAnalysis:
+    """Analyse the song at ``path``. ``progress(stage, fraction)`` reports long work.
+
+    Raises InputFileError for a file that is missing, empty, not audio, truncated, silent or shorter
+    than one 2-s unit.
+    """
+
+    def report(stage):
+        return (lambda done, total=1.0: progress(stage, done / total if total else 0.0)) if progress else None
+
+    t0 = time.perf_counter()
+    song = decode(path, with_beat_audio=use_madmom, progress=report("decode"))
+    if song.duration < UNIT_SECONDS:
+        raise InputFileError(path, f"{song.duration:.2f} s long, shorter than one {UNIT_SECONDS:.0f}-s unit")
+    t1 = time.perf_counter()
+    n_units, partial = unit_count(len(song.audio))
+    frames = song_frames(song.audio, n_units, progress=report("features"))
+    logmel, rhythm = unit_features(frames, n_units)
+    t2 = time.perf_counter()
+    # Both rates start at t = 0, so activation frame k is feature frame k; the activation is
+    # zero-filled to the padded length.
+    n_frames = n_units * FRAMES_PER_UNIT
+    bt = track(song.beat_audio, frames["onset"], n_frames, progress=report("beats"))
+    beats = bt.beats[bt.beats < song.duration]
+    # The DBN keeps a steady pulse going through silence; a beat where nothing sounds is not one to
+    # dance on. RMS levels map -80..0 dB to -1..1, so -0.5 is 60 dB below the song's loudest frame.
+    level = frames["rms"][np.clip(np.round(beats * 100).astype(int), 0, len(frames["rms"]) - 1)]
+    beats = beats[level > SILENT_LEVEL]
+    t3 = time.perf_counter()
+    warnings = list(song.warnings)
+    if len(beats) < 2:
+        warnings.append("fewer than two beats found: the song has no steady pulse to dance to")
+    return MusicAnalysis(
+        path=str(path),
+        duration=song.duration,
+        logmel=logmel,
+        rhythm=rhythm,
+        beat_feature=beat_features(bt.activation, n_units, FRAMES_PER_UNIT),
+        last_unit_partial=partial,
+        beats=beats,
+        tempo_bpm=bt.tempo_bpm,
+        tracker=bt.tracker,
+        beat_activation=bt.activation,
+        timings={"decode": t1 - t0, "features": t2 - t1, "beats": t3 - t2},
+        warnings=warnings,
+    )
+
+
+_CACHE: dict = {}
+_CACHE_SIZE = 4
+
+
+def analyze_cached(path, progress=None) -> MusicAnalysis:
+    """:func:`analyze`, remembered per file (path, size, modification time) for this process.
+
+    Choosing a song in the UI analyses it to show its tempo; generating then reuses that analysis
+    instead of decoding the song again. A changed file is analysed anew.
+    """
+    from pathlib import Path
+
+    p = Path(path)
+    try:
+        stat = p.stat()
+    except OSError:
+        return analyze(path, progress=progress)  # analyze raises the clear error
+    key = (str(p.resolve()), stat.st_size, stat.st_mtime_ns)
+    if key not in _CACHE:
+        analysis = analyze(path, progress=progress)
+        if len(_CACHE) >= _CACHE_SIZE:
+            _CACHE.pop(next(iter(_CACHE)))
+        _CACHE[key] = analysis
+    elif progress:
+        progress("analysis", 1.0)
+    return _CACHE[key]

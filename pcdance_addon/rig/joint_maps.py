@@ -1,0 +1,282 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Name tables that map the bones of common rigs onto the canonical joints.
+
+A table maps canonical joint -> source joint name. Names are compared after
+:func:`normalise_name` (case, separators and namespace prefixes such as 'mixamorig:' removed).
+Canonical joints a table leaves out are placed from their neighbours by ``canonicalize``.
+"""
+
+import re
+
+from ..errors import InputFileError, SettingError
+from ..motion.skeleton import ESSENTIAL_JOINTS, JOINT_NAMES
+
+
+def _sided(table: dict[str, str], left: str, right: str) -> dict[str, str]:
+    """Expand '{s}' in a half table into both sides."""
+    out = {}
+    for canon, src in table.items():
+        if "{s}" in canon:
+            out[canon.replace("{s}", "l")] = src.replace("{s}", left)
+            out[canon.replace("{s}", "r")] = src.replace("{s}", right)
+        else:
+            out[canon] = src
+    return out
+
+
+RIG_TABLES: dict[str, dict[str, str]] = {
+    # CMU's own BVH conversion as shipped in the salsa set (Poser-style names).
+    "cmu_bvh": _sided(
+        {
+            "pelvis": "hip",
+            "spine1": "abdomen",
+            "spine2": "chest",
+            "neck": "neck",
+            "head": "head",
+            "{s}_collar": "{s}Collar",
+            "{s}_shoulder": "{s}Shldr",
+            "{s}_elbow": "{s}ForeArm",
+            "{s}_wrist": "{s}Hand",
+            "{s}_hip": "{s}Thigh",
+            "{s}_knee": "{s}Shin",
+            "{s}_ankle": "{s}Foot",
+            "{s}_foot": "{s}Foot_end",
+        },
+        "l",
+        "r",
+    ),
+    # CMU Acclaim ASF/AMC bone names (joints at bone starts).
+    "cmu_asf": _sided(
+        {
+            "pelvis": "root",
+            "spine1": "lowerback",
+            "spine2": "upperback",
+            "spine3": "thorax",
+            "neck": "lowerneck",
+            "head": "head",
+            "{s}_collar": "{s}clavicle",
+            "{s}_shoulder": "{s}humerus",
+            "{s}_elbow": "{s}radius",
+            "{s}_wrist": "{s}wrist",
+            "{s}_hip": "{s}femur",
+            "{s}_knee": "{s}tibia",
+            "{s}_ankle": "{s}foot",
+            "{s}_foot": "{s}toes",
+        },
+        "l",
+        "r",
+    ),
+    # Mixamo (names after the 'mixamorig:' prefix is removed).
+    "mixamo": _sided(
+        {
+            "pelvis": "Hips",
+            "spine1": "Spine",
+            "spine2": "Spine1",
+            "spine3": "Spine2",
+            "neck": "Neck",
+            "head": "Head",
+            "{s}_collar": "{s}Shoulder",
+            "{s}_shoulder": "{s}Arm",
+            "{s}_elbow": "{s}ForeArm",
+            "{s}_wrist": "{s}Hand",
+            "{s}_hip": "{s}UpLeg",
+            "{s}_knee": "{s}Leg",
+            "{s}_ankle": "{s}Foot",
+            "{s}_foot": "{s}ToeBase",
+        },
+        "Left",
+        "Right",
+    ),
+    # The cgspeed / bvhacker conversion of the CMU database (root 'Hips', 'LHipJoint').
+    "cmu_cgspeed": _sided(
+        {
+            "pelvis": "Hips",
+            "spine1": "LowerBack",
+            "spine2": "Spine",
+            "spine3": "Spine1",
+            "neck": "Neck",
+            "head": "Head",
+            "{s}_collar": "{s}Shoulder",
+            "{s}_shoulder": "{s}Arm",
+            "{s}_elbow": "{s}ForeArm",
+            "{s}_wrist": "{s}Hand",
+            "{s}_hip": "{s}UpLeg",
+            "{s}_knee": "{s}Leg",
+            "{s}_ankle": "{s}Foot",
+            "{s}_foot": "{s}ToeBase",
+        },
+        "Left",
+        "Right",
+    ),
+    # SMPL joint names, and PC-Dance's own canonical names (a BVH this add-on exported).
+    "smpl": _sided(
+        {
+            "pelvis": "pelvis",
+            "spine1": "spine1",
+            "spine2": "spine2",
+            "spine3": "spine3",
+            "neck": "neck",
+            "head": "head",
+            "{s}_collar": "{s}_collar",
+            "{s}_shoulder": "{s}_shoulder",
+            "{s}_elbow": "{s}_elbow",
+            "{s}_wrist": "{s}_wrist",
+            "{s}_hip": "{s}_hip",
+            "{s}_knee": "{s}_knee",
+            "{s}_ankle": "{s}_ankle",
+            "{s}_foot": "{s}_foot",
+        },
+        "left",
+        "right",
+    ),
+    # SMPL-like rigs with short side prefixes (Pelvis, L_Hip, R_Knee, ...).
+    "smpl_short": _sided(
+        {
+            "pelvis": "Pelvis",
+            "spine1": "Spine1",
+            "spine2": "Spine2",
+            "spine3": "Spine3",
+            "neck": "Neck",
+            "head": "Head",
+            "{s}_collar": "{s}_Collar",
+            "{s}_shoulder": "{s}_Shoulder",
+            "{s}_elbow": "{s}_Elbow",
+            "{s}_wrist": "{s}_Wrist",
+            "{s}_hip": "{s}_Hip",
+            "{s}_knee": "{s}_Knee",
+            "{s}_ankle": "{s}_Ankle",
+            "{s}_foot": "{s}_Foot",
+        },
+        "L",
+        "R",
+    ),
+    # MikuMikuDance models as mmd_tools imports them (Japanese names). 'センター' (centre) is the
+    # parent of both the upper and the lower body, so it plays the pelvis.
+    "mmd": _sided(
+        {
+            "pelvis": "センター",
+            "spine1": "上半身",
+            "spine2": "上半身2",
+            "spine3": "上半身3",
+            "neck": "首",
+            "head": "頭",
+            "{s}_collar": "{s}肩",
+            "{s}_shoulder": "{s}腕",
+            "{s}_elbow": "{s}ひじ",
+            "{s}_wrist": "{s}手首",
+            "{s}_hip": "{s}足",
+            "{s}_knee": "{s}ひざ",
+            "{s}_ankle": "{s}足首",
+            "{s}_foot": "{s}つま先",
+        },
+        "左",
+        "右",
+    ),
+    # The same with mmd_tools' English translation of the names.
+    "mmd_english": _sided(
+        {
+            "pelvis": "center",
+            "spine1": "upper body",
+            "spine2": "upper body2",
+            "spine3": "upper body3",
+            "neck": "neck",
+            "head": "head",
+            "{s}_collar": "shoulder_{s}",
+            "{s}_shoulder": "arm_{s}",
+            "{s}_elbow": "elbow_{s}",
+            "{s}_wrist": "wrist_{s}",
+            "{s}_hip": "leg_{s}",
+            "{s}_knee": "knee_{s}",
+            "{s}_ankle": "ankle_{s}",
+            "{s}_foot": "toe_{s}",
+        },
+        "L",
+        "R",
+    ),
+    # Rigify's deform bones (a generated rig, or one exported with only its DEF- bones).
+    "rigify": _sided(
+        {
+            "pelvis": "DEF-spine",
+            "spine1": "DEF-spine.001",
+            "spine2": "DEF-spine.002",
+            "spine3": "DEF-spine.003",
+            "neck": "DEF-spine.004",
+            "head": "DEF-spine.006",
+            "{s}_collar": "DEF-shoulder.{s}",
+            "{s}_shoulder": "DEF-upper_arm.{s}",
+            "{s}_elbow": "DEF-forearm.{s}",
+            "{s}_wrist": "DEF-hand.{s}",
+            "{s}_hip": "DEF-thigh.{s}",
+            "{s}_knee": "DEF-shin.{s}",
+            "{s}_ankle": "DEF-foot.{s}",
+            "{s}_foot": "DEF-toe.{s}",
+        },
+        "L",
+        "R",
+    ),
+}
+RIG_TABLES["pcdance"] = {name: name for name in JOINT_NAMES}
+
+
+def normalise_name(name: str) -> str:
+    """Lower case, namespace prefix ('mixamorig:', 'Armature|') and separators removed."""
+    name = re.split(r"[:|]", name)[-1]
+    return re.sub(r"[\s_.\-]", "", name).lower()
+
+
+def detect_mapping(source_names: list[str], path: str = "") -> tuple[str, dict[str, str]]:
+    """Pick the table that maps most essential joints onto ``source_names``.
+
+    Returns (table name, {canonical joint: source joint name as spelled in the source}).
+    Raises InputFileError when no table maps every essential joint.
+    """
+    by_norm = {}
+    for name in source_names:
+        by_norm.setdefault(normalise_name(name), name)
+    best = None
+    for rig, table in RIG_TABLES.items():
+        mapping = {c: by_norm[normalise_name(s)] for c, s in table.items() if normalise_name(s) in by_norm}
+        # Ties (tables that differ only in case) go to the table spelt exactly as the rig is.
+        exact = sum(table[c] == b for c, b in mapping.items())
+        score = (sum(c in mapping for c in ESSENTIAL_JOINTS), len(mapping), exact)
+        if best is None or score > best[0]:
+            best = (score, rig, mapping)
+    (n_essential, _, _), rig, mapping = best
+    missing = [c for c in ESSENTIAL_JOINTS if c not in mapping]
+    if missing:
+        if n_essential == 0:
+            raise InputFileError(
+                path,
+                "no joint names this add-on knows (CMU, Mixamo, SMPL, MMD, Rigify): give an explicit joint mapping",
+            )
+        raise InputFileError(
+            path, f"closest rig '{rig}' lacks essential joints {', '.join(missing)}: give an explicit joint mapping"
+        )
+    return rig, mapping
+
+
+def check_mapping(
+    mapping: dict[str, str], source_names: list[str], path: str = "", setting: str = "joint mapping", owner=None
+) -> dict[str, str]:
+    """Validate an explicit mapping {canonical joint: source name}; returns it unchanged.
+
+    Names the file (``path``) when a source name is missing; with ``owner`` (e.g. "armature 'Rig'")
+    the map is a setting of that owner instead, and every problem is a SettingError on ``setting``.
+    """
+    for canon, src in mapping.items():
+        if canon not in JOINT_NAMES:
+            raise SettingError(setting, f"'{canon}' is not a canonical joint (one of {', '.join(JOINT_NAMES)})")
+        if src not in source_names:
+            if owner:
+                raise SettingError(setting, f"{owner} has no bone '{src}' (mapped to '{canon}')")
+            raise InputFileError(path, f"the joint mapping names '{src}' for '{canon}', which the file does not have")
+    used = {}
+    for canon, src in mapping.items():
+        if src in used:
+            raise SettingError(setting, f"'{src}' is mapped to both '{used[src]}' and '{canon}'")
+        used[src] = canon
+    missing = [c for c in ESSENTIAL_JOINTS if c not in mapping]
+    if missing:
+        where = f"{owner}: " if owner else ""
+        raise SettingError(setting, f"{where}essential joints not mapped: {', '.join(missing)}")
+    return mapping

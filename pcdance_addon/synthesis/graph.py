@@ -1,0 +1,160 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The motion graph (paper eq. 2): an edge i -> j where the transition gap from the last frame of unit
+i to the first frame of unit j is at most delta.
+
+The gap is the root-mean-square distance over the 22 joints, in centimetres, between the two poses
+in their own floor frames (pelvis above the origin, facing +z; composition re-places each unit where
+the previous one ended), plus the same distance between their joint velocities times one frame
+(1/30 s): two poses can coincide while moving apart, and a cut there jerks. RMS rather than mean of
+norms because it splits into dot products, so all gaps of a block of rows are one matrix product and
+no N x N matrix is ever held: rows are processed in blocks and only edges under delta are kept
+(at most ``max_out_degree`` per node, the closest).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..formats.database import MotionDatabase
+
+CM = 100.0
+FRAME = 1.0 / 30.0
+BLOCK_ROWS = 1024
+
+
+@dataclass
+class MotionGraph:
+    """Edges sorted by destination: ``src[k] -> dst[k]`` with transition gap ``gap[k]`` (cm)."""
+
+    n_nodes: int
+    src: np.ndarray
+    dst: np.ndarray
+    gap: np.ndarray
+    natural: np.ndarray  # edge joins consecutive units of one clip
+
+    @property
+    def n_edges(self) -> int:
+        return int(len(self.src))
+
+    def out_degree(self) -> np.ndarray:
+        return np.bincount(self.src, minlength=self.n_nodes)
+
+    def in_degree(self) -> np.ndarray:
+        return np.bincount(self.dst, minlength=self.n_nodes)
+
+
+def pose_vectors(db: MotionDatabase) -> tuple[np.ndarray, np.ndarray]:
+    """Flattened (last frame of each unit, first frame of each unit) pose-and-velocity vectors, cm."""
+    last = np.concatenate([db.last_pose.reshape(db.n_units, -1), FRAME * db.last_vel.reshape(db.n_units, -1)], 1)
+    first = np.concatenate([db.first_pose.reshape(db.n_units, -1), FRAME * db.first_vel.reshape(db.n_units, -1)], 1)
+    return (CM * last).astype(np.float64), (CM * first).astype(np.float64)
+
+
+def transition_gaps(last: np.ndarray, first: np.ndarray) -> np.ndarray:
+    """Gap matrix [len(last), len(first)] (cm): RMS over joints of pose and velocity differences."""
+    n_joints = last.shape[1] // 6
+    sq = (last * last).sum(1)[:, None] + (first * first).sum(1)[None, :] - 2.0 * last @ first.T
+    return np.sqrt(np.maximum(sq, 0.0) / n_joints)
+
+
+def build_graph(db: MotionDatabase, delta: float = 20.0, max_out_degree: int = 64) -> MotionGraph:
+    """All edges with gap <= ``delta`` (cm), plus every natural edge, built in blocks of rows."""
+    if db.n_units == 0:
+        raise ValueError("the motion database has no units")
+    last, first = pose_vectors(db)
+    natural_next = np.full(db.n_units, -1)
+    follows = (db.clip_index[1:] == db.clip_index[:-1]) & (db.frame_start[1:] == db.frame_end[:-1])
+    natural_next[:-1][follows] = np.arange(1, db.n_units)[follows]
+    srcs, dsts, gaps = [], [], []
+    for lo in range(0, db.n_units, BLOCK_ROWS):
+        hi = min(lo + BLOCK_ROWS, db.n_units)
+        block = transition_gaps(last[lo:hi], first)
+        rows = np.arange(lo, hi)
+        block[rows - lo, rows] = np.inf  # a unit never follows itself
+        keep = block <= delta
+        if max_out_degree and keep.sum(1).max(initial=0) > max_out_degree:
+            kth = np.partition(block, max_out_degree - 1, axis=1)[:, max_out_degree - 1 : max_out_degree]
+            keep &= block <= kth
+        nat = natural_next[lo:hi]
+        has_nat = nat >= 0
+        keep[np.nonzero(has_nat)[0], nat[has_nat]] = True
+        r, c = np.nonzero(keep)
+        srcs.append(r + lo)
+        dsts.append(c)
+        gaps.append(block[r, c])
+    src, dst, gap = np.concatenate(srcs), np.concatenate(dsts), np.concatenate(gaps)
+    order = np.lexsort((src, dst))
+    src, dst, gap = src[order], dst[order], gap[order]
+    return MotionGraph(db.n_units, src, dst, gap, natural_next[src] == dst)
+
+
+def subgraph(graph: MotionGraph, keep: np.ndarray) -> tuple[MotionGraph, np.ndarray]:
+    """The graph on the nodes where ``keep`` is True, renumbered; returns it and the kept node ids."""
+    nodes = np.nonzero(keep)[0]
+    new_id = np.full(graph.n_nodes, -1)
+    new_id[nodes] = np.arange(len(nodes))
+    mask = keep[graph.src] & keep[graph.dst]
+    sub = MotionGraph(
+        len(nodes), new_id[graph.src[mask]], new_id[graph.dst[mask]], graph.gap[mask], graph.natural[mask]
+    )
+    return sub, nodes
+
+
+def general_set(graph: MotionGraph, fraction: float = 0.1, minimum: int = 16) -> np.ndarray:
+    """The predefined general set I^0 (eq. 10): the best-connected nodes, as a boolean mask.
+
+    Rule: rank nodes by min(in-degree, out-degree) (a node is only as useful as its weaker side for
+    passing through) and keep the top ``fraction`` of them, at least ``minimum``. Well-connected
+    nodes are the neutral, transitional poses many others reach and leave, so with them the kept
+    graph stays connected whatever the song selects.
+    """
+    score = np.minimum(graph.in_degree(), graph.out_degree())
+    count = min(graph.n_nodes, max(minimum, int(np.ceil(fraction * graph.n_nodes))))
+    keep = np.zeros(graph.n_nodes, dtype=bool)
+    keep[np.argsort(-score, kind="stable")[:count]] = True
+    return keep
+
+
+def adaptive_nodes(graph: MotionGraph, similarity: np.ndarray, theta: float, general: np.ndarray) -> np.ndarray:
+    """Eq. 10: keep node i when ``similarity[i] >= theta`` or i is in the general set, then keep the
+    largest strongly connected part of that, so a path of any length exists in what is kept."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    keep = (np.asarray(similarity) >= theta) | general
+    sub, nodes = subgraph(graph, keep)
+    if sub.n_nodes == 0:
+        return keep
+    adj = coo_matrix((np.ones(sub.n_edges), (sub.src, sub.dst)), shape=(sub.n_nodes, sub.n_nodes))
+    _, labels = connected_components(adj, directed=True, connection="strong")
+    sizes = np.bincount(labels)
+    biggest = labels == np.argmax(sizes)
+    if sizes.max() < 2:
+        return np.zeros(graph.n_nodes, dtype=bool)
+    out = np.zeros(graph.n_nodes, dtype=bool)
+    out[nodes[biggest]] = True
+    return out
+
+
+def cached_graph(db_path, db: MotionDatabase, delta: float = 20.0, max_out_degree: int = 64, cache_dir=None):
+    """The motion graph of the database file ``db_path``, built once and kept on disk.
+
+    The cache key is the database file's SHA-256 and the two settings, so a rebuilt database or
+    another delta gets its own graph. ``cache_dir`` defaults to ~/.cache/pcdance/graphs.
+    """
+    import hashlib
+    from pathlib import Path
+
+    from ..files import atomic_write
+
+    digest = hashlib.sha256(Path(db_path).read_bytes()).hexdigest()[:16]
+    folder = Path(cache_dir) if cache_dir else Path.home() / ".cache" / "pcdance" / "graphs"
+    path = folder / f"{digest}_d{delta:g}_k{max_out_degree}.npz"
+    if path.exists():
+        with np.load(path) as data:
+            if int(data["n_nodes"]) == db.n_units:
+                return MotionGraph(int(data["n_nodes"]), data["src"], data["dst"], data["gap"], data["natural"])
+    graph = build_graph(db, delta, max_out_degree)
+    with atomic_write(path) as handle:
+        np.savez(handle, n_nodes=graph.n_nodes, src=graph.src, dst=graph.dst, gap=graph.gap, natural=graph.natural)
+    return graph

@@ -1,0 +1,195 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""PC-Syn (paper section 3.3): from a song's embeddings and a motion database to one dance.
+
+Adaptive graph (eq. 10) -> node costs (eq. 11, 12, 16) -> Viterbi with the path terms (eq. 13-15,
+17) -> compose and smooth (section 5.2) -> pull onto the anchor poses. Embeddings come in as arrays;
+the encoders that make them are a separate stage.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from ..errors import SettingError
+from ..formats.database import MotionDatabase
+from ..motion.canonical import TARGET_FPS, CanonicalMotion
+from ..motion.features import foot_skating
+from ..motion.rotation import sixd_to_matrix, yaw_matrix, yaw_of
+from ..motion.skeleton import forward_kinematics
+from ..motion.units import UNIT_FRAMES
+from .compose import compose
+from .costs import CostWeights, anchor_similarity, consistency, facing_poses, stretch
+from .graph import MotionGraph, adaptive_nodes, general_set, subgraph
+from .search import SearchWeights, alternatives, viterbi
+
+UNIT_SECONDS = UNIT_FRAMES / TARGET_FPS
+
+
+@dataclass
+class Anchor:
+    """A pose the dance must pass through: a time in the song (s) and canonical local rotations [22, 3, 3]."""
+
+    time: float
+    local_rot: np.ndarray
+    label: str = ""  # how the user knows it, e.g. "frame 120", for error messages
+
+
+@dataclass
+class SynthesisSettings:
+    """Every knob of the synthesis; the defaults are the paper's where it gives one."""
+
+    theta: float = 0.95  # eq. 10: how close to the song a unit must be to stay in the graph
+    general_fraction: float = 0.1  # share of well-connected units always kept (I^0)
+    delta: float = 20.0  # eq. 2: the largest transition gap (cm) that makes an edge
+    cost: CostWeights = field(default_factory=CostWeights)
+    search: SearchWeights = field(default_factory=SearchWeights)
+    blend_frames: int = 4
+    anchor_blend_frames: int = 8
+    seed: int = 0
+    alternative: int = 0  # 0: the best path; n: the n-th distinct alternative to it
+
+    def check(self) -> None:
+        """Raise SettingError naming the first setting that cannot work."""
+        if not 0.0 <= self.general_fraction <= 1.0:
+            raise SettingError("general_fraction", f"{self.general_fraction} is not between 0 and 1")
+        if not self.delta > 0 or not np.isfinite(self.delta):
+            raise SettingError("delta", f"{self.delta} cm: the transition threshold must be a positive number")
+        for name in ("blend_frames", "anchor_blend_frames", "seed", "alternative"):
+            if getattr(self, name) < 0:
+                raise SettingError(name, f"{getattr(self, name)} is negative")
+        for group in (self.cost, self.search):
+            for name, value in vars(group).items():
+                if not value >= 0:
+                    raise SettingError(name, f"{value}: cost weights must be zero or positive")
+
+
+@dataclass
+class SynthesisResult:
+    motion: CanonicalMotion
+    path: np.ndarray  # database unit per song unit
+    terms: dict  # per-step cost terms along the path
+    kept_nodes: int
+    kept_edges: int
+    cuts: np.ndarray
+    anchor_error_cm: list = field(default_factory=list)  # (before, after) the blend, per anchor
+    skating: dict = field(default_factory=dict)  # mean foot sliding (m/s) near cuts and inside units
+
+
+def unit_travel(db: MotionDatabase) -> tuple[np.ndarray, np.ndarray]:
+    """Per unit: root travel over the floor (m) in its start facing frame [N, 2], and heading change [N]."""
+    pelvis0 = sixd_to_matrix(db.rot6d[:, :, 0, 0])
+    pelvis1 = sixd_to_matrix(db.rot6d[:, :, 0, -1])
+    yaw0 = yaw_of(pelvis0)
+    step = (db.root_pos[:, -1] - db.root_pos[:, 0]).astype(np.float64)
+    unturn = yaw_matrix(-yaw0)
+    local = np.einsum("nab,nb->na", unturn, step)
+    turn = np.angle(np.exp(1j * (yaw_of(pelvis1) - yaw0)))
+    return local[:, [0, 2]], turn
+
+
+def synthesize(
+    db: MotionDatabase,
+    graph: MotionGraph,
+    music_style: np.ndarray,
+    music_rhythm: np.ndarray,
+    dance_style: np.ndarray,
+    dance_rhythm: np.ndarray,
+    anchors: list[Anchor] = (),
+    settings: SynthesisSettings | None = None,
+) -> SynthesisResult:
+    """One dance as long as the song (one database unit per song unit)."""
+    s = settings or SynthesisSettings()
+    s.check()
+    n_units = len(music_style)
+    if n_units == 0:
+        raise SettingError("song", "the song has no units")
+    if db.n_units == 0 or graph.n_nodes != db.n_units:
+        raise SettingError("motion database", "is empty or does not match its motion graph")
+    song_seconds = n_units * UNIT_SECONDS
+    for a in anchors:
+        if not 0.0 <= a.time < song_seconds:
+            where = f"{a.label} ({a.time:.2f} s)" if a.label else f"at {a.time:.2f} s"
+            raise SettingError("anchor", f"{where} is outside the song (0 to {song_seconds:.2f} s)")
+
+    cons = consistency(music_style, music_rhythm, dance_style, dance_rhythm, s.cost)
+    similarity = _song_similarity(music_style, dance_style)
+    keep = adaptive_nodes(graph, similarity, s.theta, general_set(graph, s.general_fraction))
+    if not keep.any():
+        raise SettingError("motion database", "its motion graph has no two units that can follow each other")
+    sub, nodes = subgraph(graph, keep)
+    node_cost = s.cost.lambda5 * cons[:, nodes] + s.cost.lambda8 * stretch(db.liveness[nodes], s.cost)[None]
+    if s.seed:
+        # A seed breaks near-ties differently: noise far below any real cost difference.
+        node_cost = node_cost + np.random.default_rng(s.seed).uniform(0, 1e-3, node_cost.shape) * node_cost.std()
+    if anchors:
+        frames = facing_poses(db.positions[nodes])
+        for a in anchors:
+            pose = forward_kinematics(a.local_rot[None], np.zeros((1, 3)))[0]
+            sim, _ = anchor_similarity(pose, frames)
+            node_cost[int(a.time // UNIT_SECONDS)] += s.cost.lambda9 * (1.0 - sim)
+    if not np.isfinite(node_cost).any(axis=1).all():
+        raise SettingError("cost weights", "make every cost infinite at some unit")
+    travel, turn = unit_travel(db)
+    if s.alternative:
+        found = alternatives(sub, node_cost, travel[nodes], turn[nodes], s.alternative + 1, s.search)
+        # A small graph may have fewer distinct paths than asked for: take the last one found.
+        result = found[min(s.alternative, len(found) - 1)]
+    else:
+        result = viterbi(sub, node_cost, travel[nodes], turn[nodes], s.search)
+    path = nodes[result.path]
+    composed = compose(db, path, s.blend_frames)
+    motion = composed.motion
+    errors = []
+    for a in anchors:
+        frame = min(int(round(a.time * 30.0)), motion.n_frames - 1)
+        before = _anchor_error_cm(motion, frame, a)
+        pull_to_pose(motion.local_rot, frame, a.local_rot, s.anchor_blend_frames)
+        errors.append((before, _anchor_error_cm(motion, frame, a)))
+    skating = skating_near_cuts(motion, composed.cuts, s.blend_frames)
+    return SynthesisResult(
+        motion, path, result.step_costs, int(keep.sum()), sub.n_edges, composed.cuts, errors, skating
+    )
+
+
+def skating_near_cuts(motion: CanonicalMotion, cuts: np.ndarray, width: int) -> dict:
+    """Mean foot sliding speed (m/s) within ``width`` frames of a cut, and everywhere else."""
+    slide = foot_skating(motion.positions(), motion.fps)
+    near = np.zeros(len(slide), dtype=bool)
+    for cut in cuts:
+        near[max(0, cut - width - 1) : cut + width] = True
+    return {
+        "near_cuts": float(slide[near].mean()) if near.any() else 0.0,
+        "inside_units": float(slide[~near].mean()) if (~near).any() else 0.0,
+    }
+
+
+def _song_similarity(music_style: np.ndarray, dance_style: np.ndarray) -> np.ndarray:
+    """S0 of eq. 10 per node: its best cosine similarity to any of the song's units."""
+    m = music_style / np.maximum(np.linalg.norm(music_style, axis=1, keepdims=True), 1e-9)
+    d = dance_style / np.maximum(np.linalg.norm(dance_style, axis=1, keepdims=True), 1e-9)
+    return (d @ m.T).max(axis=1)
+
+
+def pull_to_pose(local: np.ndarray, frame: int, target: np.ndarray, width: int) -> None:
+    """Blend frames ``frame - width .. frame + width`` onto ``target`` local rotations, exactly at ``frame``.
+
+    The pelvis keeps the dance's heading at that frame and takes the anchor's tilt, so the anchor
+    sets the body's pose and the dance keeps travelling where it was going.
+    """
+    target = target.copy()
+    target[0] = yaw_matrix(yaw_of(local[frame, 0]) - yaw_of(target[0])) @ target[0]
+    lo, hi = max(0, frame - width), min(len(local), frame + width + 1)
+    for j in range(local.shape[1]):
+        offset = (Rotation.from_matrix(local[frame, j]).inv() * Rotation.from_matrix(target[j])).as_rotvec()
+        for f in range(lo, hi):
+            weight = 0.5 * (1.0 + np.cos(np.pi * min(abs(f - frame), width + 1) / (width + 1)))
+            local[f, j] = local[f, j] @ Rotation.from_rotvec(weight * offset).as_matrix()
+
+
+def _anchor_error_cm(motion: CanonicalMotion, frame: int, anchor: Anchor) -> float:
+    """Mean joint distance (cm) between the dance and the anchor pose at ``frame``, both facing +z."""
+    pose = forward_kinematics(motion.local_rot[frame : frame + 1], np.zeros((1, 3)))[0]
+    want = forward_kinematics(anchor.local_rot[None], np.zeros((1, 3)))[0]
+    a, b = facing_poses(pose).reshape(-1, 3), facing_poses(want).reshape(-1, 3)
+    return float(100.0 * np.linalg.norm(a - b, axis=1).mean())
