@@ -10,8 +10,8 @@ Options:
                       PC-Dance dancer with a body is created)
   --bone-map FILE     the armature's bone map (JSON {canonical joint: bone name}), instead of the one
                       stored on it or detected from its bone names
-  --anchors FILE      anchor poses (JSON: scene frames and pose-bone rotations by bone name, see
-                      pcdance_addon/formats/pose_anchor_file.py); they replace the armature's anchors
+  --anchors FILE      anchor poses (JSON: scene frames or song times, and pose-bone rotations by bone
+                      name, see pcdance_addon/formats/anchor_file.py); they replace the armature's anchors
   --db FILE           motion database (default: the one that ships)
   --seed N            another dance for the same song
   --out OUT.blend     save the scene, the dance and the song strip
@@ -143,7 +143,9 @@ def run(argv) -> int:
             except rig_binding.RigError as exc:
                 raise ValueError(f"--bone-map {args.bone_map}: {exc}") from None
         if args.anchors:
-            _load_anchors(importlib.import_module(f"{pkg}.pcdance_addon.formats.pose_anchor_file"), args.anchors, obj)
+            anchor_file = importlib.import_module(f"{pkg}.pcdance_addon.formats.anchor_file")
+            timeline = importlib.import_module(f"{pkg}.scene.timeline")
+            _load_anchors(anchor_file, args.anchors, obj, timeline.scene_fps(context.scene))
         settings = context.scene.pcdance
         settings.song = str(song)
         if settings.song_error:
@@ -164,13 +166,16 @@ def run(argv) -> int:
     return 0
 
 
-def _load_anchors(pose_anchor_file, path, obj):
-    """Replace the armature's anchors with those of the file (checked against its bones first)."""
-    anchors = pose_anchor_file.load_pose_anchors(path, [b.name for b in obj.data.bones])
+def _load_anchors(anchor_file, path, obj, fps):
+    """Replace the armature's anchors with those of the file (checked against its bones first).
+
+    An anchor given by time goes onto the scene frame nearest to it, since the armature keeps frames.
+    """
+    anchors = anchor_file.load_anchor_file(path, [b.name for b in obj.data.bones])
     obj.pcdance_anchors.clear()
     for anchor in anchors:
         item = obj.pcdance_anchors.add()
-        item.frame, item.enabled = anchor.frame, anchor.enabled
+        item.frame, item.enabled = anchor.scene_frame(fps), anchor.enabled
         for pose_bone in obj.pose.bones:
             bone = item.bones.add()
             bone.name = pose_bone.name

@@ -13,8 +13,9 @@ from pathlib import Path
 
 import bpy
 
+from ..pcdance_addon.timing import SONG_START_FRAME, TARGET_FPS
+from ..scene.timeline import scene_fps, song_end_frame
 from .active_armature import active_armature
-from .song_ops import SONG_START_FRAME, scene_fps, song_end_frame
 
 _running = {"job": None}  # the one generation in progress, for the Cancel button
 
@@ -29,7 +30,7 @@ class Request:
     database: str | None
     settings: object
     anchors: list = field(default_factory=list)
-    fps: float = 30.0
+    fps: float = TARGET_FPS
 
 
 class UserError(Exception):

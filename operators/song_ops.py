@@ -3,12 +3,10 @@
 
 import bpy
 
+from ..pcdance_addon.timing import SONG_START_FRAME
+from ..scene.timeline import scene_fps, song_end_frame
+
 STRIP_NAME = "PC-Dance Song"
-SONG_START_FRAME = 1  # the song, and so the dance, starts at this scene frame
-
-
-def scene_fps(scene) -> float:
-    return scene.render.fps / scene.render.fps_base
 
 
 def refresh_song_info(settings) -> bool:
@@ -30,11 +28,6 @@ def refresh_song_info(settings) -> bool:
     settings.song_beats = len(analysis.beats)
     settings.song_tracker = analysis.tracker
     return True
-
-
-def song_end_frame(fps: float, duration: float) -> int:
-    """The last scene frame at ``fps`` that ``duration`` seconds from the song's start reach."""
-    return SONG_START_FRAME + max(int(round(duration * fps)) - 1, 0)
 
 
 class PCDANCE_OT_analyse_song(bpy.types.Operator):

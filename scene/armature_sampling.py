@@ -6,7 +6,7 @@ import contextlib
 import bpy
 import numpy as np
 
-from ..operators.song_ops import scene_fps
+from .timeline import scene_fps
 
 
 def sample_action(scene, obj, action, fps: float | None = None):

@@ -93,9 +93,9 @@ def clip_round_trip_error(clip) -> float:
     """Max distance (file units) between the source joints and FK of the stored rotations."""
     import numpy as np
 
-    from pcdance_addon.motion.skeleton import PARENTS, forward_kinematics_tree
+    from pcdance_addon.motion.skeleton import PARENTS, forward_kinematics
 
-    pos = forward_kinematics_tree(clip.local_rot, clip.root_pos_source, clip.clip_offsets, PARENTS)[0]
+    pos = forward_kinematics(clip.local_rot, clip.root_pos_source, clip.clip_offsets, PARENTS)
     return float(np.linalg.norm(pos - clip.source_positions, axis=-1).max())
 
 

@@ -15,10 +15,11 @@ from pathlib import Path
 import numpy as np
 
 from pcdance_addon.formats.database import MotionDatabase, build_database, load_database, save_database
-from pcdance_addon.motion.canonical import TARGET_FPS, CanonicalMotion
+from pcdance_addon.motion.canonical import CanonicalMotion
 from pcdance_addon.music.beats import track
 from pcdance_addon.music.decode import decode
 from pcdance_addon.music.features import FRAME_RATE, FRAMES_PER_UNIT, song_frames, unit_count, unit_features
+from pcdance_addon.timing import TARGET_FPS
 from tools.dance_with_melody import FPS as DANCE_FPS
 from tools.dance_with_melody import load_dance
 from tools.shared_data import REPO, data_set

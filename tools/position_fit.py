@@ -15,7 +15,7 @@ import numpy as np
 
 from pcdance_addon.motion.rotation import triad
 from pcdance_addon.motion.skeleton import JOINT_INDEX as J
-from pcdance_addon.motion.skeleton import N_JOINTS, OFFSETS, PARENTS, forward_kinematics, forward_kinematics_tree
+from pcdance_addon.motion.skeleton import N_JOINTS, OFFSETS, PARENTS, forward_kinematics
 from pcdance_addon.rig.canonicalize import PRIMARY_CHILD
 
 _REST = forward_kinematics(np.broadcast_to(np.eye(3), (1, N_JOINTS, 3, 3)), np.zeros((1, 3)))[0]
@@ -113,5 +113,5 @@ def fit_rotations(positions: np.ndarray, leaf_frames: dict | None = None) -> Pos
         rel = np.einsum("tba,tb->ta", world[:, p], positions[:, j] - positions[:, p])
         offsets[j] = rel.mean(axis=0)
     root = positions[:, 0]
-    fk = forward_kinematics_tree(local, root, offsets, PARENTS)[0]
+    fk = forward_kinematics(local, root, offsets, PARENTS)
     return PositionFit(local, offsets, root, np.linalg.norm(fk - positions, axis=-1))

@@ -16,9 +16,10 @@ import numpy as np
 
 from ..errors import InputFileError
 from ..files import atomic_write
-from ..motion.canonical import TARGET_FPS, CanonicalMotion
+from ..motion.canonical import CanonicalMotion
 from ..motion.skeleton import CANONICAL, JOINT_NAMES, N_JOINTS, SkeletonSpec
-from ..motion.units import UNIT_FRAMES, UnitArrays, cut_units
+from ..motion.units import UnitArrays, cut_units
+from ..timing import TARGET_FPS, UNIT_FRAMES
 
 SCHEMA_VERSION = 2
 J, F = N_JOINTS, UNIT_FRAMES

@@ -5,10 +5,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..timing import TARGET_FPS
 from .rotation import resample_linear, resample_rotations
 from .skeleton import OFFSETS, forward_kinematics
-
-TARGET_FPS = 30.0
 
 
 @dataclass

@@ -67,6 +67,28 @@ def swing_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return Rotation.from_rotvec(rotvec.reshape(-1, 3)).as_matrix().reshape(*shape, 3, 3)
 
 
+def raised_cosine(distance, width: float) -> np.ndarray:
+    """1 at distance 0, falling smoothly to 0 at ``width`` and beyond: the weight of every blend."""
+    distance = np.minimum(np.abs(np.asarray(distance, dtype=np.float64)), width)
+    return 0.5 * (1.0 + np.cos(np.pi * distance / width))
+
+
+def blend_offsets(local: np.ndarray, frames, distances, offsets: np.ndarray, width: float) -> None:
+    """Turn ``local[frames]`` [F, J, 3, 3] by a share of ``offsets`` [J, 3] (rotation vectors), in place.
+
+    Frame ``frames[k]`` takes ``raised_cosine(distances[k], width)`` of each joint's offset, applied on
+    the right (in the joint's own frame), so the full offset lands at distance 0 and nothing beyond
+    ``width``. Cut smoothing and anchor poses both spread a correction this way.
+    """
+    frames = np.asarray(frames, dtype=int)
+    if frames.size == 0:
+        return
+    weights = raised_cosine(distances, width)
+    rotvecs = weights[:, None, None] * np.asarray(offsets)[None]
+    turn = Rotation.from_rotvec(rotvecs.reshape(-1, 3)).as_matrix().reshape(len(frames), -1, 3, 3)
+    local[frames] = local[frames] @ turn
+
+
 def resample_rotations(rot: np.ndarray, src_fps: float, dst_fps: float) -> np.ndarray:
     """Resample local rotation matrices [T, J, 3, 3] from ``src_fps`` to ``dst_fps`` by slerp.
 

@@ -122,29 +122,37 @@ class SkeletonSpec:
 CANONICAL = SkeletonSpec(JOINT_NAMES, PARENTS, OFFSETS)
 
 
-def forward_kinematics(local_rot: np.ndarray, root_pos: np.ndarray, offsets: np.ndarray = OFFSETS) -> np.ndarray:
-    """World joint positions [T, J, 3] from local rotation matrices [T, J, 3, 3] and root positions [T, 3].
-
-    ``offsets`` is [J, 3] (one skeleton) or [T, J, 3]; parents are the canonical ones.
-    """
-    return forward_kinematics_tree(local_rot, root_pos, offsets, PARENTS)[0]
-
-
-def forward_kinematics_tree(local_rot, root_pos, offsets, parents):
-    """Forward kinematics on any tree whose parents come before their children.
-
-    Returns (positions [T, J, 3], world rotations [T, J, 3, 3]).
-    """
+def world_rotations(local_rot: np.ndarray, parents=PARENTS) -> np.ndarray:
+    """World rotations [T, J, 3, 3] from local rotations [T, J, 3, 3] on a tree whose parents come first."""
     local_rot = np.asarray(local_rot, dtype=np.float64)
-    n_frames, n_joints = local_rot.shape[:2]
-    offsets = np.broadcast_to(np.asarray(offsets, dtype=np.float64), (n_frames, n_joints, 3))
     world_rot = np.empty_like(local_rot)
+    for j, p in enumerate(parents):
+        world_rot[:, j] = local_rot[:, j] if p < 0 else world_rot[:, p] @ local_rot[:, j]
+    return world_rot
+
+
+def joint_positions(world_rot: np.ndarray, root_pos: np.ndarray, offsets=OFFSETS, parents=PARENTS) -> np.ndarray:
+    """Joint positions [T, J, 3]: each joint its parent's position plus the parent's world rotation of
+    its offset; a root joint (parent -1) sits at ``root_pos`` [T, 3] plus its own offset.
+
+    ``offsets`` is [J, 3] (one skeleton) or [T, J, 3]. This is the one place positions are chained.
+    """
+    n_frames, n_joints = world_rot.shape[:2]
+    offsets = np.broadcast_to(np.asarray(offsets, dtype=np.float64), (n_frames, n_joints, 3))
     pos = np.empty((n_frames, n_joints, 3))
     for j, p in enumerate(parents):
         if p < 0:
-            world_rot[:, j] = local_rot[:, j]
             pos[:, j] = root_pos + offsets[:, j]
         else:
-            world_rot[:, j] = world_rot[:, p] @ local_rot[:, j]
             pos[:, j] = pos[:, p] + np.einsum("tab,tb->ta", world_rot[:, p], offsets[:, j])
-    return pos, world_rot
+    return pos
+
+
+def forward_kinematics(local_rot: np.ndarray, root_pos: np.ndarray, offsets=OFFSETS, parents=PARENTS) -> np.ndarray:
+    """World joint positions [T, J, 3] from local rotation matrices [T, J, 3, 3] and root positions [T, 3].
+
+    The canonical skeleton by default; any tree whose parents come before their children with
+    ``offsets`` and ``parents``. Callers that also need the world rotations compose
+    :func:`world_rotations` and :func:`joint_positions` themselves.
+    """
+    return joint_positions(world_rotations(local_rot, parents), root_pos, offsets, parents)

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputFileError
-from .skeleton import forward_kinematics_tree
+from .skeleton import forward_kinematics, joint_positions, world_rotations
 
 
 @dataclass
@@ -41,12 +41,13 @@ class SourceMotion:
 
     def world(self) -> tuple[np.ndarray, np.ndarray]:
         """World positions [T, J, 3] (file units) and world rotations [T, J, 3, 3]."""
-        return forward_kinematics_tree(self.local_rot, self.root_pos, self.offsets, self.parents)
+        world_rot = world_rotations(self.local_rot, self.parents)
+        return joint_positions(world_rot, self.root_pos, self.offsets, self.parents), world_rot
 
     def rest_positions(self) -> np.ndarray:
         """Joint positions [J, 3] in the rest pose, root at the origin."""
         ident = np.broadcast_to(np.eye(3), (1, len(self.names), 3, 3))
-        return forward_kinematics_tree(ident, np.zeros((1, 3)), self.offsets, self.parents)[0][0]
+        return forward_kinematics(ident, np.zeros((1, 3)), self.offsets, self.parents)[0]
 
     def check_finite(self) -> None:
         """Raise InputFileError naming the first joint and frame that holds NaN or infinity."""

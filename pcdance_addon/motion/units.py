@@ -6,11 +6,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputFileError
-from .canonical import TARGET_FPS, CanonicalMotion
+from ..timing import TARGET_FPS, UNIT_FRAMES
+from .canonical import CanonicalMotion
 from .features import liveness, rhythm_curves
 from .rotation import matrix_to_6d, yaw_matrix, yaw_of
-
-UNIT_FRAMES = 60
 
 
 @dataclass

@@ -7,11 +7,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputFileError
+from ..timing import UNIT_SECONDS
 from .beats import beat_features, track
-from .decode import FEATURE_SR, decode
-from .features import FRAMES_PER_UNIT, UNIT_SAMPLES, song_frames, unit_count, unit_features
+from .decode import decode
+from .features import FRAMES_PER_UNIT, song_frames, unit_count, unit_features
 
-UNIT_SECONDS = UNIT_SAMPLES / FEATURE_SR
 SILENT_LEVEL = -0.5
 
 

@@ -68,12 +68,12 @@ def canonicalize(source: SourceMotion, mapping: dict[str, str] | None = None, so
     pos_s, rot_s = source.world()
     rest_s = source.rest_positions()
 
-    driver, rest = _place_joints(source, mapping, rest_s)
+    driver, rest = place_joints(source, mapping, rest_s)
     # Positions of every canonical joint in the source, virtual ones riding on their driver.
     rel = rest - rest_s[driver]
     src_pos = pos_s[:, driver] + np.einsum("tjab,jb->tja", rot_s[:, driver], rel)
 
-    align = _rest_alignment(rest, source.path)
+    align = rest_alignment(rest, source.path)
     world = rot_s[:, driver] @ align
     clip_offsets = np.zeros((N_JOINTS, 3))
     for j in range(1, N_JOINTS):
@@ -101,7 +101,7 @@ def canonicalize(source: SourceMotion, mapping: dict[str, str] | None = None, so
     )
 
 
-def _place_joints(source: SourceMotion, mapping, rest_s):
+def place_joints(source: SourceMotion, mapping, rest_s):
     """Driver source joint and rest position (source rest frame) of every canonical joint."""
     driver = np.zeros(N_JOINTS, dtype=int)
     rest = np.zeros((N_JOINTS, 3))
@@ -163,7 +163,7 @@ def _primary_vector(j, rest, canonical):
     return None, None
 
 
-def _rest_alignment(rest, path):
+def rest_alignment(rest, path):
     """Rotations A[j] taking the canonical rest directions of joint j onto the source's."""
     canonical = forward_kinematics(np.broadcast_to(np.eye(3), (1, N_JOINTS, 3, 3)), np.zeros((1, 3)))[0]
     align = np.broadcast_to(np.eye(3), (N_JOINTS, 3, 3)).copy()

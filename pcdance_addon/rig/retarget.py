@@ -36,10 +36,11 @@ from ..motion.skeleton import (
     OFFSETS,
     PARENTS,
     REST_PELVIS_HEIGHT,
-    forward_kinematics,
+    joint_positions,
+    world_rotations,
 )
 from ..motion.source import SourceMotion
-from .canonicalize import _place_joints, _rest_alignment
+from .canonicalize import place_joints, rest_alignment
 from .joint_maps import RIG_TABLES, check_mapping, detect_mapping, normalise_name
 from .rig_pose import C, matrix_from_wxyz, quat_wxyz
 
@@ -120,8 +121,8 @@ def bind(rig: TargetRig, mapping: dict[str, str]) -> Binding:
     offsets = np.array([heads_y[b] - (heads_y[p] if p >= 0 else 0.0) for b, p in enumerate(rig.parents)])
     ident = np.broadcast_to(np.eye(3), (1, len(rig.bone_names), 3, 3))
     source = SourceMotion(rig.name, rig.bone_names, rig.parents, offsets, ident, np.zeros((1, 3)), 30.0)
-    _driver, rest = _place_joints(source, mapping, heads_y - heads_y[rig.parents.index(-1)])
-    align = _rest_alignment(rest, where)
+    _driver, rest = place_joints(source, mapping, heads_y - heads_y[rig.parents.index(-1)])
+    align = rest_alignment(rest, where)
 
     mapped_bones = sorted(int(b) for b in bone_of if b >= 0)
     keyed = set(mapped_bones)
@@ -209,12 +210,8 @@ def _bone_world(binding: Binding, world_canonical: np.ndarray, positions: np.nda
 def rig_forward_kinematics(binding: Binding, g: np.ndarray, root_head: np.ndarray) -> np.ndarray:
     """Armature-space bone heads [T, B, 3] for world rotations ``g`` and the root bone's head track."""
     rig = binding.rig
-    pos = np.empty(g.shape[:2] + (3,))
-    for b, p in enumerate(rig.parents):
-        if p < 0:
-            pos[:, b] = rig.rest_heads[b]
-        else:
-            pos[:, b] = pos[:, p] + g[:, p] @ (rig.rest_heads[b] - rig.rest_heads[p])
+    offsets = np.array([rig.rest_heads[b] - (rig.rest_heads[p] if p >= 0 else 0.0) for b, p in enumerate(rig.parents)])
+    pos = joint_positions(g, np.zeros((len(g), 3)), offsets, rig.parents)
     # The root bone and everything below it moves along root_head; its ancestors stay at rest.
     r = binding.root_bone
     below = np.array([b == r or r in rig.ancestors(b) for b in range(len(rig.parents))])
@@ -225,7 +222,8 @@ def rig_forward_kinematics(binding: Binding, g: np.ndarray, root_head: np.ndarra
 def retarget(binding: Binding, local_rot: np.ndarray, root_pos: np.ndarray) -> RetargetedMotion:
     """Channels that make the rig perform the canonical motion (local rotations [T, 22, 3, 3], root [T, 3])."""
     rig = binding.rig
-    positions, world = _canonical_world(local_rot, root_pos)
+    world = world_rotations(local_rot)
+    positions = joint_positions(world, root_pos)
     g = _bone_world(binding, world, positions)
     # The pelvis bone's head follows the canonical pelvis, scaled; the root bone carries it there.
     pelvis = int(binding.bone_of[0])
@@ -263,15 +261,6 @@ def retarget(binding: Binding, local_rot: np.ndarray, root_pos: np.ndarray) -> R
         positions=pos,
         foot_lift_cm=float(100 * np.abs(lift).max()),
     )
-
-
-def _canonical_world(local_rot: np.ndarray, root_pos: np.ndarray):
-    """Canonical joint positions [T, 22, 3] and world rotations [T, 22, 3, 3], y up."""
-    world = np.empty_like(local_rot)
-    for j in range(N_JOINTS):
-        p = PARENTS[j]
-        world[:, j] = local_rot[:, j] if p < 0 else world[:, p] @ local_rot[:, j]
-    return forward_kinematics(local_rot, root_pos), world
 
 
 def pose_to_canonical(binding: Binding, pose: dict[str, tuple]) -> np.ndarray:

@@ -16,9 +16,9 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from ..formats.database import MotionDatabase
-from ..motion.canonical import TARGET_FPS, CanonicalMotion
-from ..motion.rotation import sixd_to_matrix, yaw_matrix, yaw_of
-from ..motion.units import UNIT_FRAMES
+from ..motion.canonical import CanonicalMotion
+from ..motion.rotation import blend_offsets, raised_cosine, sixd_to_matrix, yaw_matrix, yaw_of
+from ..timing import TARGET_FPS, UNIT_FRAMES
 
 
 @dataclass
@@ -76,24 +76,20 @@ def _smooth_cut(local: np.ndarray, root: np.ndarray, cut: int, width: int) -> No
     if width < 1:
         return
     a, b = cut - 1, cut
+    before = np.arange(a, max(a - width, -1), -1)
+    after = np.arange(b, min(b + width, len(local)))
+    ends = Rotation.from_matrix(local[[a, b]].reshape(-1, 3, 3))
     n_joints = local.shape[1]
-    before = range(a, max(a - width, -1), -1)
-    after = range(b, min(b + width, len(local)))
-    for j in range(n_joints):
-        mid = Slerp([0.0, 1.0], Rotation.from_matrix(local[[a, b], j]))([0.5])[0]
-        for anchor, frames in ((a, before), (b, after)):
-            offset = (Rotation.from_matrix(local[anchor, j]).inv() * mid).as_rotvec()
-            for dist, f in enumerate(frames):
-                local[f, j] = local[f, j] @ Rotation.from_rotvec(_decay(dist, width) * offset).as_matrix()
+    mids = [Slerp([0.0, 1.0], ends[[j, n_joints + j]])([0.5])[0] for j in range(n_joints)]
+    for anchor, frames in ((a, before), (b, after)):
+        offsets = np.array(
+            [(Rotation.from_matrix(local[anchor, j]).inv() * mids[j]).as_rotvec() for j in range(n_joints)]
+        )
+        blend_offsets(local, frames, np.arange(len(frames)), offsets, width)
     mid_y = 0.5 * (root[a, 1] + root[b, 1])
     for anchor, step in ((a, -1), (b, 1)):
         delta = mid_y - root[anchor, 1]
         for dist in range(width):
             f = anchor + step * dist
             if 0 <= f < len(root):
-                root[f, 1] += _decay(dist, width) * delta
-
-
-def _decay(dist: int, width: int) -> float:
-    """1 at the cut, falling smoothly (raised cosine) to 0 at ``width`` frames away."""
-    return 0.5 * (1.0 + np.cos(np.pi * min(dist, width) / width))
+                root[f, 1] += raised_cosine(dist, width) * delta

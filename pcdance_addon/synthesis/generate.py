@@ -5,14 +5,19 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from .. import DEFAULT_DATABASE
 from ..errors import Cancelled
-from ..formats.anchors import load_anchors
+from ..formats.anchor_file import load_anchor_file
 from ..formats.database import checked_embeddings, load_database
+from ..motion.skeleton import JOINT_INDEX, JOINT_NAMES, N_JOINTS
 from ..music.analysis import MusicAnalysis, analyze_cached
+from ..rig.rig_pose import matrix_from_wxyz
+from ..timing import TARGET_FPS
 from .encoders import embed_music
 from .graph import cached_graph
-from .synthesize import SynthesisResult, SynthesisSettings, synthesize
+from .synthesize import Anchor, SynthesisResult, SynthesisSettings, synthesize
 
 
 @dataclass
@@ -34,6 +39,23 @@ class GeneratedDance:
                 f"{terms['transition']:10.1f} {terms['node']:6.1f} {terms['range']:6.1f} {terms['repetition']:10.1f}"
             )
         return "\n".join(lines)
+
+
+def canonical_anchors(path) -> list[Anchor]:
+    """The enabled anchors of an anchor file whose bones are the canonical joints, as the search takes them.
+
+    Without an armature, a bone's rotation is relative to the canonical rest frame (world axes, y up,
+    T-pose), so it is the joint's canonical local rotation; frames count at the BVH's 30 fps.
+    """
+    anchors = []
+    for pose in load_anchor_file(path, JOINT_NAMES, "the canonical skeleton"):
+        if not pose.enabled:
+            continue
+        rot = np.broadcast_to(np.eye(3), (N_JOINTS, 3, 3)).copy()
+        for name, quat in pose.bones.items():
+            rot[JOINT_INDEX[name]] = matrix_from_wxyz(np.asarray(quat))
+        anchors.append(Anchor(pose.seconds(TARGET_FPS), rot, pose.label()))
+    return anchors
 
 
 def generate(
@@ -65,7 +87,7 @@ def generate(
     db_path = Path(db_path or DEFAULT_DATABASE)
     db = load_database(db_path)
     dance_style, dance_rhythm = checked_embeddings(db, db_path)
-    all_anchors = (load_anchors(anchors_path) if anchors_path else []) + list(anchors or [])
+    all_anchors = (canonical_anchors(anchors_path) if anchors_path else []) + list(anchors or [])
     timings["load"] = time.perf_counter() - t0
     report("load", 1.0)
     analysis = analyze_cached(song, progress=report)

@@ -5,7 +5,7 @@ i to the first frame of unit j is at most delta.
 The gap is the root-mean-square distance over the 22 joints, in centimetres, between the two poses
 in their own floor frames (pelvis above the origin, facing +z; composition re-places each unit where
 the previous one ended), plus the same distance between their joint velocities times one frame
-(1/30 s): two poses can coincide while moving apart, and a cut there jerks. RMS rather than mean of
+(FRAME_SECONDS, 1/30 s): two poses can coincide while moving apart, and a cut there jerks. RMS rather than mean of
 norms because it splits into dot products, so all gaps of a block of rows are one matrix product and
 no N x N matrix is ever held: rows are processed in blocks and only edges under delta are kept
 (at most ``max_out_degree`` per node, the closest).
@@ -16,9 +16,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..formats.database import MotionDatabase
+from ..timing import FRAME_SECONDS
 
 CM = 100.0
-FRAME = 1.0 / 30.0
+
 BLOCK_ROWS = 1024
 
 
@@ -45,8 +46,12 @@ class MotionGraph:
 
 def pose_vectors(db: MotionDatabase) -> tuple[np.ndarray, np.ndarray]:
     """Flattened (last frame of each unit, first frame of each unit) pose-and-velocity vectors, cm."""
-    last = np.concatenate([db.last_pose.reshape(db.n_units, -1), FRAME * db.last_vel.reshape(db.n_units, -1)], 1)
-    first = np.concatenate([db.first_pose.reshape(db.n_units, -1), FRAME * db.first_vel.reshape(db.n_units, -1)], 1)
+    last = np.concatenate(
+        [db.last_pose.reshape(db.n_units, -1), FRAME_SECONDS * db.last_vel.reshape(db.n_units, -1)], 1
+    )
+    first = np.concatenate(
+        [db.first_pose.reshape(db.n_units, -1), FRAME_SECONDS * db.first_vel.reshape(db.n_units, -1)], 1
+    )
     return (CM * last).astype(np.float64), (CM * first).astype(np.float64)
 
 

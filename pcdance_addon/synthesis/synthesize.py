@@ -13,17 +13,15 @@ from scipy.spatial.transform import Rotation
 
 from ..errors import SettingError
 from ..formats.database import MotionDatabase
-from ..motion.canonical import TARGET_FPS, CanonicalMotion
+from ..motion.canonical import CanonicalMotion
 from ..motion.features import foot_skating
-from ..motion.rotation import sixd_to_matrix, yaw_matrix, yaw_of
+from ..motion.rotation import blend_offsets, sixd_to_matrix, yaw_matrix, yaw_of
 from ..motion.skeleton import forward_kinematics
-from ..motion.units import UNIT_FRAMES
+from ..timing import UNIT_SECONDS, dance_frame
 from .compose import compose
 from .costs import CostWeights, anchor_similarity, consistency, facing_poses, stretch
 from .graph import MotionGraph, adaptive_nodes, general_set, subgraph
 from .search import SearchWeights, alternatives, viterbi
-
-UNIT_SECONDS = UNIT_FRAMES / TARGET_FPS
 
 
 @dataclass
@@ -142,7 +140,7 @@ def synthesize(
     motion = composed.motion
     errors = []
     for a in anchors:
-        frame = min(int(round(a.time * 30.0)), motion.n_frames - 1)
+        frame = dance_frame(a.time, motion.n_frames)
         before = _anchor_error_cm(motion, frame, a)
         pull_to_pose(motion.local_rot, frame, a.local_rot, s.anchor_blend_frames)
         errors.append((before, _anchor_error_cm(motion, frame, a)))
@@ -179,12 +177,14 @@ def pull_to_pose(local: np.ndarray, frame: int, target: np.ndarray, width: int) 
     """
     target = target.copy()
     target[0] = yaw_matrix(yaw_of(local[frame, 0]) - yaw_of(target[0])) @ target[0]
-    lo, hi = max(0, frame - width), min(len(local), frame + width + 1)
-    for j in range(local.shape[1]):
-        offset = (Rotation.from_matrix(local[frame, j]).inv() * Rotation.from_matrix(target[j])).as_rotvec()
-        for f in range(lo, hi):
-            weight = 0.5 * (1.0 + np.cos(np.pi * min(abs(f - frame), width + 1) / (width + 1)))
-            local[f, j] = local[f, j] @ Rotation.from_rotvec(weight * offset).as_matrix()
+    frames = np.arange(max(0, frame - width), min(len(local), frame + width + 1))
+    offsets = np.array(
+        [
+            (Rotation.from_matrix(local[frame, j]).inv() * Rotation.from_matrix(target[j])).as_rotvec()
+            for j in range(local.shape[1])
+        ]
+    )
+    blend_offsets(local, frames, frames - frame, offsets, width + 1)
 
 
 def _anchor_error_cm(motion: CanonicalMotion, frame: int, anchor: Anchor) -> float:

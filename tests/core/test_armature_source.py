@@ -6,14 +6,22 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from pcdance_addon.errors import InputFileError
-from pcdance_addon.motion.skeleton import JOINT_NAMES, OFFSETS, PARENTS, forward_kinematics_tree
+from pcdance_addon.motion.skeleton import (
+    JOINT_NAMES,
+    OFFSETS,
+    PARENTS,
+    forward_kinematics,
+    joint_positions,
+    world_rotations,
+)
 from pcdance_addon.rig.armature_source import C, source_from_samples
 
 
 def _samples(local, root, rest_rot):
     """World matrices (Blender axes) of bones whose rest orientation is ``rest_rot`` [J, 3, 3]."""
-    pos, rot = forward_kinematics_tree(local, root, OFFSETS, PARENTS)
-    rest_pos, _ = forward_kinematics_tree(np.eye(3)[None, None].repeat(22, 1), np.zeros((1, 3)), OFFSETS, PARENTS)
+    rot = world_rotations(local, PARENTS)
+    pos = joint_positions(rot, root, OFFSETS, PARENTS)
+    rest_pos = forward_kinematics(np.eye(3)[None, None].repeat(22, 1), np.zeros((1, 3)), OFFSETS, PARENTS)
     rest = np.tile(np.eye(4), (22, 1, 1))
     rest[:, :3, :3] = rest_rot
     rest[:, :3, 3] = rest_pos[0] @ C.T

@@ -5,13 +5,13 @@ import pytest
 from pcdance_addon.errors import InputFileError, SettingError
 from pcdance_addon.formats.asf_amc import load_amc
 from pcdance_addon.formats.bvh import load_bvh
-from pcdance_addon.motion.skeleton import JOINT_INDEX, PARENTS, children, forward_kinematics_tree
+from pcdance_addon.motion.skeleton import JOINT_INDEX, PARENTS, children, forward_kinematics
 from pcdance_addon.rig.canonicalize import canonicalize
 from pcdance_addon.rig.joint_maps import RIG_TABLES, detect_mapping, normalise_name
 
 
 def _round_trip(clip):
-    pos = forward_kinematics_tree(clip.local_rot, clip.root_pos_source, clip.clip_offsets, PARENTS)[0]
+    pos = forward_kinematics(clip.local_rot, clip.root_pos_source, clip.clip_offsets, PARENTS)
     return np.linalg.norm(pos - clip.source_positions, axis=-1)
 
 

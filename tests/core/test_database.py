@@ -15,7 +15,8 @@ from pcdance_addon.formats.database import (
 from pcdance_addon.formats.motion_files import load_clip
 from pcdance_addon.motion.rotation import sixd_to_matrix
 from pcdance_addon.motion.skeleton import forward_kinematics
-from pcdance_addon.motion.units import UNIT_FRAMES, cut_units
+from pcdance_addon.motion.units import cut_units
+from pcdance_addon.timing import UNIT_FRAMES
 
 
 @pytest.fixture

@@ -6,9 +6,10 @@ import sys
 
 import numpy as np
 
-from pcdance_addon.formats.anchors import save_anchors
+from pcdance_addon.formats.anchor_file import PoseAnchor, save_anchor_file
 from pcdance_addon.formats.bvh import load_bvh
-from pcdance_addon.synthesis.synthesize import Anchor
+from pcdance_addon.motion.skeleton import JOINT_NAMES
+from pcdance_addon.rig.rig_pose import quat_wxyz
 from tests.conftest import FIXTURES, REPO
 
 SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
@@ -33,8 +34,9 @@ def test_generate_hits_an_anchor(tmp_path):
     from pcdance_addon.formats.database import load_database
     from pcdance_addon.synthesis.compose import unit_rotations
 
-    pose = unit_rotations(load_database(DEFAULT_DATABASE), 42)[20]
-    save_anchors([Anchor(5.0, pose)], tmp_path / "anchors.json")
+    pose = quat_wxyz(unit_rotations(load_database(DEFAULT_DATABASE), 42)[20])
+    bones = {name: tuple(pose[j]) for j, name in enumerate(JOINT_NAMES)}
+    save_anchor_file([PoseAnchor(None, bones, time=5.0)], tmp_path / "anchors.json")
     out = _run(
         "generate", "--audio", str(SONG), "--anchors", str(tmp_path / "anchors.json"), "--out", str(tmp_path / "a.bvh")
     )

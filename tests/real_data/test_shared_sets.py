@@ -6,12 +6,12 @@ import numpy as np
 from pcdance_addon import DEFAULT_DATABASE
 from pcdance_addon.formats.database import load_database
 from pcdance_addon.formats.motion_files import load_clip
-from pcdance_addon.motion.skeleton import JOINT_INDEX, PARENTS, forward_kinematics_tree
+from pcdance_addon.motion.skeleton import JOINT_INDEX, PARENTS, forward_kinematics
 from tests.conftest import shared_data_set
 
 
 def _round_trip_m(clip):
-    pos = forward_kinematics_tree(clip.local_rot, clip.root_pos_source, clip.clip_offsets, PARENTS)[0]
+    pos = forward_kinematics(clip.local_rot, clip.root_pos_source, clip.clip_offsets, PARENTS)
     return np.linalg.norm(pos - clip.source_positions, axis=-1) * clip.unit_to_metres
 
 
