@@ -63,7 +63,7 @@ def _progress_bar():
     return show
 
 
-def main(argv=None) -> int:
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m pcdance_addon", description="PC-Dance core")
     sub = parser.add_subparsers(dest="command", required=True)
     p_an = sub.add_parser("analyze", help="analyse a song: units, tempo, beats")
@@ -84,65 +84,83 @@ def main(argv=None) -> int:
     p_build.add_argument("files", nargs="+")
     p_build.add_argument("--hop", type=int, default=60, help="frames between unit starts (60 = no overlap)")
     p_build.add_argument("--mapping", help="JSON file {canonical joint: joint name in the files}")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def _analyze(args) -> None:
+    """analyze: a song's duration, units, tempo, beats and tracker."""
+    from .music.analysis import analyze
+
+    result = analyze(args.song, use_madmom=not args.no_madmom, progress=_progress_bar())
+    summary = result.summary()
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(f"Song {summary['path']}")
+        print(f"  duration: {summary['duration']:.2f} s")
+        partial = " (last one padded)" if summary["last_unit_partial"] else ""
+        print(f"  units:    {summary['units']} of 2 s{partial}")
+        print(f"  tempo:    {summary['tempo_bpm']:.1f} bpm")
+        print(f"  beats:    {summary['beats']}")
+        print(f"  tracker:  {summary['tracker']}")
+        for warning in summary["warnings"]:
+            print(f"  warning:  {warning}")
+
+
+def _generate(args) -> None:
+    """generate: the whole pipeline, a dance for the song as BVH with its path summary beside it."""
+    from .formats.bvh_export import write_bvh
+    from .synthesis.generate import generate
+    from .synthesis.synthesize import SynthesisSettings
+
+    dance, db = generate(args.audio, args.db, args.anchors, SynthesisSettings(seed=args.seed), _progress_bar())
+    out = write_bvh(dance.result.motion, args.out)
+    summary = Path(out).with_suffix(".txt")
+    summary.write_text(dance.path_summary(db) + "\n")
+    r = dance.result
+    print(f"Dance for {args.audio}: {len(r.path)} units, {len(r.cuts)} cuts, {r.motion.n_frames} frames -> {out}")
+    print(f"  graph: {r.kept_nodes} of {db.n_units} units kept, {r.kept_edges} edges")
+    for k, (before, after) in enumerate(r.anchor_error_cm):
+        print(f"  anchor {k}: {before:.1f} cm before the blend, {after:.2g} cm after")
+    sk = r.skating
+    print(f"  foot sliding: {sk['near_cuts']:.3f} m/s near cuts, {sk['inside_units']:.3f} inside units")
+    print("  time: " + ", ".join(f"{k} {v:.2f} s" for k, v in dance.timings.items()))
+    print(f"  path: {summary}")
+
+
+def _db_summary(args) -> None:
+    """db-summary: a database's units, minutes and sources."""
+    from .formats.database import load_database
+
+    summary = load_database(args.db).summary()
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        _print_summary(summary, args.db)
+
+
+def _build_db(args) -> None:
+    """build-db: a database from motion files, embedded with the shipped encoders."""
+    from .formats.database import build_database, embed_units, save_database
+    from .formats.motion_files import load_clip
+
+    mapping = _read_mapping(args.mapping) if args.mapping else None
+    motions = []
+    for k, path in enumerate(args.files):
+        motions.append(load_clip(path, mapping=mapping).motion)
+        print(f"[{k + 1}/{len(args.files)}] {path}", file=sys.stderr)
+    db = embed_units(build_database(motions, hop=args.hop))
+    save_database(db, args.out)
+    _print_summary(db.summary(), args.out)
+
+
+COMMANDS = {"analyze": _analyze, "generate": _generate, "db-summary": _db_summary, "build-db": _build_db}
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
     try:
-        if args.command == "analyze":
-            from .music.analysis import analyze
-
-            result = analyze(args.song, use_madmom=not args.no_madmom, progress=_progress_bar())
-            summary = result.summary()
-            if args.json:
-                print(json.dumps(summary, indent=2))
-            else:
-                print(f"Song {summary['path']}")
-                print(f"  duration: {summary['duration']:.2f} s")
-                partial = " (last one padded)" if summary["last_unit_partial"] else ""
-                print(f"  units:    {summary['units']} of 2 s{partial}")
-                print(f"  tempo:    {summary['tempo_bpm']:.1f} bpm")
-                print(f"  beats:    {summary['beats']}")
-                print(f"  tracker:  {summary['tracker']}")
-                for warning in summary["warnings"]:
-                    print(f"  warning:  {warning}")
-        elif args.command == "generate":
-            from .formats.bvh_export import write_bvh
-            from .synthesis.generate import generate
-            from .synthesis.synthesize import SynthesisSettings
-
-            dance, db = generate(args.audio, args.db, args.anchors, SynthesisSettings(seed=args.seed), _progress_bar())
-            out = write_bvh(dance.result.motion, args.out)
-            summary = Path(out).with_suffix(".txt")
-            summary.write_text(dance.path_summary(db) + "\n")
-            r = dance.result
-            print(
-                f"Dance for {args.audio}: {len(r.path)} units, {len(r.cuts)} cuts, {r.motion.n_frames} frames -> {out}"
-            )
-            print(f"  graph: {r.kept_nodes} of {db.n_units} units kept, {r.kept_edges} edges")
-            for k, (before, after) in enumerate(r.anchor_error_cm):
-                print(f"  anchor {k}: {before:.1f} cm before the blend, {after:.2g} cm after")
-            sk = r.skating
-            print(f"  foot sliding: {sk['near_cuts']:.3f} m/s near cuts, {sk['inside_units']:.3f} inside units")
-            print("  time: " + ", ".join(f"{k} {v:.2f} s" for k, v in dance.timings.items()))
-            print(f"  path: {summary}")
-        elif args.command == "db-summary":
-            from .formats.database import load_database
-
-            summary = load_database(args.db).summary()
-            if args.json:
-                print(json.dumps(summary, indent=2))
-            else:
-                _print_summary(summary, args.db)
-        elif args.command == "build-db":
-            from .formats.database import build_database, embed_units, save_database
-            from .formats.motion_files import load_clip
-
-            mapping = _read_mapping(args.mapping) if args.mapping else None
-            motions = []
-            for k, path in enumerate(args.files):
-                motions.append(load_clip(path, mapping=mapping).motion)
-                print(f"[{k + 1}/{len(args.files)}] {path}", file=sys.stderr)
-            db = embed_units(build_database(motions, hop=args.hop))
-            save_database(db, args.out)
-            _print_summary(db.summary(), args.out)
+        COMMANDS[args.command](args)
     except PCDanceError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -9,7 +9,7 @@ The retargeting maths (canonical motion -> this rig's pose bones) is the core's 
 import bpy
 import numpy as np
 
-from ..pcdance_addon.rig.rig_pose import C
+from ..pcdance_addon.rig.rig_pose import BLENDER_AXES
 
 BONE_TIP = 0.08  # m: length of the leaf bones (head, wrists, toes), which have no child joint
 
@@ -32,14 +32,14 @@ def create_dancer(context, names, parents, offsets, rest_height: float, name: st
     bones = {}
     for j, bone_name in enumerate(names):
         bone = data.edit_bones.new(bone_name)
-        bone.head = C @ heads[j]
+        bone.head = BLENDER_AXES @ heads[j]
         kids = children[j]
         if kids:
             # The child along the body's main line, so spine and limb bones point along themselves.
             tail = heads[kids[0]] if len(kids) == 1 else heads[j] + _main_child_offset(kids, offsets)
         else:
             tail = heads[j] + _leaf_direction(j, parents, heads) * BONE_TIP
-        bone.tail = C @ tail
+        bone.tail = BLENDER_AXES @ tail
         bone.roll = 0.0
         if parents[j] >= 0:
             bone.parent = bones[parents[j]]

@@ -27,8 +27,7 @@ import numpy as np
 from pcdance_addon.errors import InputFileError
 from pcdance_addon.files import read_json
 from pcdance_addon.motion.canonical import CanonicalMotion
-from pcdance_addon.motion.skeleton import JOINT_INDEX as J
-from pcdance_addon.motion.skeleton import N_JOINTS, OFFSETS
+from pcdance_addon.motion.skeleton import JOINT_INDEX, N_JOINTS, OFFSETS
 from pcdance_addon.rig.canonicalize import on_canonical_skeleton
 
 from .position_fit import PositionFit, fit_rotations
@@ -93,20 +92,20 @@ def canonical_positions(points: np.ndarray) -> np.ndarray:
     """Canonical joint positions [T, 22, 3] placed from the 23 points (spine and collars interpolated)."""
     out = np.zeros((points.shape[0], N_JOINTS, 3))
     for name, k in POINT_OF.items():
-        out[:, J[name]] = points[:, k]
+        out[:, JOINT_INDEX[name]] = points[:, k]
     neck_point = 0.5 * (points[:, 3] + points[:, 12])
-    pelvis = out[:, J["pelvis"]]
+    pelvis = out[:, JOINT_INDEX["pelvis"]]
     # Spine joints on the pelvis-to-neck line at the canonical skeleton's length ratios.
-    spine = [J["spine1"], J["spine2"], J["spine3"], J["neck"]]
+    spine = [JOINT_INDEX["spine1"], JOINT_INDEX["spine2"], JOINT_INDEX["spine3"], JOINT_INDEX["neck"]]
     lengths = np.cumsum([np.linalg.norm(OFFSETS[j]) for j in spine])
     for j, length in zip(spine, lengths, strict=True):
         out[:, j] = pelvis + (length / lengths[-1]) * (neck_point - pelvis)
     for collar, shoulder in (("l_collar", "l_shoulder"), ("r_collar", "r_shoulder")):
-        c, s = J[collar], J[shoulder]
+        c, s = JOINT_INDEX[collar], JOINT_INDEX[shoulder]
         frac = np.linalg.norm(OFFSETS[c]) / (np.linalg.norm(OFFSETS[c]) + np.linalg.norm(OFFSETS[s]))
-        base = out[:, J["spine3"]]
+        base = out[:, JOINT_INDEX["spine3"]]
         out[:, c] = base + frac * (out[:, s] - base)
-    out[:, J["head"]] = 0.5 * (points[:, RIGHT_EAR] + points[:, LEFT_EAR])
+    out[:, JOINT_INDEX["head"]] = 0.5 * (points[:, RIGHT_EAR] + points[:, LEFT_EAR])
     return out
 
 
@@ -125,13 +124,18 @@ def load_dance(folder, centimetres_to_metres: float = 0.01) -> DanceWithMelodyCl
             raise InputFileError(config, "needs an integer 'start_position'") from None
     pos = canonical_positions(points)
     ears = points[:, LEFT_EAR] - points[:, RIGHT_EAR]
-    up = pos[:, J["head"]] - pos[:, J["neck"]]
-    rest_up = OFFSETS[J["head"]]
-    leaves = {J["head"]: (ears, np.array([1.0, 0.0, 0.0]), up, rest_up)}
+    up = pos[:, JOINT_INDEX["head"]] - pos[:, JOINT_INDEX["neck"]]
+    rest_up = OFFSETS[JOINT_INDEX["head"]]
+    leaves = {JOINT_INDEX["head"]: (ears, np.array([1.0, 0.0, 0.0]), up, rest_up)}
     for wrist, hand in HAND_OF.items():
         # The hand continues the forearm at rest; its twist follows the forearm's.
-        rest_dir = OFFSETS[J[wrist]] / np.linalg.norm(OFFSETS[J[wrist]])
-        leaves[J[wrist]] = (points[:, hand] - pos[:, J[wrist]], rest_dir, None, np.array([0.0, 0.0, 1.0]))
+        rest_dir = OFFSETS[JOINT_INDEX[wrist]] / np.linalg.norm(OFFSETS[JOINT_INDEX[wrist]])
+        leaves[JOINT_INDEX[wrist]] = (
+            points[:, hand] - pos[:, JOINT_INDEX[wrist]],
+            rest_dir,
+            None,
+            np.array([0.0, 0.0, 1.0]),
+        )
     fit = fit_rotations(pos, leaf_frames=leaves)
     style_code = folder.name.split("_")[1] if folder.name.count("_") >= 2 else "?"
     info = {

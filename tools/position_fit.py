@@ -14,8 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pcdance_addon.motion.rotation import triad
-from pcdance_addon.motion.skeleton import JOINT_INDEX as J
-from pcdance_addon.motion.skeleton import N_JOINTS, OFFSETS, PARENTS, forward_kinematics
+from pcdance_addon.motion.skeleton import JOINT_INDEX, N_JOINTS, OFFSETS, PARENTS, forward_kinematics
 from pcdance_addon.rig.canonicalize import PRIMARY_CHILD
 
 _REST = forward_kinematics(np.broadcast_to(np.eye(3), (1, N_JOINTS, 3, 3)), np.zeros((1, 3)))[0]
@@ -28,25 +27,25 @@ _BEND_FALLBACK = 0.15
 # ("bend", a, b, v) = P[a] - P[b] with rest v, falling back on the parent's axis v.
 # The pelvis is turned by its rigid part: the hip line exactly, and the rise from the hips' midpoint
 # to the pelvis joint for its tilt (the spine points are interpolated and bend, the hips do not).
-PRIMARY_LINE = {J["pelvis"]: (J["l_hip"], J["r_hip"])}
+PRIMARY_LINE = {JOINT_INDEX["pelvis"]: (JOINT_INDEX["l_hip"], JOINT_INDEX["r_hip"])}
 SECONDARY = {
-    J["pelvis"]: ("above_hips",),
-    J["spine1"]: ("axis", _X),
-    J["spine2"]: ("line", J["l_shoulder"], J["r_shoulder"]),
-    J["spine3"]: ("line", J["l_shoulder"], J["r_shoulder"]),
-    J["neck"]: ("axis", _X),
-    J["l_collar"]: ("axis", _Y),
-    J["r_collar"]: ("axis", _Y),
-    J["l_shoulder"]: ("bend", J["l_wrist"], J["l_elbow"], _Z),
-    J["r_shoulder"]: ("bend", J["r_wrist"], J["r_elbow"], _Z),
-    J["l_elbow"]: ("axis", _Z),
-    J["r_elbow"]: ("axis", _Z),
-    J["l_hip"]: ("bend", J["l_foot"], J["l_ankle"], OFFSETS[J["l_foot"]]),
-    J["r_hip"]: ("bend", J["r_foot"], J["r_ankle"], OFFSETS[J["r_foot"]]),
-    J["l_knee"]: ("bend", J["l_foot"], J["l_ankle"], OFFSETS[J["l_foot"]]),
-    J["r_knee"]: ("bend", J["r_foot"], J["r_ankle"], OFFSETS[J["r_foot"]]),
-    J["l_ankle"]: ("axis", _X),
-    J["r_ankle"]: ("axis", _X),
+    JOINT_INDEX["pelvis"]: ("above_hips",),
+    JOINT_INDEX["spine1"]: ("axis", _X),
+    JOINT_INDEX["spine2"]: ("line", JOINT_INDEX["l_shoulder"], JOINT_INDEX["r_shoulder"]),
+    JOINT_INDEX["spine3"]: ("line", JOINT_INDEX["l_shoulder"], JOINT_INDEX["r_shoulder"]),
+    JOINT_INDEX["neck"]: ("axis", _X),
+    JOINT_INDEX["l_collar"]: ("axis", _Y),
+    JOINT_INDEX["r_collar"]: ("axis", _Y),
+    JOINT_INDEX["l_shoulder"]: ("bend", JOINT_INDEX["l_wrist"], JOINT_INDEX["l_elbow"], _Z),
+    JOINT_INDEX["r_shoulder"]: ("bend", JOINT_INDEX["r_wrist"], JOINT_INDEX["r_elbow"], _Z),
+    JOINT_INDEX["l_elbow"]: ("axis", _Z),
+    JOINT_INDEX["r_elbow"]: ("axis", _Z),
+    JOINT_INDEX["l_hip"]: ("bend", JOINT_INDEX["l_foot"], JOINT_INDEX["l_ankle"], OFFSETS[JOINT_INDEX["l_foot"]]),
+    JOINT_INDEX["r_hip"]: ("bend", JOINT_INDEX["r_foot"], JOINT_INDEX["r_ankle"], OFFSETS[JOINT_INDEX["r_foot"]]),
+    JOINT_INDEX["l_knee"]: ("bend", JOINT_INDEX["l_foot"], JOINT_INDEX["l_ankle"], OFFSETS[JOINT_INDEX["l_foot"]]),
+    JOINT_INDEX["r_knee"]: ("bend", JOINT_INDEX["r_foot"], JOINT_INDEX["r_ankle"], OFFSETS[JOINT_INDEX["r_foot"]]),
+    JOINT_INDEX["l_ankle"]: ("axis", _X),
+    JOINT_INDEX["r_ankle"]: ("axis", _X),
 }
 
 
@@ -89,7 +88,7 @@ def fit_rotations(positions: np.ndarray, leaf_frames: dict | None = None) -> Pos
         if kind[0] == "line":
             s_obs, s_rest = positions[:, kind[1]] - positions[:, kind[2]], _REST[kind[1]] - _REST[kind[2]]
         elif kind[0] == "above_hips":
-            hips = [J["l_hip"], J["r_hip"]]
+            hips = [JOINT_INDEX["l_hip"], JOINT_INDEX["r_hip"]]
             s_obs = positions[:, j] - positions[:, hips].mean(axis=1)
             s_rest = _REST[j] - _REST[hips].mean(axis=0)
         elif kind[0] == "axis":

@@ -6,6 +6,9 @@ import tarfile
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
+# Training outputs that nothing loads at run time (so they stay out of the zip): the rhythm
+# pseudo-label centroids and the PyTorch reference I/O of the ONNX parity test.
+ENCODER_ARTIFACTS = REPO / "tools" / "encoder_artifacts"
 SETS = {
     "cmu-salsa": "cmu-salsa.tar.xz",
     "cmu-dance": "cmu-dance-asf-amc.tar.xz",

@@ -24,7 +24,7 @@ import torch.nn.functional as F
 
 from tools.encoder_models import DanceEncoder, Heads, MusicEncoder
 from tools.rhythm_labels import assign_labels, fit_centroids, save_centroids
-from tools.shared_data import REPO
+from tools.shared_data import ENCODER_ARTIFACTS, REPO
 
 STYLES = ("C", "R", "T", "W")
 
@@ -189,7 +189,8 @@ def export(music, dance, test_t, out: Path) -> dict:
         for k, v in feed.items():
             reference[f"{prefix}_{k}"] = v
         reference[f"{prefix}_style"], reference[f"{prefix}_rhythm_embedding"] = want
-    np.savez_compressed(out / "encoder_reference_io.npz", **reference)
+    ENCODER_ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(ENCODER_ARTIFACTS / "encoder_reference_io.npz", **reference)
     return parity
 
 
@@ -209,7 +210,7 @@ def main(argv=None):
     if args.out:
         report["onnx_parity_max_abs"] = export(result["music"], result["dance"], result["test"], args.out)
         save_centroids(
-            args.out / "rhythm_centroids.npz", result["centroids"], f"K-means seed {args.seed}, training split"
+            ENCODER_ARTIFACTS / "rhythm_centroids.npz", result["centroids"], f"K-means seed {args.seed}, training split"
         )
     text = json.dumps(report, indent=1)
     if args.report:

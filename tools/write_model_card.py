@@ -4,6 +4,7 @@
 import hashlib
 import json
 
+from tools.shared_data import ENCODER_ARTIFACTS as ARTIFACTS
 from tools.shared_data import REPO
 
 TRAIN = REPO / "build" / "train"
@@ -23,8 +24,10 @@ def main():
         "# M2D-Align encoders",
         "",
         "`music_encoder.onnx` (log-mel [N,1,96,200], rhythm [N,2,200]) and `dance_encoder.onnx` (rot6d [N,6,22,60],",
-        "rhythm [N,5,60]), each giving a style and a rhythm embedding [N,32]; `rhythm_centroids.npz`, the 13",
-        "K-means pseudo-label centroids; `encoder_reference_io.npz`, PyTorch's outputs at export for the parity test.",
+        "rhythm [N,5,60]), each giving a style and a rhythm embedding [N,32]. Beside them, not shipped (nothing",
+        "loads them at run time): `tools/encoder_artifacts/rhythm_centroids.npz`, the 13 K-means pseudo-label",
+        "centroids, and `tools/encoder_artifacts/encoder_reference_io.npz`, PyTorch's outputs at export for the",
+        "parity test.",
         "",
         "- Data: Dance with Melody (Tang et al. 2018), the 39 dances with songs, paired per 2-s unit through",
         "  `start_position` (tools/paired_dataset.py). The data itself never ships; these weights do.",
@@ -76,8 +79,14 @@ def main():
         "## Files",
         "",
     ]
-    for name in ("music_encoder.onnx", "dance_encoder.onnx", "rhythm_centroids.npz", "encoder_reference_io.npz"):
-        lines.append(f"- `{name}`: SHA-256 `{hashlib.sha256((MODELS / name).read_bytes()).hexdigest()}`")
+    for folder, name in (
+        (MODELS, "music_encoder.onnx"),
+        (MODELS, "dance_encoder.onnx"),
+        (ARTIFACTS, "rhythm_centroids.npz"),
+        (ARTIFACTS, "encoder_reference_io.npz"),
+    ):
+        where = folder.relative_to(REPO)
+        lines.append(f"- `{where}/{name}`: SHA-256 `{hashlib.sha256((folder / name).read_bytes()).hexdigest()}`")
     (MODELS / "encoders.md").write_text("\n".join(lines) + "\n")
     print(f"wrote {MODELS / 'encoders.md'}")
 

@@ -13,9 +13,10 @@ names are its bones. On the command line, which has no armature, they are the ca
 (``pcdance_addon.motion.skeleton.JOINT_NAMES``), whose rest frames are the canonical skeleton's
 (world axes, y up, T-pose), and frames count at the BVH's 30 fps.
 
-Older files are converted on reading: version 1 as batch mode wrote it (``frame`` and ``bones``) is
-version 2 without ``time`` (a file without a ``version`` is version 1); version 1 of the core's own form (``time`` in seconds and ``rotations``
-as x, y, z, w quaternions of canonical joints) becomes ``time`` and ``bones``.
+Older files are converted on reading. A file without a ``version`` is version 1. Version 1 as batch
+mode wrote it (``frame`` and ``bones``) is version 2 without ``time``; version 1 of the core's own
+form (``time`` in seconds and ``rotations`` as x, y, z, w quaternions of canonical joints) becomes
+``time`` and ``bones``.
 """
 
 import json

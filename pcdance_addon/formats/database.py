@@ -22,19 +22,19 @@ from ..motion.units import UnitArrays, cut_units
 from ..timing import TARGET_FPS, UNIT_FRAMES
 
 SCHEMA_VERSION = 2
-J, F = N_JOINTS, UNIT_FRAMES
+
 
 # name -> shape after the unit axis (None = any length).
 UNIT_ARRAYS = {
-    "rot6d": (6, J, F),
-    "root_pos": (F, 3),
-    "positions": (F, J, 3),
-    "rhythm": (5, F),
+    "rot6d": (6, N_JOINTS, UNIT_FRAMES),
+    "root_pos": (UNIT_FRAMES, 3),
+    "positions": (UNIT_FRAMES, N_JOINTS, 3),
+    "rhythm": (5, UNIT_FRAMES),
     "liveness": (),
-    "first_pose": (J, 3),
-    "last_pose": (J, 3),
-    "first_vel": (J, 3),
-    "last_vel": (J, 3),
+    "first_pose": (N_JOINTS, 3),
+    "last_pose": (N_JOINTS, 3),
+    "first_vel": (N_JOINTS, 3),
+    "last_vel": (N_JOINTS, 3),
     "frame_start": (),
     "frame_end": (),
     "source_index": (),

@@ -13,13 +13,19 @@ pelvis, in metres.
 
 import numpy as np
 
-from .skeleton import JOINT_INDEX as J
+from .skeleton import JOINT_INDEX
 
 _SPEED_FLOOR = 0.1  # m/s
 _CONTACT_HEIGHT = 0.08  # m above the floor: no contact higher than this
 _CONTACT_SPEED = 0.6  # m/s: no contact faster than this
 _ANKLE_ABOVE_SOLE = 0.05  # m: the canonical ankle's height when the sole is on the floor
-EXTREMITIES = (J["l_wrist"], J["r_wrist"], J["l_foot"], J["r_foot"], J["head"])
+EXTREMITIES = (
+    JOINT_INDEX["l_wrist"],
+    JOINT_INDEX["r_wrist"],
+    JOINT_INDEX["l_foot"],
+    JOINT_INDEX["r_foot"],
+    JOINT_INDEX["head"],
+)
 
 
 def rhythm_curves(positions: np.ndarray, fps: float) -> np.ndarray:
@@ -28,8 +34,11 @@ def rhythm_curves(positions: np.ndarray, fps: float) -> np.ndarray:
     speed = np.linalg.norm(vel, axis=-1)
     kinematic = speed.mean(axis=1)
     rel = positions - positions[:, :1]
-    curv = [_curvature(rel[:, J[w]], fps) for w in ("l_wrist", "r_wrist")]
-    contact = [_contact(positions, speed, J[a], J[t]) for a, t in (("l_ankle", "l_foot"), ("r_ankle", "r_foot"))]
+    curv = [_curvature(rel[:, JOINT_INDEX[w]], fps) for w in ("l_wrist", "r_wrist")]
+    contact = [
+        _contact(positions, speed, JOINT_INDEX[a], JOINT_INDEX[t])
+        for a, t in (("l_ankle", "l_foot"), ("r_ankle", "r_foot"))
+    ]
     return np.stack([kinematic, *curv, *contact]).astype(np.float64)
 
 
@@ -63,7 +72,10 @@ def foot_skating(positions: np.ndarray, fps: float) -> np.ndarray:
     vel = np.diff(positions, axis=0) * fps
     speed = np.linalg.norm(vel, axis=-1)
     out = np.zeros(len(vel))
-    for ankle, toe in ((J["l_ankle"], J["l_foot"]), (J["r_ankle"], J["r_foot"])):
+    for ankle, toe in (
+        (JOINT_INDEX["l_ankle"], JOINT_INDEX["l_foot"]),
+        (JOINT_INDEX["r_ankle"], JOINT_INDEX["r_foot"]),
+    ):
         contact = _contact(positions[1:], speed, ankle, toe)
         slide = np.minimum(np.linalg.norm(vel[:, toe, [0, 2]], axis=-1), np.linalg.norm(vel[:, ankle, [0, 2]], axis=-1))
         out += contact * slide

@@ -94,12 +94,16 @@ def resample_rotations(rot: np.ndarray, src_fps: float, dst_fps: float) -> np.nd
 
     The output covers the same time span: frames at k / dst_fps for k = 0 .. floor(duration * dst_fps).
     """
+    return resample_rotations_at(rot, src_fps, resample_times(rot.shape[0], src_fps, dst_fps))
+
+
+def resample_rotations_at(rot: np.ndarray, src_fps: float, times: np.ndarray) -> np.ndarray:
+    """Local rotation matrices [T, J, 3, 3] at ``src_fps`` sampled by slerp at ``times`` (s, within the clip)."""
     n_src, n_joints = rot.shape[:2]
     src_t = np.arange(n_src) / src_fps
-    dst_t = resample_times(n_src, src_fps, dst_fps)
-    out = np.empty((len(dst_t), n_joints, 3, 3))
+    out = np.empty((len(times), n_joints, 3, 3))
     for j in range(n_joints):
-        out[:, j] = Slerp(src_t, Rotation.from_matrix(rot[:, j]))(dst_t).as_matrix()
+        out[:, j] = Slerp(src_t, Rotation.from_matrix(rot[:, j]))(times).as_matrix()
     return out
 
 
@@ -112,12 +116,16 @@ def resample_times(n_src: int, src_fps: float, dst_fps: float) -> np.ndarray:
 
 def resample_linear(values: np.ndarray, src_fps: float, dst_fps: float) -> np.ndarray:
     """Resample [T, ...] values linearly in time (root positions)."""
+    return resample_linear_at(values, src_fps, resample_times(values.shape[0], src_fps, dst_fps))
+
+
+def resample_linear_at(values: np.ndarray, src_fps: float, times: np.ndarray) -> np.ndarray:
+    """[T, ...] values at ``src_fps`` interpolated linearly at ``times`` (s)."""
     n_src = values.shape[0]
     src_t = np.arange(n_src) / src_fps
-    dst_t = resample_times(n_src, src_fps, dst_fps)
     flat = values.reshape(n_src, -1)
-    out = np.stack([np.interp(dst_t, src_t, flat[:, k]) for k in range(flat.shape[1])], axis=1)
-    return out.reshape((len(dst_t),) + values.shape[1:])
+    out = np.stack([np.interp(times, src_t, flat[:, k]) for k in range(flat.shape[1])], axis=1)
+    return out.reshape((len(times),) + values.shape[1:])
 
 
 def yaw_of(rot: np.ndarray) -> np.ndarray:

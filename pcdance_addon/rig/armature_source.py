@@ -3,7 +3,7 @@
 
 The Blender layer samples, per frame, every bone's world matrix; this module turns those into the
 source convention every loader shares: y up, rotations relative to the rest pose in world axes,
-rest offsets in metres. Blender is z up, so ``C`` (canonical (x, y, z) -> Blender (x, -z, y)) is
+rest offsets in metres. Blender is z up, so ``BLENDER_AXES`` (canonical (x, y, z) -> Blender (x, -z, y)) is
 undone here.
 """
 
@@ -11,8 +11,7 @@ import numpy as np
 
 from ..errors import InputFileError
 from ..motion.source import SourceMotion
-
-C = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+from .rig_pose import BLENDER_AXES
 
 
 def _rotation_part(m: np.ndarray) -> np.ndarray:
@@ -56,16 +55,16 @@ def source_from_samples(
     pose_rot = _rotation_part(pose_world[:, :, :3, :3])
     # Rotation relative to rest, in world axes, then into the y-up frame.
     rel = pose_rot @ np.swapaxes(rest_rot, -1, -2)[None]
-    rel = np.einsum("ba,tjbc,cd->tjad", C, rel, C)
+    rel = np.einsum("ba,tjbc,cd->tjad", BLENDER_AXES, rel, BLENDER_AXES)
     local = rel.copy()
     for j, p in enumerate(parents):
         if p >= 0:
             local[:, j] = np.swapaxes(rel[:, p], -1, -2) @ rel[:, j]
-    heads = rest_world[:, :3, 3] @ C  # C^T h for each row
+    heads = rest_world[:, :3, 3] @ BLENDER_AXES  # BLENDER_AXES^T h for each row
     offsets = np.zeros((n, 3))
     for j, p in enumerate(parents):
         offsets[j] = heads[j] - heads[p] if p >= 0 else 0.0
-    root = pose_world[:, parents.index(-1), :3, 3] @ C
+    root = pose_world[:, parents.index(-1), :3, 3] @ BLENDER_AXES
     source = SourceMotion(name, list(bone_names), list(parents), offsets, local, root, float(fps), 1.0)
     source.check_finite()
     return source

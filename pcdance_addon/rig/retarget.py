@@ -10,7 +10,7 @@ binds the two skeletons:
   T-pose directions into the target's rest directions is found exactly as ``canonicalize`` does for
   source clips (TRIAD on the bone direction and a twist axis). An A-pose rig's arms therefore get
   the rotation from T to A folded in.
-- Forward: every mapped bone takes the canonical joint's world rotation ``W`` as ``C W A^T C^T``
+- Forward: every mapped bone takes the canonical joint's world rotation ``W`` as ``BLENDER_AXES W A^T BLENDER_AXES^T``
   (world axes, relative to its rest), so its direction follows the canonical bone and its twist is
   carried over; where the target skips a canonical joint (no third spine bone) the bone is swung
   onto the observed direction. Unmapped bones follow their parent. Pose-bone rotations are these
@@ -19,7 +19,7 @@ binds the two skeletons:
   lowest common ancestor of the mapped bones, and lifted per frame so the lowest foot is as high
   above the target's floor as the canonical lowest foot (scaled) is above its floor.
 - Inverse: a pose (pose-bone rotations by name) gives the mapped bones' world rotations by forward
-  kinematics, then ``W = C^T G C A`` and canonical local rotations.
+  kinematics, then ``W = BLENDER_AXES^T G BLENDER_AXES A`` and canonical local rotations.
 """
 
 from dataclasses import dataclass, field
@@ -42,7 +42,7 @@ from ..motion.skeleton import (
 from ..motion.source import SourceMotion
 from .canonicalize import place_joints, rest_alignment
 from .joint_maps import RIG_TABLES, check_mapping, detect_mapping, normalise_name
-from .rig_pose import C, matrix_from_wxyz, quat_wxyz
+from .rig_pose import BLENDER_AXES, matrix_from_wxyz, quat_wxyz
 
 # Canonical chains along which a bone's direction is measured (joint -> next joint on the chain).
 NEXT_ON_CHAIN = {0: 3, 3: 6, 6: 9, 9: 12, 12: 15, 13: 16, 14: 17, 16: 18, 17: 19, 18: 20, 19: 21}
@@ -117,7 +117,7 @@ def bind(rig: TargetRig, mapping: dict[str, str]) -> Binding:
     _check_chains(rig, bone_of, where)
 
     # Rest alignment, as canonicalize does for clips: the rig as a one-frame y-up source.
-    heads_y = rig.rest_heads @ C  # C^T h per row
+    heads_y = rig.rest_heads @ BLENDER_AXES  # BLENDER_AXES^T h per row
     offsets = np.array([heads_y[b] - (heads_y[p] if p >= 0 else 0.0) for b, p in enumerate(rig.parents)])
     ident = np.broadcast_to(np.eye(3), (1, len(rig.bone_names), 3, 3))
     source = SourceMotion(rig.name, rig.bone_names, rig.parents, offsets, ident, np.zeros((1, 3)), 30.0)
@@ -196,12 +196,12 @@ def _bone_world(binding: Binding, world_canonical: np.ndarray, positions: np.nda
             g[:, b] = g[:, p] if p >= 0 else np.eye(3)
             continue
         j = joint_of[b]
-        rot = np.einsum("ab,tbc,dc->tad", C, world_canonical[:, j] @ binding.align[j].T, C)
+        rot = np.einsum("ab,tbc,dc->tad", BLENDER_AXES, world_canonical[:, j] @ binding.align[j].T, BLENDER_AXES)
         k = binding.chain_child.get(j)
         if k is not None and NEXT_ON_CHAIN.get(j) != k:
             # The rig skips a canonical joint here: swing the bone onto the observed direction.
             rest_dir = rig.rest_heads[binding.bone_of[k]] - rig.rest_heads[b]
-            want = (positions[:, k] - positions[:, j]) @ C.T
+            want = (positions[:, k] - positions[:, j]) @ BLENDER_AXES.T
             rot = swing_between(rot @ rest_dir, want) @ rot
         g[:, b] = rot
     return g
@@ -228,7 +228,9 @@ def retarget(binding: Binding, local_rot: np.ndarray, root_pos: np.ndarray) -> R
     # The pelvis bone's head follows the canonical pelvis, scaled; the root bone carries it there.
     pelvis = int(binding.bone_of[0])
     rest_pelvis = np.array([0.0, REST_PELVIS_HEIGHT, 0.0])
-    want_pelvis = rig.rest_heads[pelvis] + binding.scale * ((positions[:, 0] @ C.T) - C @ rest_pelvis)
+    want_pelvis = rig.rest_heads[pelvis] + binding.scale * (
+        (positions[:, 0] @ BLENDER_AXES.T) - BLENDER_AXES @ rest_pelvis
+    )
     pos = rig_forward_kinematics(binding, g, np.zeros((len(g), 3)))
     root_head = want_pelvis - pos[:, pelvis]
     pos = rig_forward_kinematics(binding, g, root_head)
@@ -276,7 +278,7 @@ def pose_to_canonical(binding: Binding, pose: dict[str, tuple]) -> np.ndarray:
     for j in range(N_JOINTS):
         b = binding.bone_of[j]
         if b >= 0:
-            world[j] = C.T @ g[b] @ C @ binding.align[j]
+            world[j] = BLENDER_AXES.T @ g[b] @ BLENDER_AXES @ binding.align[j]
         else:
             world[j] = world[PARENTS[j]]
     local = world.copy()

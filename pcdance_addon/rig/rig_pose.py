@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Canonical rotations <-> Blender pose-bone rotations for an armature built on the canonical skeleton.
 
-Axes: the canonical skeleton is y up and faces +z; Blender is z up and characters face -Y. ``C``
+Axes: the canonical skeleton is y up and faces +z; Blender is z up and characters face -Y. ``BLENDER_AXES`` (C)
 turns canonical (x, y, z) into Blender (x, -z, y). A pose bone's rotation (its basis) is relative
 to its rest orientation ``B`` (armature space), so a canonical local rotation ``L`` (relative to
 world-aligned rest frames) is the basis ``B^T (C L C^T) B``; the root's location is
@@ -11,7 +11,7 @@ world-aligned rest frames) is the basis ``B^T (C L C^T) B``; the root's location
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-C = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+BLENDER_AXES = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 
 
 def quat_wxyz(rot: np.ndarray) -> np.ndarray:
@@ -43,9 +43,9 @@ def canonical_to_basis(local_rot: np.ndarray, root_pos: np.ndarray, rest: np.nda
     ``rest`` [J, 3, 3] is each bone's rest orientation in armature space, in canonical joint order;
     ``root_head`` the root bone's rest head (armature space, metres).
     """
-    world = np.einsum("ab,tjbc,dc->tjad", C, local_rot, C)  # C L C^T
+    world = np.einsum("ab,tjbc,dc->tjad", BLENDER_AXES, local_rot, BLENDER_AXES)  # C L C^T
     basis = np.einsum("jba,tjbc,jcd->tjad", rest, world, rest)  # B^T (C L C^T) B
-    loc = np.einsum("ba,tb->ta", rest[0], root_pos @ C.T - root_head)
+    loc = np.einsum("ba,tb->ta", rest[0], root_pos @ BLENDER_AXES.T - root_head)
     return quat_wxyz(basis), loc
 
 
@@ -53,4 +53,4 @@ def basis_to_canonical(basis_wxyz: np.ndarray, rest: np.ndarray) -> np.ndarray:
     """Canonical local rotations [J, 3, 3] of a pose given as pose-bone quaternions [J, 4]: the inverse."""
     basis = matrix_from_wxyz(basis_wxyz)
     world = np.einsum("jab,jbc,jdc->jad", rest, basis, rest)  # B M B^T
-    return np.einsum("ba,jbc,cd->jad", C, world, C)  # C^T (.) C
+    return np.einsum("ba,jbc,cd->jad", BLENDER_AXES, world, BLENDER_AXES)  # C^T (.) C

@@ -66,6 +66,66 @@ def _segment_argmin(values: np.ndarray, dst: np.ndarray, starts: np.ndarray, n_n
     return best, edge
 
 
+def _pruned_best_edges(base, starts, counts, seg_nodes, seg_margin, lambda6, pos, acc, exact):
+    """Per node, the cheapest incoming edge's full step cost and the edge, by the exact pruning.
+
+    ``base`` [E] is each edge's carried cost plus gap, ``starts``/``counts`` the destination runs of
+    the edge list, ``seg_margin`` lambda6 |D| per run, ``exact(edges, base)`` the full step cost of
+    some edges. Only edges within their node's bound get ``exact``; a node whose best passing edge
+    ends above the bound (repetition landed on it) gets all its edges.
+    """
+    n_nodes = len(acc)
+    if len(starts):
+        finite = np.isfinite(acc)
+        range_max = np.float32(np.max(np.abs(pos), where=finite, initial=0.0))
+        # A hair over the bound, for float32 rounding in the range term.
+        limit = np.minimum.reduceat(base, starts) + (lambda6 * range_max + seg_margin) * np.float32(1.0001)
+        kept = np.flatnonzero(base <= np.repeat(limit, counts))
+    else:
+        limit, kept = np.zeros(0, np.float32), np.zeros(0, dtype=np.int64)
+    cand, cand_dst = exact(kept, base[kept])
+    best, kept_edge = _segment_argmin(cand, cand_dst, np.flatnonzero(_run_starts(cand_dst)), n_nodes)
+    edge = np.where(kept_edge >= 0, kept[np.maximum(kept_edge, 0)], -1)
+    # Where repetition pushed the best passing edge above the bound, a pruned edge may be better.
+    redo = np.flatnonzero(best[seg_nodes] > limit)
+    if len(redo):
+        lengths = counts[redo]
+        full = np.arange(lengths.sum()) + np.repeat(starts[redo] - np.cumsum(lengths) + lengths, lengths)
+        full_cost, full_dst = exact(full, base[full])
+        full_best, full_edge = _segment_argmin(full_cost, full_dst, np.flatnonzero(_run_starts(full_dst)), n_nodes)
+        nodes = seg_nodes[redo]
+        best[nodes], edge[nodes] = full_best[nodes], full[full_edge[nodes]]
+    return best, edge
+
+
+def _advance_states(reached, prev, pos, head, history, disp_c, turn_c):
+    """Each reached node's state after playing it from its best predecessor ``prev``: floor position,
+    heading and the window of its last nodes; unreached nodes get a neutral state."""
+    n_nodes = len(pos)
+    new_pos, new_head = np.zeros(n_nodes, complex), np.ones(n_nodes, complex)
+    head_prev = head[prev]
+    new_pos[reached] = pos[prev] + np.conj(head_prev) * disp_c[reached]
+    new_head[reached] = head_prev * turn_c[reached]
+    if len(history):
+        new_history = np.full_like(history, -1)
+        new_history[:-1, reached] = history[1:, prev]
+        new_history[-1, reached] = reached
+        history = new_history
+    return new_pos, new_head, history
+
+
+def _backtrack(back: np.ndarray, acc: np.ndarray) -> np.ndarray:
+    """The path ending in the cheapest final state, read back through the predecessor table."""
+    if not np.isfinite(acc).any():
+        raise ValueError("no path of the song's length exists in the motion graph (every cost is infinite)")
+    n_steps = len(back)
+    path = np.empty(n_steps, dtype=int)
+    path[-1] = int(np.argmin(acc))
+    for t in range(n_steps - 1, 0, -1):
+        path[t - 1] = back[t, path[t]]
+    return path
+
+
 def viterbi(
     graph: MotionGraph,
     node_cost: np.ndarray,
@@ -116,59 +176,27 @@ def viterbi(
 
     def exact(edges, base_of):
         """Full eq. 17 step cost of ``edges`` (sorted by destination) from their base costs."""
-        es, ed = src[edges], dst[edges]
-        c = np.abs(rotated[es] + disp_node[ed])
-        c *= f32(w.lambda6)
-        c += base_of
+        edge_src, edge_dst = src[edges], dst[edges]
+        cost = np.abs(rotated[edge_src] + disp_node[edge_dst])
+        cost *= f32(w.lambda6)
+        cost += base_of
         if p and repeat_weight:
-            c += f32(repeat_weight) * (np.take(history, es, axis=1) == ed).sum(axis=0, dtype=f32)
-        return c, ed
+            repeats = (np.take(history, edge_src, axis=1) == edge_dst).sum(axis=0, dtype=f32)
+            cost += f32(repeat_weight) * repeats
+        return cost, edge_dst
 
     for t in range(1, n_steps):
         rotated = (pos * head).astype(np.complex64)
         base = (w.lambda3 * acc).astype(f32)[src]
         base += edge_fixed
-        if len(starts):
-            finite = np.isfinite(acc)
-            r_max = f32(np.max(np.abs(pos), where=finite, initial=0.0))
-            # A hair over the bound, for float32 rounding in the range term.
-            limit = np.minimum.reduceat(base, starts) + (f32(w.lambda6) * r_max + seg_margin) * f32(1.0001)
-            kept = np.flatnonzero(base <= np.repeat(limit, counts))
-        else:
-            limit, kept = np.zeros(0, f32), np.zeros(0, dtype=np.int64)
-        cand, kd = exact(kept, base[kept])
-        best, k_edge = _segment_argmin(cand, kd, np.flatnonzero(_run_starts(kd)), n_nodes)
-        edge = np.where(k_edge >= 0, kept[np.maximum(k_edge, 0)], -1)
-        # Where repetition pushed the best passing edge above the bound, a pruned edge may be better.
-        redo = np.flatnonzero(best[seg_nodes] > limit)
-        if len(redo):
-            lengths = counts[redo]
-            full = np.arange(lengths.sum()) + np.repeat(starts[redo] - np.cumsum(lengths) + lengths, lengths)
-            c_full, d_full = exact(full, base[full])
-            b2, e2 = _segment_argmin(c_full, d_full, np.flatnonzero(_run_starts(d_full)), n_nodes)
-            nodes = seg_nodes[redo]
-            best[nodes], edge[nodes] = b2[nodes], full[e2[nodes]]
+        best, edge = _pruned_best_edges(base, starts, counts, seg_nodes, seg_margin, f32(w.lambda6), pos, acc, exact)
         reached = np.flatnonzero(edge >= 0)
         prev = src[edge[reached]]
         acc = np.full(n_nodes, np.inf)
         acc[reached] = best[reached] + node_cost[t, reached]
         back[t, reached] = prev
-        new_pos, new_head = np.zeros(n_nodes, complex), np.ones(n_nodes, complex)
-        h_prev = head[prev]
-        new_pos[reached] = pos[prev] + np.conj(h_prev) * disp_c[reached]
-        new_head[reached] = h_prev * turn_c[reached]
-        if p:
-            new_history = np.full_like(history, -1)
-            new_history[:-1, reached] = history[1:, prev]
-            new_history[-1, reached] = reached
-            history = new_history
-        pos, head = new_pos, new_head
-    if not np.isfinite(acc).any():
-        raise ValueError("no path of the song's length exists in the motion graph (every cost is infinite)")
-    path = np.empty(n_steps, dtype=int)
-    path[-1] = int(np.argmin(acc))
-    for t in range(n_steps - 1, 0, -1):
-        path[t - 1] = back[t, path[t]]
+        pos, head, history = _advance_states(reached, prev, pos, head, history, disp_c, turn_c)
+    path = _backtrack(back, acc)
     cost, terms = path_cost(graph, path, node_cost, displacement, turn, w)
     return SearchResult(path, cost, terms)
 

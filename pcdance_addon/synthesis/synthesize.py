@@ -110,6 +110,25 @@ def synthesize(
             where = f"{a.label} ({a.time:.2f} s)" if a.label else f"at {a.time:.2f} s"
             raise SettingError("anchor", f"{where} is outside the song (0 to {song_seconds:.2f} s)")
 
+    nodes, sub, node_cost = _node_costs(db, graph, music_style, music_rhythm, dance_style, dance_rhythm, anchors, s)
+    travel, turn = unit_travel(db)
+    if s.alternative:
+        found = alternatives(sub, node_cost, travel[nodes], turn[nodes], s.alternative + 1, s.search)
+        # A small graph may have fewer distinct paths than asked for: take the last one found.
+        result = found[min(s.alternative, len(found) - 1)]
+    else:
+        result = viterbi(sub, node_cost, travel[nodes], turn[nodes], s.search)
+    path = nodes[result.path]
+    composed = compose(db, path, s.blend_frames)
+    motion = composed.motion
+    errors = _pull_to_anchors(motion, anchors, s.anchor_blend_frames)
+    skating = skating_near_cuts(motion, composed.cuts, s.blend_frames)
+    return SynthesisResult(motion, path, result.step_costs, len(nodes), sub.n_edges, composed.cuts, errors, skating)
+
+
+def _node_costs(db, graph, music_style, music_rhythm, dance_style, dance_rhythm, anchors, s):
+    """The kept nodes (eq. 10), their subgraph and the node cost [song units, kept nodes] of eq. 17:
+    consistency, limb stretch, the seed's tie-breaking noise and the anchors."""
     cons = consistency(music_style, music_rhythm, dance_style, dance_rhythm, s.cost)
     similarity = _song_similarity(music_style, dance_style)
     keep = adaptive_nodes(graph, similarity, s.theta, general_set(graph, s.general_fraction))
@@ -128,26 +147,18 @@ def synthesize(
             node_cost[int(a.time // UNIT_SECONDS)] += s.cost.lambda9 * (1.0 - sim)
     if not np.isfinite(node_cost).any(axis=1).all():
         raise SettingError("cost weights", "make every cost infinite at some unit")
-    travel, turn = unit_travel(db)
-    if s.alternative:
-        found = alternatives(sub, node_cost, travel[nodes], turn[nodes], s.alternative + 1, s.search)
-        # A small graph may have fewer distinct paths than asked for: take the last one found.
-        result = found[min(s.alternative, len(found) - 1)]
-    else:
-        result = viterbi(sub, node_cost, travel[nodes], turn[nodes], s.search)
-    path = nodes[result.path]
-    composed = compose(db, path, s.blend_frames)
-    motion = composed.motion
+    return nodes, sub, node_cost
+
+
+def _pull_to_anchors(motion: CanonicalMotion, anchors, width: int) -> list:
+    """Pull ``motion`` exactly onto every anchor at its frame; (before, after) error in cm per anchor."""
     errors = []
     for a in anchors:
         frame = dance_frame(a.time, motion.n_frames)
         before = _anchor_error_cm(motion, frame, a)
-        pull_to_pose(motion.local_rot, frame, a.local_rot, s.anchor_blend_frames)
+        pull_to_pose(motion.local_rot, frame, a.local_rot, width)
         errors.append((before, _anchor_error_cm(motion, frame, a)))
-    skating = skating_near_cuts(motion, composed.cuts, s.blend_frames)
-    return SynthesisResult(
-        motion, path, result.step_costs, int(keep.sum()), sub.n_edges, composed.cuts, errors, skating
-    )
+    return errors
 
 
 def skating_near_cuts(motion: CanonicalMotion, cuts: np.ndarray, width: int) -> dict:

@@ -39,7 +39,7 @@ def test_written_action_reproduces_the_motion(fresh_scene, installed):
     action = aw.write_action(obj, motion, 30.0, "dance", _binding(installed, obj))[0]
     assert obj.animation_data.action == action
     assert all(pb.rotation_mode == "QUATERNION" for pb in obj.pose.bones)
-    positions = sk.forward_kinematics(motion.local_rot, motion.root_pos) @ aw.C.T
+    positions = sk.forward_kinematics(motion.local_rot, motion.root_pos) @ aw.BLENDER_AXES.T
     for frame in (0, 59, 60, 131):
         assert np.abs(_bone_heads(obj, sk.JOINT_NAMES, 1 + frame) - positions[frame]).max() < 1e-4
 
@@ -52,11 +52,11 @@ def test_other_scene_rates_get_the_motion_resampled_not_sped_up(fresh_scene, ins
     # 6 s of motion: 144 keys on whole frames 1..144 at 24 fps.
     assert len(keys) == 144 and keys[0].co[0] == 1.0 and keys[-1].co[0] == 144.0
     resampled = motion.resampled(24.0)
-    positions = sk.forward_kinematics(resampled.local_rot, resampled.root_pos) @ aw.C.T
+    positions = sk.forward_kinematics(resampled.local_rot, resampled.root_pos) @ aw.BLENDER_AXES.T
     for frame in (0, 47, 48, 100):
         assert np.abs(_bone_heads(obj, sk.JOINT_NAMES, 1 + frame) - positions[frame]).max() < 1e-4
     # Second 4 of the motion (frame 120 at 30 fps) is scene frame 97 at 24 fps.
-    original = sk.forward_kinematics(motion.local_rot, motion.root_pos) @ aw.C.T
+    original = sk.forward_kinematics(motion.local_rot, motion.root_pos) @ aw.BLENDER_AXES.T
     assert np.abs(_bone_heads(obj, sk.JOINT_NAMES, 97) - original[120]).max() < 1e-3
 
 

@@ -15,7 +15,7 @@ from tests.blender import rigs
 from tests.conftest import FIXTURES
 
 SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
-C = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])
+BLENDER_AXES = np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])
 
 
 def _core(installed):
@@ -61,7 +61,7 @@ def test_each_rig_family_dances_the_canonical_directions_with_feet_on_the_floor(
     pairs = list(binding.chain_child.items())
     got = np.stack([heads[:, bone[k]] - heads[:, bone[j]] for j, k in pairs], axis=1)
     rot = np.array(obj.matrix_world.to_3x3().normalized())
-    want = np.stack([canonical[frames, k] - canonical[frames, j] for j, k in pairs], axis=1) @ (rot @ C).T
+    want = np.stack([canonical[frames, k] - canonical[frames, j] for j, k in pairs], axis=1) @ (rot @ BLENDER_AXES).T
     angle = _angles(got, want)
     # Feet: the lowest mapped foot joint over the floor, against the canonical one scaled to the rig.
     world_scale = obj.matrix_world.to_scale()[0]
@@ -108,7 +108,7 @@ def test_anchors_set_on_a_mixamo_rig_are_hit_on_that_rig(fresh_scene, installed)
     bpy.context.view_layer.update()
     got = np.array([np.array(obj.pose.bones[n].head) for n in order])
     # Armature space (cm here, the rig is at 0.01 scale) -> canonical axes, root-relative, facing +z.
-    a, b = costs.facing_poses(got @ C), costs.facing_poses(want @ C)
+    a, b = costs.facing_poses(got @ BLENDER_AXES), costs.facing_poses(want @ BLENDER_AXES)
     error_cm = np.linalg.norm((a - b).reshape(-1, 3), axis=-1).mean() * obj.matrix_world.to_scale()[0] * 100
     print(f"\nanchor on the Mixamo rig: mean joint error {error_cm:.2g} cm")
     assert error_cm < 0.5

@@ -14,7 +14,7 @@ from pcdance_addon.motion.skeleton import (
     joint_positions,
     world_rotations,
 )
-from pcdance_addon.rig.armature_source import C, source_from_samples
+from pcdance_addon.rig.armature_source import BLENDER_AXES, source_from_samples
 
 
 def _samples(local, root, rest_rot):
@@ -24,10 +24,12 @@ def _samples(local, root, rest_rot):
     rest_pos = forward_kinematics(np.eye(3)[None, None].repeat(22, 1), np.zeros((1, 3)), OFFSETS, PARENTS)
     rest = np.tile(np.eye(4), (22, 1, 1))
     rest[:, :3, :3] = rest_rot
-    rest[:, :3, 3] = rest_pos[0] @ C.T
+    rest[:, :3, 3] = rest_pos[0] @ BLENDER_AXES.T
     pose = np.tile(np.eye(4), (len(local), 22, 1, 1))
-    pose[..., :3, :3] = np.einsum("ab,tjbc,dc,jde->tjae", C, rot, C, rest_rot)  # C G C^T B
-    pose[..., :3, 3] = pos @ C.T
+    pose[..., :3, :3] = np.einsum(
+        "ab,tjbc,dc,jde->tjae", BLENDER_AXES, rot, BLENDER_AXES, rest_rot
+    )  # BLENDER_AXES G BLENDER_AXES^T B
+    pose[..., :3, 3] = pos @ BLENDER_AXES.T
     return rest, pose
 
 

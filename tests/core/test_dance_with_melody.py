@@ -8,8 +8,7 @@ import pytest
 
 from pcdance_addon.errors import InputFileError
 from pcdance_addon.formats.bvh import load_bvh
-from pcdance_addon.motion.skeleton import JOINT_INDEX as J
-from pcdance_addon.motion.skeleton import PARENTS
+from pcdance_addon.motion.skeleton import JOINT_INDEX, PARENTS
 from pcdance_addon.rig.canonicalize import canonicalize
 from tools.dance_with_melody import HAND_OF, POINT_OF, load_dance, read_points
 
@@ -18,14 +17,14 @@ def _points_from_canonical(pos_cm: np.ndarray) -> np.ndarray:
     """The 23 points of the format, made from canonical joint positions (cm)."""
     pts = np.zeros((len(pos_cm), 23, 3))
     for name, k in POINT_OF.items():
-        pts[:, k] = pos_cm[:, J[name]]
+        pts[:, k] = pos_cm[:, JOINT_INDEX[name]]
     for wrist, hand in HAND_OF.items():
-        elbow = J[wrist.replace("wrist", "elbow")]
-        pts[:, hand] = pos_cm[:, J[wrist]] + 0.4 * (pos_cm[:, J[wrist]] - pos_cm[:, elbow])
-    across = pos_cm[:, J["l_shoulder"]] - pos_cm[:, J["r_shoulder"]]
+        elbow = JOINT_INDEX[wrist.replace("wrist", "elbow")]
+        pts[:, hand] = pos_cm[:, JOINT_INDEX[wrist]] + 0.4 * (pos_cm[:, JOINT_INDEX[wrist]] - pos_cm[:, elbow])
+    across = pos_cm[:, JOINT_INDEX["l_shoulder"]] - pos_cm[:, JOINT_INDEX["r_shoulder"]]
     across /= np.linalg.norm(across, axis=-1, keepdims=True)
-    pts[:, 0] = pos_cm[:, J["head"]] - 7 * across  # right ear
-    pts[:, 1] = pos_cm[:, J["head"]] + 7 * across
+    pts[:, 0] = pos_cm[:, JOINT_INDEX["head"]] - 7 * across  # right ear
+    pts[:, 1] = pos_cm[:, JOINT_INDEX["head"]] + 7 * across
     for heel, ankle, toe in ((10, 9, 11), (19, 18, 20)):
         pts[:, heel] = pts[:, ankle] - 0.3 * (pts[:, toe] - pts[:, ankle])
     pts[:, 21], pts[:, 22] = pts[:, 14] + 4, pts[:, 6] + 4
@@ -56,14 +55,14 @@ def test_fit_reproduces_the_limbs(synthetic):
     assert dance.style == "cha-cha" and dance.start_position == 12
     assert dance.motion.fps == 25.0
     # The legs hang off the rigid pelvis triangle: FK of the fitted rotations lands on them exactly.
-    legs = [J[n] for n in ("l_hip", "r_hip", "l_knee", "l_ankle", "l_foot", "r_foot")]
+    legs = [JOINT_INDEX[n] for n in ("l_hip", "r_hip", "l_knee", "l_ankle", "l_foot", "r_foot")]
     assert dance.fit.error[:, legs].max() < 1e-6  # cm
     # The upper body hangs off the interpolated spine, whose segments stretch as the back bends.
     assert dance.fit.error.mean() < 1.0
     # Left stays left: the fitted motion's left knee is where the source's left knee was.
     fitted = dance.motion.positions()
-    lr_src = pos_cm[:, J["l_knee"], 0] - pos_cm[:, J["r_knee"], 0]
-    lr_fit = fitted[:, J["l_knee"], 0] - fitted[:, J["r_knee"], 0]
+    lr_src = pos_cm[:, JOINT_INDEX["l_knee"], 0] - pos_cm[:, JOINT_INDEX["r_knee"], 0]
+    lr_fit = fitted[:, JOINT_INDEX["l_knee"], 0] - fitted[:, JOINT_INDEX["r_knee"], 0]
     assert np.corrcoef(lr_src, lr_fit)[0, 1] > 0.99
 
 
@@ -72,7 +71,7 @@ def test_fitted_limb_directions_match(synthetic):
     dance = load_dance(folder)
     fitted = dance.motion.positions()
     for name in ("l_knee", "r_ankle", "l_elbow", "r_wrist", "l_foot"):
-        j, p = J[name], PARENTS[J[name]]
+        j, p = JOINT_INDEX[name], PARENTS[JOINT_INDEX[name]]
         a, b = fitted[:, j] - fitted[:, p], pos_cm[:, j] - pos_cm[:, p]
         cos = np.sum(a * b, -1) / np.linalg.norm(a, axis=-1) / np.linalg.norm(b, axis=-1)
         assert np.degrees(np.arccos(np.clip(cos, -1, 1))).max() < 0.5, name

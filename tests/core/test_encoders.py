@@ -9,11 +9,12 @@ import pytest
 from pcdance_addon import MODELS_DIR
 from pcdance_addon.errors import InputFileError
 from pcdance_addon.synthesis.encoders import embed_dance, embed_music, encoder_hash
+from tools.shared_data import ENCODER_ARTIFACTS
 
 
 @pytest.fixture(scope="module")
 def reference():
-    with np.load(MODELS_DIR / "encoder_reference_io.npz") as data:
+    with np.load(ENCODER_ARTIFACTS / "encoder_reference_io.npz") as data:
         return {k: data[k] for k in data.files}
 
 

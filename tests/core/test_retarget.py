@@ -11,7 +11,7 @@ from pcdance_addon.errors import SettingError
 from pcdance_addon.formats.database import load_database
 from pcdance_addon.motion.skeleton import FEET, JOINT_INDEX, JOINT_NAMES, OFFSETS, PARENTS, REST_PELVIS_HEIGHT
 from pcdance_addon.rig.retarget import TargetRig, bind, detect_bone_map, pose_to_canonical, retarget
-from pcdance_addon.rig.rig_pose import C
+from pcdance_addon.rig.rig_pose import BLENDER_AXES
 from pcdance_addon.synthesis.compose import compose
 
 
@@ -38,11 +38,11 @@ def _canonical_rig(rest_rots=None, scale=1.0, names=JOINT_NAMES, arm_drop_deg=0.
         turn[j] = drop.get(j, rot) if j in drop else rot
     if rest_rots is None:
         rest_rots = Rotation.random(22, random_state=5).as_matrix()
-    return TargetRig("rig", list(names), list(PARENTS), heads @ C.T, rest_rots)
+    return TargetRig("rig", list(names), list(PARENTS), heads @ BLENDER_AXES.T, rest_rots)
 
 
 def _positions_y_up(out):
-    return out.positions @ C  # rows: C^T p
+    return out.positions @ BLENDER_AXES  # rows: BLENDER_AXES^T p
 
 
 def test_round_trip_on_the_canonical_skeleton_is_the_identity(motion):
