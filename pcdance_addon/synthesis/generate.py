@@ -99,7 +99,9 @@ def generate(
     graph = cached_graph(db_path, db, delta=settings.delta)
     report("graph", 1.0)
     t3 = time.perf_counter()
-    result = synthesize(db, graph, music_style, music_rhythm, dance_style, dance_rhythm, all_anchors, settings)
+    result = synthesize(
+        db, graph, music_style, music_rhythm, dance_style, dance_rhythm, all_anchors, settings, analysis.beats
+    )
     report("search", 1.0)
     t4 = time.perf_counter()
     timings.update(encode=t2 - t1, graph=t3 - t2, search_compose=t4 - t3)

@@ -13,11 +13,13 @@ from scipy.spatial.transform import Rotation
 
 from ..errors import SettingError
 from ..formats.database import MotionDatabase
+from ..motion.beats import motion_beats
 from ..motion.canonical import CanonicalMotion
 from ..motion.features import foot_skating
 from ..motion.rotation import blend_offsets, sixd_to_matrix, yaw_matrix, yaw_of
 from ..motion.skeleton import forward_kinematics
-from ..timing import UNIT_SECONDS, dance_frame
+from ..timing import UNIT_FRAMES, UNIT_SECONDS, dance_frame
+from .beat_sync import EXTRA_DANCE, plan_warp, warp_motion
 from .compose import compose
 from .costs import CostWeights, anchor_similarity, consistency, facing_poses, stretch
 from .graph import MotionGraph, adaptive_nodes, general_set, subgraph
@@ -45,6 +47,9 @@ class SynthesisSettings:
     blend_frames: int = 4
     anchor_blend_frames: int = 8
     seed: int = 0
+    # Beyond the paper (PC-Dance's own, on by default): time-warp the dance so its motion beats land on
+    # the song's beats (beat_sync.py). Off gives the paper's plain 2-s units.
+    beat_sync: bool = True
     alternative: int = 0  # 0: the best path; n: the n-th distinct alternative to it
 
     def check(self) -> None:
@@ -72,6 +77,7 @@ class SynthesisResult:
     cuts: np.ndarray
     anchor_error_cm: list = field(default_factory=list)  # (before, after) the blend, per anchor
     skating: dict = field(default_factory=dict)  # mean foot sliding (m/s) near cuts and inside units
+    beat_sync: dict = field(default_factory=dict)  # matched and music_beats, or a warning why not
 
 
 def unit_travel(db: MotionDatabase) -> tuple[np.ndarray, np.ndarray]:
@@ -95,8 +101,13 @@ def synthesize(
     dance_rhythm: np.ndarray,
     anchors: list[Anchor] = (),
     settings: SynthesisSettings | None = None,
+    music_beats: np.ndarray | None = None,
 ) -> SynthesisResult:
-    """One dance as long as the song (one database unit per song unit)."""
+    """One dance as long as the song (one database unit per song unit).
+
+    With ``settings.beat_sync`` the composed dance is time-warped onto ``music_beats`` (s) before
+    the anchors are pulled in, so the anchors land exactly on their frames whatever the warp did.
+    """
     s = settings or SynthesisSettings()
     s.check()
     n_units = len(music_style)
@@ -112,6 +123,11 @@ def synthesize(
 
     nodes, sub, node_cost = _node_costs(db, graph, music_style, music_rhythm, dance_style, dance_rhythm, anchors, s)
     travel, turn = unit_travel(db)
+    if s.beat_sync:
+        # A dance slower than the song is played faster, so it needs more material than the song is
+        # long: the search runs on past the song's end, on the last unit's costs.
+        extra = int(np.ceil(EXTRA_DANCE * n_units)) + 1
+        node_cost = np.concatenate([node_cost, np.repeat(node_cost[-1:], extra, axis=0)])
     if s.alternative:
         found = alternatives(sub, node_cost, travel[nodes], turn[nodes], s.alternative + 1, s.search)
         # A small graph may have fewer distinct paths than asked for: take the last one found.
@@ -120,10 +136,32 @@ def synthesize(
         result = viterbi(sub, node_cost, travel[nodes], turn[nodes], s.search)
     path = nodes[result.path]
     composed = compose(db, path, s.blend_frames)
-    motion = composed.motion
+    motion, cuts, sync = composed.motion, composed.cuts, {}
+    if s.beat_sync:
+        motion, cuts, sync = _beat_sync(motion, cuts, music_beats, n_units * UNIT_FRAMES)
+        path = path[: sync["units_played"]]
     errors = _pull_to_anchors(motion, anchors, s.anchor_blend_frames)
-    skating = skating_near_cuts(motion, composed.cuts, s.blend_frames)
-    return SynthesisResult(motion, path, result.step_costs, len(nodes), sub.n_edges, composed.cuts, errors, skating)
+    skating = skating_near_cuts(motion, cuts, s.blend_frames)
+    return SynthesisResult(motion, path, result.step_costs, len(nodes), sub.n_edges, cuts, errors, skating, sync)
+
+
+def _beat_sync(motion: CanonicalMotion, cuts: np.ndarray, music_beats, n_frames: int):
+    """The first ``n_frames`` of the song danced from the composed motion warped onto the song's
+    beats, the cuts where they now play, and a summary (with ``units_played``, the units heard). With
+    no usable beats the composed motion plays unwarped, with a warning."""
+    beats = np.asarray(music_beats if music_beats is not None else [], dtype=np.float64)
+    song_seconds = n_frames / motion.fps
+    warp = plan_warp(beats, motion_beats(motion.positions(), motion.fps), song_seconds, motion.duration)
+    if warp is None:
+        warning = "the song has no usable beats (silence, speech or free rhythm): the dance keeps plain 2-s units"
+        plain = CanonicalMotion(motion.local_rot[:n_frames], motion.root_pos[:n_frames], motion.fps, motion.source)
+        summary = {"matched": 0, "music_beats": len(beats), "warning": warning, "units_played": n_frames // UNIT_FRAMES}
+        return plain, cuts[cuts < n_frames], summary
+    warped, times = warp_motion(motion, warp, n_frames)
+    played = cuts[cuts / motion.fps < times[-1]]
+    moved_cuts = np.searchsorted(times, played / motion.fps).astype(int)
+    units = int(np.floor(times[-1] * motion.fps / UNIT_FRAMES)) + 1
+    return warped, moved_cuts, {"matched": warp.matched, "music_beats": warp.music_beats, "units_played": units}
 
 
 def _node_costs(db, graph, music_style, music_rhythm, dance_style, dance_rhythm, anchors, s):

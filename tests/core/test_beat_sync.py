@@ -1,0 +1,106 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Beat-synchronous composition: the warp's rate bounds, its continuity, half time, no beats, anchors."""
+
+import numpy as np
+import pytest
+
+from pcdance_addon import DEFAULT_DATABASE
+from pcdance_addon.formats.database import load_database
+from pcdance_addon.motion.beats import beat_alignment_score, motion_beats
+from pcdance_addon.motion.canonical import CanonicalMotion
+from pcdance_addon.synthesis.beat_sync import RATE_BOUNDS, plan_warp, warp_motion
+from pcdance_addon.synthesis.compose import compose, unit_rotations
+from pcdance_addon.synthesis.graph import build_graph
+from pcdance_addon.synthesis.synthesize import Anchor, SynthesisSettings, synthesize
+
+FPS = 30.0
+
+
+def _rates(warp, seconds):
+    t = np.arange(int(seconds * FPS)) / FPS
+    return np.diff(warp.dance_times(t, FPS)) * FPS
+
+
+def test_warp_puts_motion_beats_on_music_beats_within_the_rate_bounds():
+    music = np.arange(0.5, 29.5, 0.5)  # 120 bpm
+    motion = 0.13 + np.arange(0, 33, 0.53)  # a dance a little slower, out of phase, with material to spare
+    warp = plan_warp(music, motion, 30.0, 33.0)
+    assert warp is not None and warp.matched >= 0.8 * len(music)
+    rates = _rates(warp, 30.0)
+    assert rates.min() >= RATE_BOUNDS[0] - 1e-9 and rates.max() <= RATE_BOUNDS[1] + 1e-9
+    # Continuous rate: no jump from one frame to the next anywhere (cuts included).
+    assert np.abs(np.diff(rates)).max() < 0.02
+    # Where a knot is, the warped dance shows its motion beat on the music beat.
+    t = np.arange(int(30 * FPS)) / FPS
+    dance_t = warp.dance_times(t, FPS)
+    knots = warp.knots_song[1:-1]
+    assert np.abs(np.interp(knots, t, dance_t) - warp.knots_dance[1:-1]).max() < 0.02
+
+
+def test_half_time_matches_every_other_beat():
+    music = np.arange(0.5, 29.5, 0.5)
+    motion = 0.2 + np.arange(0, 30, 1.02)  # steps on every other beat
+    warp = plan_warp(music, motion, 30.0, 30.0)
+    assert warp is not None
+    assert 0.4 * len(music) <= warp.matched <= 0.55 * len(music)
+    rates = _rates(warp, 30.0)
+    assert rates.min() >= RATE_BOUNDS[0] - 1e-9 and rates.max() <= RATE_BOUNDS[1] + 1e-9
+
+
+@pytest.mark.parametrize("music", [np.zeros(0), np.array([1.0, 2.0]), np.array([3.0, 9.5, 17.0])])
+def test_no_usable_beats_gives_no_warp(music):
+    assert plan_warp(music, np.arange(0.3, 20, 0.5), 20.0, 20.0) is None
+
+
+def test_warped_motion_follows_the_song():
+    db = load_database(DEFAULT_DATABASE)
+    motion = compose(db, [0, 1, 2, 3, 4, 5]).motion
+    music = np.arange(0.35, motion.duration - 0.3, 0.46)
+    before = beat_alignment_score(music, motion_beats(motion.positions(), FPS))
+    warp = plan_warp(music, motion_beats(motion.positions(), FPS), motion.duration, motion.duration)
+    warped, times = warp_motion(motion, warp, motion.n_frames)
+    assert warped.n_frames == motion.n_frames and np.all(np.diff(times) > 0)
+    after = beat_alignment_score(music, motion_beats(warped.positions(), FPS))
+    assert after > before + 0.1, (before, after)
+
+
+@pytest.fixture(scope="module")
+def small_db():
+    db = load_database(DEFAULT_DATABASE)
+    return db, build_graph(db)
+
+
+def _embeddings(db, n_units, seed=0):
+    rng = np.random.default_rng(seed)
+    return rng.normal(size=(n_units, 32)), rng.normal(size=(n_units, 32)), db.style_embedding, db.rhythm_embedding
+
+
+@pytest.mark.parametrize("time", [2.0, 5.37, 9.9])
+def test_anchors_exact_after_the_warp(small_db, time):
+    db, graph = small_db
+    pose = unit_rotations(db, 42)[20]
+    music = np.arange(0.4, 12.0, 0.48)
+    result = synthesize(db, graph, *_embeddings(db, 6), [Anchor(time, pose)], SynthesisSettings(), music)
+    assert result.beat_sync["matched"] > 0
+    assert result.anchor_error_cm[0][1] < 1e-6
+
+
+def test_beat_sync_off_is_the_plain_dance_and_no_beats_warns(small_db):
+    db, graph = small_db
+    emb = _embeddings(db, 6)
+    music = np.arange(0.4, 12.0, 0.48)
+    plain = synthesize(db, graph, *emb, settings=SynthesisSettings(beat_sync=False), music_beats=music)
+    composed = compose(db, plain.path, SynthesisSettings().blend_frames).motion
+    assert np.abs(plain.motion.local_rot - composed.local_rot).max() < 1e-12 and plain.beat_sync == {}
+    synced = synthesize(db, graph, *emb, settings=SynthesisSettings(), music_beats=music)
+    assert np.abs(synced.motion.local_rot - composed.local_rot).max() > 1e-3
+    silent = synthesize(db, graph, *emb, settings=SynthesisSettings(), music_beats=np.zeros(0))
+    assert "no usable beats" in silent.beat_sync["warning"]
+    assert silent.motion.n_frames == 6 * 60 and len(silent.path) == 6
+
+
+def test_warp_motion_keeps_the_source_info():
+    motion = CanonicalMotion(np.tile(np.eye(3), (90, 22, 1, 1)), np.zeros((90, 3)), FPS, {"name": "x"})
+    warp = plan_warp(np.arange(0.5, 3.0, 0.5), np.arange(0.45, 3.0, 0.52), 3.0, 3.0)
+    warped, _ = warp_motion(motion, warp, 90)
+    assert warped.source["name"] == "x" and warped.source["beat_sync"]["matched"] == warp.matched

@@ -1,0 +1,118 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Does the music drive the dance? BAS on songs the project never tuned on, against its chance level.
+
+    python -m tools.check_musicality [--songs SONG ...] [--db DB] [--seed N]
+
+For every song that ``../shared/data/get-music.sh`` unpacks (or the ``--songs`` given), a dance is
+generated with the default database, with beat sync on and off. The check is independent of the
+code it checks where it can be:
+- music beats come from librosa's tracker (``librosa.beat.beat_track``), not the one the warp uses;
+- motion beats are found here, not with ``pcdance_addon.motion.beats``: local minima of the mean
+  joint speed after Gaussian smoothing (sigma 2.5 frames at 30 fps, Bailando's 5 frames at 60);
+- BAS is Bailando's: the mean over music beats of exp(-d^2 / (2 * 0.05^2)), d the distance to the
+  nearest motion beat. Beside it, the same dance against the song's beats shifted by half a beat:
+  a dance that follows the beat scores well above that, a dance that ignores it scores the same.
+Also printed: cuts per minute, foot skating (cm/s) and the mean joint jerk at cuts (m/s^3).
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+from scipy.signal import argrelextrema
+
+from pcdance_addon.motion.features import foot_skating
+from pcdance_addon.synthesis.generate import generate
+from pcdance_addon.synthesis.synthesize import SynthesisSettings
+from tools.eval_metrics import jerk
+
+SIGMA = 0.05  # s, Bailando's BAS
+SPEED_SMOOTH_FRAMES = 2.5  # at 30 fps
+
+
+def librosa_beats(song: Path) -> np.ndarray:
+    """Beat times (s) from librosa's own tracker, on the song decoded by librosa at 22.05 kHz."""
+    import librosa
+
+    y, sr = librosa.load(str(song), sr=22050, mono=True)
+    _, frames = librosa.beat.beat_track(y=y, sr=sr, units="frames")
+    return librosa.frames_to_time(frames, sr=sr)
+
+
+def speed_minima(positions: np.ndarray, fps: float) -> np.ndarray:
+    """Times (s) of the local minima of the smoothed mean joint speed of positions [T, J, 3]."""
+    speed = np.linalg.norm(np.diff(positions, axis=0), axis=-1).mean(axis=1) * fps
+    smooth = gaussian_filter1d(speed, SPEED_SMOOTH_FRAMES)
+    return (argrelextrema(smooth, np.less)[0] + 0.5) / fps
+
+
+def bas(music: np.ndarray, motion: np.ndarray) -> float:
+    """Bailando's beat alignment score of music beats against motion beats (s)."""
+    if len(music) == 0 or len(motion) == 0:
+        return 0.0
+    nearest = np.abs(music[:, None] - motion[None, :]).min(axis=1)
+    return float(np.mean(np.exp(-(nearest**2) / (2 * SIGMA**2))))
+
+
+def measure(song: Path, beat_sync: bool, db=None, seed: int = 0) -> dict:
+    """One dance for ``song`` and its figures."""
+    dance, _ = generate(song, db, settings=SynthesisSettings(seed=seed, beat_sync=beat_sync))
+    motion = dance.result.motion
+    positions = motion.positions()
+    music = librosa_beats(song)
+    music = music[music < motion.duration]
+    half = 0.5 * float(np.median(np.diff(music))) if len(music) > 1 else 0.0
+    motion_beats = speed_minima(positions, motion.fps)
+    j = jerk(positions, motion.fps)
+    near = np.zeros(len(j), dtype=bool)
+    for c in dance.result.cuts:
+        near[max(0, c - 3) : c + 2] = True
+    return {
+        "song": song.stem,
+        "beat_sync": beat_sync,
+        "bas": bas(music, motion_beats),
+        "bas_shifted": bas(music + half, motion_beats),
+        "cuts_per_min": len(dance.result.cuts) / (motion.duration / 60.0),
+        "skating_cm_s": 100.0 * float(foot_skating(positions, motion.fps).mean()),
+        "jerk_at_cuts": float(j[near].mean()) if near.any() else 0.0,
+        "matched": dance.result.beat_sync.get("matched", 0),
+        "music_beats": dance.result.beat_sync.get("music_beats", 0),
+    }
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--songs", nargs="*", type=Path, help="songs (default: the get-music.sh tracks)")
+    parser.add_argument("--db", default=None, help="motion database (default: the one that ships)")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+    if args.songs:
+        songs = args.songs
+    else:
+        from tools.check_music import xmoto_tracks
+
+        songs = xmoto_tracks()
+    header = "song          beat sync   BAS   shifted  ratio  cuts/min  skating cm/s  jerk at cuts  beats matched"
+    print(header)
+    rows = []
+    for song in songs:
+        for beat_sync in (True, False):
+            r = measure(song, beat_sync, args.db, args.seed)
+            rows.append(r)
+            ratio = r["bas"] / max(r["bas_shifted"], 1e-9)
+            matched = f"{r['matched']}/{r['music_beats']}" if beat_sync else "-"
+            print(
+                f"{r['song']:13s} {'on ' if beat_sync else 'off':9s} {r['bas']:6.3f} {r['bas_shifted']:7.3f} "
+                f"{ratio:6.2f} {r['cuts_per_min']:8.1f} {r['skating_cm_s']:12.2f} {r['jerk_at_cuts']:12.0f}  {matched}"
+            )
+            sys.stdout.flush()
+    on = [r for r in rows if r["beat_sync"]]
+    passed = [r["bas"] >= 0.30 and r["bas"] >= 2 * r["bas_shifted"] for r in on]
+    print(f"beat sync on: {sum(passed)} of {len(on)} songs reach BAS >= 0.30 and >= 2x their shifted score")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
