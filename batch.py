@@ -14,6 +14,7 @@ Options:
                       name, see pcdance_addon/formats/anchor_file.py); they replace the armature's anchors
   --db FILE           motion database (default: the one that ships)
   --seed N            another dance for the same song
+  --no-beat-sync      the paper's plain 2-s units instead of the dance warped onto the song's beats
   --out OUT.blend     save the scene, the dance and the song strip
   --bvh OUT.bvh       the dance on the canonical skeleton
   --render OUT.mp4    the whole dance, Workbench, with the song muxed in as AAC
@@ -47,6 +48,9 @@ def _arguments(argv):
     parser.add_argument("--anchors")
     parser.add_argument("--db")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--no-beat-sync", action="store_true", help="the paper's plain 2-s units, not warped onto the beat"
+    )
     parser.add_argument("--out")
     parser.add_argument("--bvh")
     parser.add_argument("--render")
@@ -152,6 +156,7 @@ def run(argv) -> int:
             raise ValueError(settings.song_error)
         settings.database = str(Path(args.db).resolve()) if args.db else ""
         settings.seed = args.seed
+        settings.beat_sync = not args.no_beat_sync
         request = generate_ops.gather(context)
         print(f"PC-Dance: {song.name} onto '{obj.name}'", file=sys.stderr)
         dance, db = generate_ops.run_core(request, progress=cli._progress_bar())

@@ -4,7 +4,7 @@
 Commands:
   analyze SONG [--json] [--no-madmom]
                                  duration, units, tempo, beat count and the beat tracker used
-  generate --audio SONG [--db DB] [--anchors FILE] [--seed N] --out OUT.bvh
+  generate --audio SONG [--db DB] [--anchors FILE] [--seed N] [--no-beat-sync] --out OUT.bvh
                                  the whole pipeline: a dance for the song, as BVH, and its path
   db-summary [DB] [--json]       unit count, minutes and sources of a motion database
   build-db OUT FILE... [--hop N] [--mapping MAP.json]
@@ -75,6 +75,9 @@ def _parser() -> argparse.ArgumentParser:
     p_gen.add_argument("--db", default=None, help="motion database (default: the one that ships)")
     p_gen.add_argument("--anchors", default=None, help="anchor pose file (JSON)")
     p_gen.add_argument("--seed", type=int, default=0)
+    p_gen.add_argument(
+        "--no-beat-sync", action="store_true", help="the paper's plain 2-s units, not warped onto the song's beats"
+    )
     p_gen.add_argument("--out", required=True, help="output BVH; the path summary goes beside it as .txt")
     p_sum = sub.add_parser("db-summary", help="print a motion database's summary")
     p_sum.add_argument("db", nargs="?", default=str(DEFAULT_DATABASE))
@@ -113,7 +116,13 @@ def _generate(args) -> None:
     from .synthesis.generate import generate
     from .synthesis.synthesize import SynthesisSettings
 
-    dance, db = generate(args.audio, args.db, args.anchors, SynthesisSettings(seed=args.seed), _progress_bar())
+    dance, db = generate(
+        args.audio,
+        args.db,
+        args.anchors,
+        SynthesisSettings(seed=args.seed, beat_sync=not args.no_beat_sync),
+        _progress_bar(),
+    )
     out = write_bvh(dance.result.motion, args.out)
     summary = Path(out).with_suffix(".txt")
     summary.write_text(dance.path_summary(db) + "\n")
@@ -125,6 +134,11 @@ def _generate(args) -> None:
     sk = r.skating
     print(f"  foot sliding: {sk['near_cuts']:.3f} m/s near cuts, {sk['inside_units']:.3f} inside units")
     print("  time: " + ", ".join(f"{k} {v:.2f} s" for k, v in dance.timings.items()))
+    sync = r.beat_sync
+    if "warning" in sync:
+        print(f"  warning: {sync['warning']}")
+    elif sync:
+        print(f"  beat sync: {sync['matched']} of {sync['music_beats']} beats with a step on them")
     print(f"  path: {summary}")
 
 

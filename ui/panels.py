@@ -25,6 +25,7 @@ class PCDANCE_PT_main(_PCDancePanel, bpy.types.Panel):
             row.label(text="Generating...", icon="SORTTIME")
             row.operator("pcdance.cancel_generation", icon="CANCEL")
         else:
+            layout.prop(settings, "beat_sync")
             layout.operator("pcdance.generate", icon="PLAY")
         if settings.last_report:
             layout.label(text=settings.last_report, icon="INFO")

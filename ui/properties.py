@@ -76,6 +76,14 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         default=0,
         min=0,
     )
+    beat_sync: bpy.props.BoolProperty(
+        name="Beat Sync",
+        description=(
+            "Time-warp the dance so its steps land on the song's beats (PC-Dance's own, beyond the paper). "
+            "Off gives the paper's plain 2-second units"
+        ),
+        default=True,
+    )
     # Advanced: the paper's parameters, defaults as in the paper (see SynthesisSettings).
     theta: bpy.props.FloatProperty(
         name="Song Similarity (theta)",
@@ -180,6 +188,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             blend_frames=self.blend_frames,
             seed=self.seed,
             alternative=self.alternative,
+            beat_sync=self.beat_sync,
         )
 
 

@@ -28,8 +28,8 @@ from ..motion.rotation import resample_linear_at, resample_rotations_at
 
 EXTRA_DANCE = 0.25  # the composition gives the warp this share more dance than song
 RATE_BOUNDS = (0.8, 1.25)  # a dancer speeds up or slows down a little, never 2x within a bar
-KNOT_RATE = (0.88, 1.14)  # tighter between knots, so the smooth curve through them stays in RATE_BOUNDS
-LOOKAHEAD = 4  # beats a step may skip on either side (half and double time need 2)
+KNOT_RATE = (0.82, 1.22)  # tighter between knots, so the smooth curve through them stays in RATE_BOUNDS
+LOOKAHEAD = 6  # beats a step may skip on either side (half and double time need 2)
 RATE_PENALTY = 2.0  # per unit of |log rate|, against 1 per matched beat
 MIN_BEATS = 4  # fewer music beats than this is "no usable beats"
 

@@ -142,6 +142,23 @@ def test_advanced_settings_reach_the_search(fresh_scene):
     assert np.abs(best - other).max() > 1e-3
 
 
+def test_beat_sync_setting_changes_the_keys(fresh_scene):
+    """Beat Sync is on by default; off writes the plain units, whose keys differ from the warped ones."""
+    obj = _dancer()
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    assert scene.pcdance.beat_sync is True
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    bag = _bag(obj.animation_data.action)
+    synced = np.array([[k.co[1] for k in fc.keyframe_points] for fc in bag.fcurves])
+    scene.pcdance.beat_sync = False
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    bag = _bag(obj.animation_data.action)
+    plain = np.array([[k.co[1] for k in fc.keyframe_points] for fc in bag.fcurves])
+    assert synced.shape == plain.shape
+    assert np.abs(synced - plain).max() > 0.05
+
+
 def test_no_armature_and_a_database_from_other_encoders_are_refused(fresh_scene, installed, tmp_path):
     core = importlib.import_module(f"{installed}.pcdance_addon")
     database = importlib.import_module(f"{installed}.pcdance_addon.formats.database")

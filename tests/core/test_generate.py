@@ -56,3 +56,16 @@ def test_generate_bad_inputs(tmp_path):
     )
     assert out.returncode == 2 and "outside the song" in out.stderr
     assert not (tmp_path / "x.bvh").exists() and not (tmp_path / "y.bvh").exists()
+
+
+def test_beat_sync_flag_changes_the_dance(tmp_path):
+    """On by default; --no-beat-sync gives the plain units, and the two motions differ."""
+    runs = {}
+    for name, flags in (("on", []), ("off", ["--no-beat-sync"])):
+        out = _run("generate", "--audio", str(SONG), *flags, "--out", str(tmp_path / f"{name}.bvh"))
+        assert out.returncode == 0, out.stderr
+        runs[name] = (load_bvh(tmp_path / f"{name}.bvh").local_rot, out.stdout)
+    assert "beat sync:" in runs["on"][1] and "beat sync:" not in runs["off"][1]
+    on, off = runs["on"][0], runs["off"][0]
+    assert on.shape == off.shape
+    assert np.abs(on - off).max() > 0.05
