@@ -99,21 +99,32 @@ def load_asf(path) -> AsfSkeleton:
                 bones[bone.name] = bone
                 bone = None
             elif bone is not None:
-                if key == "name":
-                    bone.name = words[1]
-                elif key == "direction":
-                    bone.direction = _floats(path, n, words[1:], 3, f"direction of '{bone.name}'")
-                elif key == "length":
-                    bone.length = float(_floats(path, n, words[1:], 1, f"length of '{bone.name}'")[0])
-                elif key == "axis":
-                    bone.axis = _floats(path, n, words[1:], 3, f"axis of '{bone.name}'")
-                    bone.axis_order = words[4].upper() if len(words) > 4 else "XYZ"
-                elif key == "dof":
-                    bone.dof = [w.lower() for w in words[1:]]
+                _read_bone_line(path, n, bone, key, words)
         elif section == "hierarchy":
             if key in ("begin", "end"):
                 continue
             children.setdefault(words[0], []).extend(words[1:])
+    _check_hierarchy(path, bones, children)
+    return AsfSkeleton(str(path), bones, children, length_unit, degrees, root_order, root_axis, root_orientation)
+
+
+def _read_bone_line(path, n: int, bone: AsfBone, key: str, words: list[str]) -> None:
+    """One line of a :bonedata block into ``bone`` (line ``n`` of ``path`` for messages)."""
+    if key == "name":
+        bone.name = words[1]
+    elif key == "direction":
+        bone.direction = _floats(path, n, words[1:], 3, f"direction of '{bone.name}'")
+    elif key == "length":
+        bone.length = float(_floats(path, n, words[1:], 1, f"length of '{bone.name}'")[0])
+    elif key == "axis":
+        bone.axis = _floats(path, n, words[1:], 3, f"axis of '{bone.name}'")
+        bone.axis_order = words[4].upper() if len(words) > 4 else "XYZ"
+    elif key == "dof":
+        bone.dof = [w.lower() for w in words[1:]]
+
+
+def _check_hierarchy(path, bones: dict, children: dict) -> None:
+    """Raise InputFileError unless the file has bones, a root line, and defines every bone it links."""
     if not bones:
         raise InputFileError(path, "no :bonedata bones: not an ASF skeleton file")
     if "root" not in children:
@@ -122,7 +133,6 @@ def load_asf(path) -> AsfSkeleton:
         for name in [parent, *kids]:
             if name != "root" and name not in bones:
                 raise InputFileError(path, f"the hierarchy names bone '{name}', which :bonedata does not define")
-    return AsfSkeleton(str(path), bones, children, length_unit, degrees, root_order, root_axis, root_orientation)
 
 
 def load_amc(asf, path) -> SourceMotion:
