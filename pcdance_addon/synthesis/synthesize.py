@@ -139,7 +139,9 @@ def synthesize(
     motion, cuts, sync = composed.motion, composed.cuts, {}
     if s.beat_sync:
         motion, cuts, sync = _beat_sync(motion, cuts, music_beats, n_units * UNIT_FRAMES)
+        # The search ran past the song; keep the units that are heard, with their terms.
         path = path[: sync["units_played"]]
+        result.step_costs = {k: v[: len(path)] for k, v in result.step_costs.items()}
     errors = _pull_to_anchors(motion, anchors, s.anchor_blend_frames)
     skating = skating_near_cuts(motion, cuts, s.blend_frames)
     return SynthesisResult(motion, path, result.step_costs, len(nodes), sub.n_edges, cuts, errors, skating, sync)
