@@ -23,6 +23,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 from scipy.signal import argrelextrema
 
+from pcdance_addon.errors import PCDanceError
 from pcdance_addon.motion.features import foot_skating
 from pcdance_addon.synthesis.generate import generate
 from pcdance_addon.synthesis.synthesize import SynthesisSettings
@@ -99,7 +100,11 @@ def main(argv=None) -> int:
     rows = []
     for song in songs:
         for beat_sync in (True, False):
-            r = measure(song, beat_sync, args.db, args.seed)
+            try:
+                r = measure(song, beat_sync, args.db, args.seed)
+            except PCDanceError as exc:
+                print(f"error: {exc}", file=sys.stderr)
+                return 2
             rows.append(r)
             ratio = r["bas"] / max(r["bas_shifted"], 1e-9)
             matched = f"{r['matched']}/{r['music_beats']}" if beat_sync else "-"

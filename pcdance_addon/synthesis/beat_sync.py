@@ -69,8 +69,7 @@ def plan_warp(music_beats, motion_beats, song_seconds: float, dance_seconds: flo
     lo_rate, hi_rate = np.log(KNOT_RATE[0]), np.log(KNOT_RATE[1])
     # score[i, j]: most beats matched by a chain of knots ending with music beat i on motion beat j,
     # less the rate penalty. A chain starts from (0, 0) at a rate within the bounds.
-    with np.errstate(divide="ignore"):
-        start_rate = np.log(motion[None, :] / music[:, None])
+    start_rate = np.log(motion[None, :] / music[:, None])  # both filtered to positive times above
     score = np.where(
         (start_rate >= lo_rate) & (start_rate <= hi_rate), 1.0 - RATE_PENALTY * np.abs(start_rate), -np.inf
     )
@@ -86,7 +85,7 @@ def plan_warp(music_beats, motion_beats, song_seconds: float, dance_seconds: flo
                 better = gain > score[i, dj:]
                 cols = np.flatnonzero(better) + dj
                 score[i, cols] = gain[better]
-                back[i, cols] = (i - di, 0)
+                back[i, cols, 0] = i - di
                 back[i, cols, 1] = cols - dj
     # The chain must be able to play on from its last knot to the song's end within the bounds.
     finish = motion[None, :] + (song_seconds - music[:, None]) * KNOT_RATE[0] <= dance_seconds
