@@ -51,10 +51,11 @@ class PCDANCE_OT_database_summary(bpy.types.Operator):
         return {"FINISHED"}
 
 
-def build_and_save(context, sources, out_path: str, report_progress) -> str:
+def build_and_save(context, sources, out_path: str, report_progress, mirror: bool = False) -> str:
     """Canonicalise SourceMotions, cut, embed and save a database at ``out_path``; returns the summary text.
 
-    Nothing is written unless every source maps and the database builds.
+    With ``mirror`` every clip's left-right mirror image is added. Nothing is written unless every
+    source maps and the database builds.
     """
     from ..pcdance_addon.formats.database import build_database, embed_units, save_database
     from ..pcdance_addon.rig.canonicalize import canonicalize
@@ -66,7 +67,7 @@ def build_and_save(context, sources, out_path: str, report_progress) -> str:
             raise ValueError(f"{source.path}: {clip.motion.duration:.1f} s long, shorter than one 2-s unit")
         motions.append(clip.motion)
         report_progress(0.5 * (k + 1) / len(sources))
-    db = embed_units(build_database(motions))
+    db = embed_units(build_database(motions, mirror=mirror))
     report_progress(0.9)
     save_database(db, out_path)
     context.scene.pcdance.database = out_path
@@ -93,7 +94,8 @@ class _BuildDatabase(bpy.types.Operator):
         start = time.perf_counter()
         try:
             sources = collect(lambda f: wm.progress_update(int(40 * f)))
-            text = build_and_save(context, sources, out, lambda f: wm.progress_update(40 + int(60 * f)))
+            mirror = context.scene.pcdance.database_mirror
+            text = build_and_save(context, sources, out, lambda f: wm.progress_update(40 + int(60 * f)), mirror)
         except (errors.PCDanceError, ValueError, RuntimeError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}

@@ -7,9 +7,10 @@ Commands:
   generate --audio SONG [--db DB] [--anchors FILE] [--seed N] [--no-beat-sync] --out OUT.bvh
                                  the whole pipeline: a dance for the song, as BVH, and its path
   db-summary [DB] [--json]       unit count, minutes and sources of a motion database
-  build-db OUT FILE... [--hop N] [--mapping MAP.json]
+  build-db OUT FILE... [--hop N] [--mapping MAP.json] [--mirror]
                                  build a database from BVH files (and AMC files beside their ASF);
-                                 MAP.json maps canonical joints to the files' joint names
+                                 MAP.json maps canonical joints to the files' joint names; --mirror
+                                 adds every clip's left-right mirror image
 """
 
 import argparse
@@ -87,6 +88,9 @@ def _parser() -> argparse.ArgumentParser:
     p_build.add_argument("files", nargs="+")
     p_build.add_argument("--hop", type=int, default=60, help="frames between unit starts (60 = no overlap)")
     p_build.add_argument("--mapping", help="JSON file {canonical joint: joint name in the files}")
+    p_build.add_argument(
+        "--mirror", action="store_true", help="add every clip's left-right mirror image (twice the units)"
+    )
     return parser
 
 
@@ -163,7 +167,7 @@ def _build_db(args) -> None:
     for k, path in enumerate(args.files):
         motions.append(load_clip(path, mapping=mapping).motion)
         print(f"[{k + 1}/{len(args.files)}] {path}", file=sys.stderr)
-    db = embed_units(build_database(motions, hop=args.hop))
+    db = embed_units(build_database(motions, hop=args.hop, mirror=args.mirror))
     save_database(db, args.out)
     _print_summary(db.summary(), args.out)
 

@@ -5,7 +5,8 @@
   features and beat tracking; each song in a fresh process ("cold": imports, numba's cached
   compilation, madmom's networks loading) and then again in the same process ("warm"), with
   the process's peak memory; ``--hour`` adds a one-hour song.
-- the motion database build from the CMU clips;
+- the motion database build from the CMU clips (mirrored, as the default database is);
+- beat sync on a 5-min song: the tempo term, the warp's plan and the resampling, beside composing;
 - the Viterbi search on random graphs of the paper's Table 4 sizes and larger, each in a fresh
   process for its peak memory, with the ratio to the paper's figure and to a per-edge Python loop.
 """
@@ -101,7 +102,7 @@ def bench_database() -> None:
     t0 = time.perf_counter()
     motions, _ = load_default_motions(progress=lambda msg: None)
     t1 = time.perf_counter()
-    db = build_database(motions)
+    db = build_database(motions, mirror=True)
     t2 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp:
         path = save_database(db, Path(tmp) / "db.npz")
@@ -111,7 +112,7 @@ def bench_database() -> None:
     seconds_of_motion = sum(m.duration for m in motions)
     print(f"database: {len(motions)} clips, {seconds_of_motion / 60:.1f} min of motion, {db.n_units} units")
     print(f"  read + map onto the canonical skeleton: {t1 - t0:6.2f} s")
-    print(f"  resample + cut + features:              {t2 - t1:6.2f} s")
+    print(f"  mirror + resample + cut + features + beats: {t2 - t1:6.2f} s")
     print(f"  save: {t3 - t2:.2f} s   load: {t4 - t3:.2f} s")
     print(f"  build speed: {seconds_of_motion / (t2 - t0):.0f} x real time")
 
@@ -120,7 +121,7 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--hour", action="store_true", help="also analyse a one-hour song")
     parser.add_argument(
-        "--only", choices=["analysis", "database", "search", "keyframes", "encoders"], help="run one part"
+        "--only", choices=["analysis", "database", "search", "beatsync", "keyframes", "encoders"], help="run one part"
     )
     parser.add_argument("--analyse-one", help=argparse.SUPPRESS)
     parser.add_argument("--search-one", help=argparse.SUPPRESS)
@@ -137,7 +138,9 @@ def main(argv=None):
         bench_keyframes()
     if args.only in (None, "search"):
         bench_search()
-    if args.only in ("search", "keyframes", "encoders"):
+    if args.only in (None, "beatsync"):
+        bench_beat_sync()
+    if args.only in ("search", "beatsync", "keyframes", "encoders"):
         return
     if shared_dir() is None:
         print("../shared/data is not beside the repository: nothing to benchmark on")
@@ -235,6 +238,53 @@ def bench_search() -> None:
     print(
         f"  100k edges / 60 s, first-order terms: vectorised {t1 - t0:.3f} s, per-edge Python loop "
         f"{t2 - t1:.2f} s: {(t2 - t1) / (t1 - t0):.0f}x (same optimum {slow:.2f})"
+    )
+
+
+def bench_beat_sync(seconds: float = 300.0) -> None:
+    """Beat sync's own cost for a 5-min song on the default database: the tempo term over every
+    (song unit, database unit), the warp's plan (its DP over beat pairs) and the resampling, each
+    the best of 3, against composing the same path (which beat sync comes on top of)."""
+    import numpy as np
+
+    from pcdance_addon import DEFAULT_DATABASE
+    from pcdance_addon.formats.database import load_database
+    from pcdance_addon.synthesis.beat_sync import (
+        EXTRA_DANCE,
+        music_intervals,
+        path_beats,
+        plan_warp,
+        tempo_cost,
+        warp_motion,
+    )
+    from pcdance_addon.synthesis.compose import compose
+
+    db = load_database(DEFAULT_DATABASE)
+    rng = np.random.default_rng(0)
+    n_units = int(seconds // 2)
+    path = rng.integers(0, db.n_units, int(np.ceil(n_units * (1 + EXTRA_DANCE))) + 1)
+    # 126 bpm with a little tracker jitter: what a pop song gives.
+    beats = np.arange(0.3, seconds, 60 / 126) + rng.normal(0, 0.01, len(np.arange(0.3, seconds, 60 / 126)))
+
+    def best_of(fn, runs=3):
+        times = []
+        for _ in range(runs):
+            t0 = time.perf_counter()
+            out = fn()
+            times.append(time.perf_counter() - t0)
+        return min(times), out
+
+    t_compose, composed = best_of(lambda: compose(db, path))
+    motion = composed.motion
+    t_tempo, _ = best_of(lambda: tempo_cost(db.beat_interval, music_intervals(beats, n_units)))
+    times, confidence = path_beats(db.beat_times, db.beat_confidence, path)
+    t_plan, warp = best_of(lambda: plan_warp(beats, times, seconds, motion.duration, confidence))
+    t_warp, _ = best_of(lambda: warp_motion(motion, warp, int(seconds * motion.fps)))
+    total = t_tempo + t_plan + t_warp
+    print(
+        f"beat sync, {seconds:.0f}-s song ({len(beats)} beats, {len(times)} motion beats, {db.n_units} units): "
+        f"tempo term {t_tempo:.3f} s, plan {t_plan:.3f} s, warp {t_warp:.3f} s; total {total:.3f} s = "
+        f"{total / t_compose:.2f}x composing the path ({t_compose:.3f} s); {warp.matched} beats matched"
     )
 
 

@@ -83,10 +83,21 @@ def build(progress=print):
     from pcdance_addon.formats.database import embed_units
 
     motions, errors = load_default_motions(progress)
-    db = build_database(motions)
+    # Every clip also left-right mirrored: twice the material for the search and the beat warp.
+    db = build_database(motions, mirror=True)
     if (MODELS_DIR / "dance_encoder.onnx").exists():
         embed_units(db)
     return db, errors
+
+
+def beat_kinds(db) -> str:
+    """Which beat detector each unit's beats came from, counted."""
+    import numpy as np
+
+    from pcdance_addon.motion.beats import BEAT_KINDS
+
+    counts = np.bincount(db.beat_kind, minlength=len(BEAT_KINDS))
+    return ", ".join(f"{kind} in {n} units" for kind, n in zip(BEAT_KINDS, counts, strict=True))
 
 
 def clip_round_trip_error(clip) -> float:
@@ -111,6 +122,8 @@ def write_card(db, errors, db_path: Path, card: Path, seconds: float):
         f"- Built by `make models` (`python -m tools.build_default_db`) in {seconds:.0f} s.",
         f"- SHA-256: `{digest}`",
         "- Sources: CMU Graphics Lab Motion Capture Database only. " + CMU_LICENSE + ".",
+        "- Every clip is in twice: as recorded, and its left-right mirror image (sources named '... (mirrored)').",
+        "- Every unit carries its motion beats (schema 3): " + beat_kinds(db) + ".",
         "- Not included: Dance with Melody (may not ship); CMU 55_01 (FBX only, needs Blender's importer).",
         "- Subject 143 (Macarena) is read at 60 fps, not the 120 fps of CMU's index: at 120 fps its eight arm",
         "  moves come every 0.38 s (158 bpm) against the song's 103 bpm; at 60 fps every 0.76 s (79 bpm).",

@@ -12,7 +12,10 @@ code it checks where it can be:
 - BAS is Bailando's: the mean over music beats of exp(-d^2 / (2 * 0.05^2)), d the distance to the
   nearest motion beat. Beside it, the same dance against the song's beats shifted by half a beat:
   a dance that follows the beat scores well above that, a dance that ignores it scores the same.
-Also printed: cuts per minute, foot skating (cm/s) and the mean joint jerk at cuts (m/s^3).
+Also printed: cuts per minute, foot skating (cm/s) and the mean joint jerk at cuts (m/s^3), and,
+to tell the warp's failures from the trackers' disagreements, BAS against the beats the warp was
+given (the add-on's own tracker), how well the two trackers agree (F-measure, 70 ms window), and by
+how much librosa's beats trail the add-on's where they agree.
 """
 
 import argparse
@@ -57,6 +60,20 @@ def bas(music: np.ndarray, motion: np.ndarray) -> float:
     return float(np.mean(np.exp(-(nearest**2) / (2 * SIGMA**2))))
 
 
+def tracker_agreement(reference: np.ndarray, estimate: np.ndarray, window: float = 0.07) -> tuple[float, float]:
+    """F-measure of ``estimate`` against ``reference`` beats (MIREX's 70-ms window), and the median
+    signed offset (s) of reference minus estimate over the beats that agree."""
+    if len(reference) == 0 or len(estimate) == 0:
+        return 0.0, 0.0
+    gap = reference[:, None] - estimate[None, :]
+    nearest = gap[np.arange(len(reference)), np.abs(gap).argmin(axis=1)]
+    recall = float(np.mean(np.abs(nearest) <= window))
+    precision = float(np.mean(np.abs(gap).min(axis=0) <= window))
+    f = 2 * precision * recall / max(precision + recall, 1e-9)
+    close = np.abs(nearest) <= window
+    return f, float(np.median(nearest[close])) if close.any() else 0.0
+
+
 def measure(song: Path, beat_sync: bool, db=None, seed: int = 0) -> dict:
     """One dance for ``song`` and its figures."""
     dance, _ = generate(song, db, settings=SynthesisSettings(seed=seed, beat_sync=beat_sync))
@@ -66,6 +83,8 @@ def measure(song: Path, beat_sync: bool, db=None, seed: int = 0) -> dict:
     music = music[music < motion.duration]
     half = 0.5 * float(np.median(np.diff(music))) if len(music) > 1 else 0.0
     motion_beats = speed_minima(positions, motion.fps)
+    own = dance.analysis.beats[dance.analysis.beats < motion.duration]
+    agreement, offset = tracker_agreement(music, own)
     j = jerk(positions, motion.fps)
     near = np.zeros(len(j), dtype=bool)
     for c in dance.result.cuts:
@@ -80,6 +99,9 @@ def measure(song: Path, beat_sync: bool, db=None, seed: int = 0) -> dict:
         "jerk_at_cuts": float(j[near].mean()) if near.any() else 0.0,
         "matched": dance.result.beat_sync.get("matched", 0),
         "music_beats": dance.result.beat_sync.get("music_beats", 0),
+        "bas_own": bas(own, motion_beats),
+        "tracker_f": agreement,
+        "offset_ms": 1000.0 * offset,
     }
 
 
@@ -95,7 +117,10 @@ def main(argv=None) -> int:
         from tools.check_music import xmoto_tracks
 
         songs = xmoto_tracks()
-    header = "song          beat sync   BAS   shifted  ratio  cuts/min  skating cm/s  jerk at cuts  beats matched"
+    header = (
+        "song          beat sync   BAS   shifted  ratio  cuts/min  skating cm/s  jerk at cuts  beats matched"
+        "  | BAS own beats  trackers F  librosa later by"
+    )
     print(header)
     rows = []
     for song in songs:
@@ -110,7 +135,8 @@ def main(argv=None) -> int:
             matched = f"{r['matched']}/{r['music_beats']}" if beat_sync else "-"
             print(
                 f"{r['song']:13s} {'on ' if beat_sync else 'off':9s} {r['bas']:6.3f} {r['bas_shifted']:7.3f} "
-                f"{ratio:6.2f} {r['cuts_per_min']:8.1f} {r['skating_cm_s']:12.2f} {r['jerk_at_cuts']:12.0f}  {matched}"
+                f"{ratio:6.2f} {r['cuts_per_min']:8.1f} {r['skating_cm_s']:12.2f} {r['jerk_at_cuts']:12.0f}  "
+                f"{matched:>13s}  | {r['bas_own']:13.3f} {r['tracker_f']:11.2f} {r['offset_ms']:11.0f} ms"
             )
             sys.stdout.flush()
     on = [r for r in rows if r["beat_sync"]]

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pcdance_addon.formats.database import MotionDatabase, build_database, load_database, save_database
+from pcdance_addon.formats.database import SCHEMA_VERSION, MotionDatabase, build_database, load_database, save_database
 from pcdance_addon.motion.canonical import CanonicalMotion
 from pcdance_addon.music.beats import track
 from pcdance_addon.music.decode import decode
@@ -88,7 +88,8 @@ def test_song(name: str, max_units: int | None = None) -> TestSong:
 def training_database(names: list[str]) -> tuple[MotionDatabase, np.ndarray]:
     """The training dances as a database (no embeddings), cached, and each unit's style letter."""
     CACHE.mkdir(parents=True, exist_ok=True)
-    key = hashlib.sha256("\n".join(names).encode()).hexdigest()[:12]
+    # The schema version is in the key, so a database from an older add-on is built again.
+    key = hashlib.sha256("\n".join([f"schema {SCHEMA_VERSION}", *names]).encode()).hexdigest()[:12]
     path = CACHE / f"train_db_{len(names)}_{key}.npz"
     if path.exists():
         db = load_database(path)

@@ -24,6 +24,7 @@ from pcdance_addon import MODELS_DIR
 from pcdance_addon.motion.beats import beat_alignment_score, motion_beats
 from pcdance_addon.motion.features import foot_skating
 from pcdance_addon.synthesis.compose import compose
+from pcdance_addon.synthesis.costs import CostWeights
 from pcdance_addon.synthesis.encoders import embed_dance, embed_music
 from pcdance_addon.synthesis.graph import build_graph
 from pcdance_addon.synthesis.synthesize import Anchor, SynthesisSettings, synthesize
@@ -54,6 +55,8 @@ ROWS = [
     Row("Random walk on the motion graph", "random"),
     Row("Style retrieval, no transitions", "retrieval", seeded=False),
     Row("PC-Dance (full)", "pcdance"),
+    Row("beat sync off (the paper's plain 2-s units)", "pcdance", settings={"beat_sync": False}),
+    Row("beat sync without its tempo term", "pcdance", settings={"cost": CostWeights(tempo=0.0)}),
     Row("without triplet loss", "pcdance", encoders="no_triplet"),
     Row("without rhythm alignment", "pcdance", encoders="no_rhythm"),
     Row("without adaptive graph", "pcdance", settings={"theta": -2.0, "general_fraction": 1.0}),
@@ -147,7 +150,15 @@ class Harness:
                         t = round(frac * song.n_units * 2.0 * 30) / 30.0
                         anchors.append(Anchor(t, song.real.local_rot[int(round(t * 30))], f"at {t:.1f} s"))
                 result = synthesize(
-                    self.db, self.graph, music_style, music_rhythm, dance_style, dance_rhythm, anchors, settings
+                    self.db,
+                    self.graph,
+                    music_style,
+                    music_rhythm,
+                    dance_style,
+                    dance_rhythm,
+                    anchors,
+                    settings,
+                    song.beats,
                 )
                 motion, cuts = result.motion, result.cuts
                 extra = {"terms": result.terms, "anchor_error": result.anchor_error_cm, "path": result.path}
@@ -365,6 +376,11 @@ def _cut_strip(h: Harness, full: Dance, plt):
 
 CLAIMS = [
     # (claim, row a, row b, metric, a should be lower?)
+    # PC-Dance's own, beyond the paper: beat sync (on in the full row) against the plain units.
+    ("Beat sync puts the dance on the beat: BAS above the plain 2-s units", "PC-Dance (full)",
+     "beat sync off (the paper's plain 2-s units)", "BAS", False),
+    ("... and above the real dances", "PC-Dance (full)", "Real dances (test split)", "BAS", False),
+    ("... and above a random walk", "PC-Dance (full)", "Random walk on the motion graph", "BAS", False),
     ("PC-Dance is closer to real dances than a random walk on the graph (FID_k)", "PC-Dance (full)",
      "Random walk on the motion graph", "FID_k", True),
     ("... and on geometric features (FID_g)", "PC-Dance (full)", "Random walk on the motion graph", "FID_g", True),

@@ -63,6 +63,7 @@ class PCDANCE_PT_database(_PCDancePanel, bpy.types.Panel):
         box = layout.box()
         box.label(text="Build a database")
         box.prop(settings, "database_out", text="")
+        box.prop(settings, "database_mirror")
         box.operator("pcdance.build_database_from_actions", icon="ACTION")
         box.operator("pcdance.build_database_from_bvh", icon="FILE_FOLDER")
 

@@ -162,6 +162,11 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         subtype="FILE_PATH",
         default="//pcdance_motion_db.npz",
     )
+    database_mirror: bpy.props.BoolProperty(
+        name="Add Mirrored",
+        description="Build Database adds every clip's left-right mirror image too: twice the material to dance from",
+        default=False,
+    )
     # State for the panel: a generation running, what the last one did.
     running: bpy.props.BoolProperty(default=False, options={"SKIP_SAVE"})
     last_report: bpy.props.StringProperty(name="Last Result", default="")

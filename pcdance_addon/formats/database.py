@@ -16,12 +16,18 @@ import numpy as np
 
 from ..errors import InputFileError
 from ..files import atomic_write
+from ..motion.beats import MAX_UNIT_BEATS
 from ..motion.canonical import CanonicalMotion
+from ..motion.mirror import mirrored
 from ..motion.skeleton import CANONICAL, JOINT_NAMES, N_JOINTS, SkeletonSpec
 from ..motion.units import UnitArrays, cut_units
 from ..timing import TARGET_FPS, UNIT_FRAMES
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3  # 3: every unit carries its motion beats (beat sync); 2 did not
+REBUILD_HINT = (
+    "rebuild it from its motion files: `python -m pcdance_addon build-db FILES... --out DB` or, in Blender, "
+    "PC-Dance > Motion Database > Build from BVH Files / Build from Selected Armatures"
+)
 
 
 # name -> shape after the unit axis (None = any length).
@@ -39,6 +45,10 @@ UNIT_ARRAYS = {
     "frame_end": (),
     "source_index": (),
     "clip_index": (),
+    "beat_times": (MAX_UNIT_BEATS,),
+    "beat_confidence": (MAX_UNIT_BEATS,),
+    "beat_interval": (),
+    "beat_kind": (),
 }
 
 
@@ -46,8 +56,9 @@ UNIT_ARRAYS = {
 class MotionDatabase:
     """Units (arrays with a leading unit axis, see ``UNIT_ARRAYS``) plus the sources they came from.
 
-    ``sources`` is a list of dicts: name, path, license, style, fps, frames, rig. ``clip_index``
-    numbers the clips, so that consecutive units of one clip are known as natural graph edges.
+    ``sources`` is a list of dicts: name, path, license, style, fps, frames, rig, and ``mirrored``
+    for the left-right mirror image of another source. ``clip_index`` numbers the clips, so that
+    consecutive units of one clip are known as natural graph edges.
     """
 
     rot6d: np.ndarray
@@ -63,6 +74,10 @@ class MotionDatabase:
     frame_end: np.ndarray
     source_index: np.ndarray
     clip_index: np.ndarray
+    beat_times: np.ndarray
+    beat_confidence: np.ndarray
+    beat_interval: np.ndarray
+    beat_kind: np.ndarray
     sources: list
     skeleton: SkeletonSpec = CANONICAL
     fps: float = TARGET_FPS
@@ -91,14 +106,20 @@ class MotionDatabase:
         }
 
 
-def build_database(motions: list[CanonicalMotion], hop: int = UNIT_FRAMES, progress=None) -> MotionDatabase:
+def build_database(
+    motions: list[CanonicalMotion], hop: int = UNIT_FRAMES, progress=None, mirror: bool = False
+) -> MotionDatabase:
     """Cut every motion into units and gather them into one database.
 
     Each motion's ``source`` dict must hold at least 'name'; 'path', 'license', 'style', 'fps',
-    'frames' and 'rig' are kept when present. ``progress(done, total)`` is called after each clip.
+    'frames' and 'rig' are kept when present. With ``mirror`` every motion's left-right mirror image
+    is added as a source of its own (named "... (mirrored)"): twice the material for the search and
+    the beat warp. ``progress(done, total)`` is called after each clip.
     """
     if not motions:
         raise ValueError("no motions to build a database from")
+    if mirror:
+        motions = [m for motion in motions for m in (motion, mirrored(motion))]
     parts: list[UnitArrays] = []
     sources, source_idx, clip_idx = [], [], []
     names: dict[str, int] = {}
@@ -163,9 +184,16 @@ def load_database(path) -> MotionDatabase:
     if "schema_version" not in content:
         raise InputFileError(path, "not a PC-Dance motion database (no schema_version)")
     version = int(content["schema_version"])
+    if version < SCHEMA_VERSION:
+        raise InputFileError(
+            path,
+            f"database schema version {version} was built before units carried their motion beats, "
+            f"which beat sync needs (this add-on reads version {SCHEMA_VERSION}); {REBUILD_HINT}",
+        )
     if version != SCHEMA_VERSION:
         raise InputFileError(
-            path, f"database schema version {version}, this add-on reads version {SCHEMA_VERSION}: rebuild it"
+            path,
+            f"database schema version {version} is newer than this add-on reads ({SCHEMA_VERSION}): update PC-Dance",
         )
     missing = [k for k in (*UNIT_ARRAYS, "skeleton_names", "skeleton_parents", "sources_json") if k not in content]
     if missing:
@@ -184,7 +212,7 @@ def load_database(path) -> MotionDatabase:
     sources = json.loads(str(content["sources_json"]))
     if n_units and (content["source_index"].min() < 0 or content["source_index"].max() >= len(sources)):
         raise InputFileError(path, "a unit names a source the database does not list")
-    for name in ("rot6d", "positions", "root_pos", "rhythm"):
+    for name in ("rot6d", "positions", "root_pos", "rhythm", "beat_times", "beat_confidence", "beat_interval"):
         if not np.isfinite(content[name]).all():
             raise InputFileError(path, f"array '{name}' holds NaN or infinity")
     embeddings = {}

@@ -7,6 +7,7 @@ import numpy as np
 
 from ..errors import InputFileError
 from ..timing import TARGET_FPS, UNIT_FRAMES
+from .beats import BEAT_KINDS, clip_beats, unit_beats
 from .canonical import CanonicalMotion
 from .features import liveness, rhythm_curves
 from .rotation import matrix_to_6d, yaw_matrix, yaw_of
@@ -27,6 +28,10 @@ class UnitArrays:
     last_vel: np.ndarray  # [N, 22, 3]
     frame_start: np.ndarray  # [N] first source frame (in the source's own frame rate)
     frame_end: np.ndarray  # [N] one past the last source frame
+    beat_times: np.ndarray  # [N, 16] motion beats, seconds from the unit's start; -1 where there is none
+    beat_confidence: np.ndarray  # [N, 16] in [0, 1]; 0 where there is no beat
+    beat_interval: np.ndarray  # [N] seconds between the clip's strong beats around the unit; 0: no pulse
+    beat_kind: np.ndarray  # [N] index into motion.beats.BEAT_KINDS: which detector found the clip's beats
 
 
 def cut_units(motion: CanonicalMotion, hop: int = UNIT_FRAMES, name: str = "") -> UnitArrays:
@@ -43,6 +48,9 @@ def cut_units(motion: CanonicalMotion, hop: int = UNIT_FRAMES, name: str = "") -
     rhythm = rhythm_curves(pos, TARGET_FPS)
     vel = np.gradient(pos, 1.0 / TARGET_FPS, axis=0)
     starts = np.arange(0, m30.n_frames - UNIT_FRAMES + 1, hop)
+    # Beats are found on the whole clip, so a unit's first and last beats are not cut off by its edges.
+    times, confidence, kind = clip_beats(pos, TARGET_FPS)
+    beat_times, beat_confidence, beat_interval = unit_beats(times, confidence, starts, UNIT_FRAMES, TARGET_FPS)
     windows = starts[:, None] + np.arange(UNIT_FRAMES)[None, :]
     rot6d = matrix_to_6d(m30.local_rot[windows])  # [N, 60, 22, 6]
     first, last = starts, starts + UNIT_FRAMES - 1
@@ -60,6 +68,10 @@ def cut_units(motion: CanonicalMotion, hop: int = UNIT_FRAMES, name: str = "") -
         last_vel=_facing_frame(vel[last], m30.local_rot[last, 0], translate=False).astype(np.float32),
         frame_start=(offset + np.round(starts * src_ratio)).astype(np.int64),
         frame_end=(offset + np.round((starts + UNIT_FRAMES) * src_ratio)).astype(np.int64),
+        beat_times=beat_times,
+        beat_confidence=beat_confidence,
+        beat_interval=beat_interval,
+        beat_kind=np.full(len(starts), BEAT_KINDS.index(kind), dtype=np.int8),
     )
 
 

@@ -5,9 +5,14 @@ Beyond the paper (DESIGN.md, "Beyond the paper: on the beat"; Kim, Park and Shin
 ref. [15]). In: the composed 30-fps dance, its motion beats, the song's beats. Out: the same dance
 played on a monotone clock ``s(t)`` (source seconds at song second ``t``).
 
+The dance's motion beats are the ones its database units carry (found on the whole source clip
+when the database was built, :func:`path_beats`), not found again in the composed dance, whose
+blends at cuts make dips of their own.
+
 How the warp is chosen:
 - Every pair (music beat, motion beat) is a candidate knot. A dynamic programme picks the
-  increasing chain of knots with the most music beats matched, from (0, 0), where each step between
+  increasing chain of knots with the most music beats matched (each match weighted by the motion
+  beat's confidence, between 0.5 and 1), from (0, 0), where each step between
   knots plays the dance at a rate (source s per song s) within ``KNOT_RATE``, and prefers rates
   near 1. The end is free: the composition hands the warp a little more dance than song. A step
   may skip music beats or motion beats, which is how half and double time come in: a dance
@@ -16,22 +21,32 @@ How the warp is chosen:
   cuts included, so the warp never jerks the speed at a unit boundary. PCHIP can overshoot the
   knots' rates a little inside an interval, so knots are kept within ``KNOT_RATE`` and the
   sampled rate is clipped to ``RATE_BOUNDS`` (0.8 to 1.25) before it is integrated.
+
+The search is told which units can reach the song's beats at all: :func:`tempo_cost`, a node cost
+term that is zero for a unit whose pulse matches the song's tempo (or twice it), grows to one at
+the rate bounds, and costs a half-time pulse one half, since half time puts a step on only every
+other beat.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
+from scipy.interpolate import BPoly, PchipInterpolator
 
 from ..motion.canonical import CanonicalMotion
 from ..motion.rotation import resample_linear_at, resample_rotations_at
+from ..timing import UNIT_SECONDS
 
 EXTRA_DANCE = 0.25  # the composition gives the warp this share more dance than song
 RATE_BOUNDS = (0.8, 1.25)  # a dancer speeds up or slows down a little, never 2x within a bar
 KNOT_RATE = (0.82, 1.22)  # tighter between knots, so the smooth curve through them stays in RATE_BOUNDS
 LOOKAHEAD = 6  # beats a step may skip on either side (half and double time need 2)
-RATE_PENALTY = 2.0  # per unit of |log rate|, against 1 per matched beat
+RATE_PENALTY = 2.0  # per unit of |log rate|, against 0.5 to 1 per matched beat
 MIN_BEATS = 4  # fewer music beats than this is "no usable beats"
+CLOCK_PASSES = 6  # corrections of the clock's drift at the knots (see BeatWarp.dance_times)
+# Tempo cost: dance beats per music beat, and what each costs when the rates match exactly.
+PULSE_RATIOS = ((1.0, 0.0), (0.5, 0.0), (2.0, 0.5))  # on the beat, double time, half time
+TEMPO_COST_CAP = 2.0  # a unit with no pulse, or one far from every ratio
 
 
 @dataclass
@@ -43,27 +58,117 @@ class BeatWarp:
     matched: int  # music beats with a motion beat put on them
     music_beats: int
 
+    def curve(self):
+        """s(t) through the knots at PCHIP's rates there, with no change of rate at a knot (a quintic
+        Hermite with zero second derivative): a speed minimum under a changing rate moves off its
+        time, by up to tens of ms for a shallow one, so the rate is held steady across each beat."""
+        rates = PchipInterpolator(self.knots_song, self.knots_dance).derivative()(self.knots_song)
+        values = np.stack([self.knots_dance, rates, np.zeros_like(rates)], axis=1)
+        return BPoly.from_derivatives(self.knots_song, values, extrapolate=True)
+
     def dance_times(self, song_times: np.ndarray, fps: float) -> np.ndarray:
-        """Dance time (s) at each of ``song_times`` (an evenly spaced grid at ``fps``), rate bounded."""
-        curve = PchipInterpolator(self.knots_song, self.knots_dance, extrapolate=True)
+        """Dance time (s) at each of ``song_times`` (an evenly spaced grid at ``fps``), rate bounded.
+
+        Clipping the curve's rate to the bounds loses a little time wherever the curve overshoots,
+        and an integrated clock keeps every loss: measured on a 162-s song, the clock reached the
+        later knots up to 29 ms late, enough to take a motion beat off its music beat. So each
+        interval between knots gets back the time it lost, spread over the interval in proportion
+        to a bump that is zero and flat at the knots (the rate stays steady across the beats) times
+        the room left below or above the bound, which keeps the rate within the bounds.
+        """
+        curve = self.curve()
         rate = np.clip(curve.derivative()(song_times), *RATE_BOUNDS)
-        # Integrate the clipped rate (trapezoid) from the curve's own start.
-        steps = 0.5 * (rate[1:] + rate[:-1]) / fps
-        return curve(song_times[0]) + np.concatenate([[0.0], np.cumsum(steps)])
+        start = curve(song_times[0])
+        inner = (self.knots_song > song_times[0]) & (self.knots_song < song_times[-1])
+        at, want = self.knots_song[inner], self.knots_dance[inner]
+        edges = np.concatenate([[song_times[0]], at])
+        interval = np.searchsorted(edges, song_times, side="right") - 1  # the knot interval of each sample
+        for _ in range(CLOCK_PASSES):
+            clock = _integrate(rate, start, fps)
+            error = np.interp(at, song_times, clock) - want
+            if len(at) == 0 or np.abs(error).max() < 1e-4:
+                break
+            gained = np.diff(np.concatenate([[0.0], error]))  # s of dance time each interval ran ahead
+            for k in np.flatnonzero(np.abs(gained) >= 1e-5):
+                frames = np.flatnonzero(interval == k)
+                if len(frames) < 3:
+                    continue
+                u = (song_times[frames] - edges[k]) / max(at[k] - edges[k], 1e-9)
+                room = rate[frames] - RATE_BOUNDS[0] if gained[k] > 0 else RATE_BOUNDS[1] - rate[frames]
+                weight = np.sin(np.pi * np.clip(u, 0.0, 1.0)) ** 2 * room
+                if weight.sum() > 1e-12:
+                    rate[frames] -= gained[k] * weight / (weight.sum() / fps)
+            rate = np.clip(rate, *RATE_BOUNDS)
+        return _integrate(rate, start, fps)
 
 
-def plan_warp(music_beats, motion_beats, song_seconds: float, dance_seconds: float) -> BeatWarp | None:
+def _integrate(rate: np.ndarray, start: float, fps: float) -> np.ndarray:
+    """The clock whose rate on an evenly spaced grid at ``fps`` is ``rate`` (trapezoid), from ``start``."""
+    return start + np.concatenate([[0.0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) / fps)])
+
+
+def usable_beats(music_beats, song_seconds: float) -> np.ndarray | None:
+    """The song's beats inside it, sorted, or None when there are too few to dance on."""
+    music = np.sort(np.asarray(music_beats if music_beats is not None else [], dtype=np.float64))
+    music = music[(music > 0) & (music < song_seconds)]
+    return music if len(music) >= MIN_BEATS else None
+
+
+def path_beats(beat_times: np.ndarray, beat_confidence: np.ndarray, path) -> tuple[np.ndarray, np.ndarray]:
+    """The motion beats of the units of ``path`` played one after another (``UNIT_SECONDS`` each):
+    times in the composed dance (s) and their confidences. ``beat_times`` [N, B] holds each
+    database unit's beats from its start, -1 where there is none."""
+    times, confidence = beat_times[path], beat_confidence[path]
+    starts = np.arange(len(path))[:, None] * UNIT_SECONDS
+    valid = times >= 0
+    return (times + starts)[valid].astype(np.float64), confidence[valid].astype(np.float64)
+
+
+def music_intervals(music: np.ndarray, n_units: int) -> np.ndarray:
+    """The song's beat interval (s) around every unit: the median gap between its beats from one
+    second before the unit to one second after it, or the song's median where there are too few."""
+    overall = float(np.median(np.diff(music)))
+    out = np.full(n_units, overall)
+    for j in range(n_units):
+        near = music[(music >= j * UNIT_SECONDS - 1.0) & (music < (j + 1) * UNIT_SECONDS + 1.0)]
+        if len(near) >= 3:
+            out[j] = np.median(np.diff(near))
+    return out
+
+
+def tempo_cost(unit_interval: np.ndarray, song_interval: np.ndarray) -> np.ndarray:
+    """[song units, database units]: how far each unit's pulse is from what the song's beats at
+    each song unit need, in multiples of the warp's rate bound (see the module docstring)."""
+    unit = np.asarray(unit_interval, dtype=np.float64)[None, :]
+    song = np.asarray(song_interval, dtype=np.float64)[:, None]
+    bound = np.log(RATE_BOUNDS[1])
+    with np.errstate(divide="ignore"):
+        # A unit without a pulse (interval 0) gets -inf logs, hence the cap below.
+        log_ratio = np.log(unit) - np.log(song)
+    cost = np.full(np.broadcast_shapes(unit.shape, song.shape), TEMPO_COST_CAP)
+    for ratio, bias in PULSE_RATIOS:
+        cost = np.minimum(cost, np.abs(log_ratio - np.log(ratio)) / bound + bias)
+    return np.minimum(cost, TEMPO_COST_CAP)
+
+
+def plan_warp(
+    music_beats, motion_beats, song_seconds: float, dance_seconds: float, motion_confidence=None
+) -> BeatWarp | None:
     """The warp that puts the most motion beats on music beats within the rate bounds, or None when
     the song has too few beats (silence, speech, free rhythm) or the dance none to move.
 
     ``dance_seconds`` may exceed ``song_seconds``: a dance a little slower than the song is played
     a little faster all along and uses more of the composed material; its end is left free.
+    ``motion_confidence`` (one per motion beat, in [0, 1]; default all 1) weighs each match.
     """
-    music = np.sort(np.asarray(music_beats, dtype=np.float64))
-    motion = np.sort(np.asarray(motion_beats, dtype=np.float64))
-    music = music[(music > 0) & (music < song_seconds)]
-    motion = motion[(motion > 0) & (motion < dance_seconds)]
-    if len(music) < MIN_BEATS or len(motion) < 2:
+    music = usable_beats(music_beats, song_seconds)
+    motion = np.asarray(motion_beats, dtype=np.float64)
+    weight = np.ones(len(motion)) if motion_confidence is None else np.asarray(motion_confidence, dtype=np.float64)
+    order = np.argsort(motion, kind="stable")
+    motion, weight = motion[order], weight[order]
+    inside = (motion > 0) & (motion < dance_seconds)
+    motion, gain_of = motion[inside], 0.5 + 0.5 * np.clip(weight[inside], 0.0, 1.0)
+    if music is None or len(motion) < 2:
         return None
     n_music, n_motion = len(music), len(motion)
     lo_rate, hi_rate = np.log(KNOT_RATE[0]), np.log(KNOT_RATE[1])
@@ -71,7 +176,7 @@ def plan_warp(music_beats, motion_beats, song_seconds: float, dance_seconds: flo
     # less the rate penalty. A chain starts from (0, 0) at a rate within the bounds.
     start_rate = np.log(motion[None, :] / music[:, None])  # both filtered to positive times above
     score = np.where(
-        (start_rate >= lo_rate) & (start_rate <= hi_rate), 1.0 - RATE_PENALTY * np.abs(start_rate), -np.inf
+        (start_rate >= lo_rate) & (start_rate <= hi_rate), gain_of[None, :] - RATE_PENALTY * np.abs(start_rate), -np.inf
     )
     back = np.full((n_music, n_motion, 2), -1, dtype=np.int64)
     for i in range(1, n_music):
@@ -80,7 +185,7 @@ def plan_warp(music_beats, motion_beats, song_seconds: float, dance_seconds: flo
             for dj in range(1, min(LOOKAHEAD, n_motion - 1) + 1):
                 log_rate = np.log((motion[dj:] - motion[:-dj]) / span_song)
                 ok = (log_rate >= lo_rate) & (log_rate <= hi_rate)
-                gain = score[i - di, :-dj] + 1.0 - RATE_PENALTY * np.abs(log_rate)
+                gain = score[i - di, :-dj] + gain_of[dj:] - RATE_PENALTY * np.abs(log_rate)
                 gain[~ok] = -np.inf
                 better = gain > score[i, dj:]
                 cols = np.flatnonzero(better) + dj

@@ -29,13 +29,15 @@ class GeneratedDance:
     timings: dict = field(default_factory=dict)
 
     def path_summary(self, db) -> str:
-        """Which database unit plays when, and its cost terms: the explanation of the result."""
-        lines = ["time (s)  unit  source                      frames      transition  node   range  repetition"]
+        """Which database unit plays when (song seconds, after any beat sync), and its cost terms:
+        the explanation of the result."""
+        lines = ["time (s)  unit  source                        frames      transition  node   range  repetition"]
+        starts = self.result.unit_starts
         for t, unit in enumerate(self.result.path):
             src = db.sources[int(db.source_index[unit])]["name"]
             terms = {k: v[t] for k, v in self.result.terms.items()}
             lines.append(
-                f"{2 * t:8.1f}  {int(unit):4d}  {src:26s} {int(db.frame_start[unit]):5d}-{int(db.frame_end[unit]):<5d} "
+                f"{starts[t]:8.2f}  {int(unit):4d}  {src:28s} {int(db.frame_start[unit]):5d}-{int(db.frame_end[unit]):<5d} "
                 f"{terms['transition']:10.1f} {terms['node']:6.1f} {terms['range']:6.1f} {terms['repetition']:10.1f}"
             )
         return "\n".join(lines)

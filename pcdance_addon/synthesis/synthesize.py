@@ -13,17 +13,16 @@ from scipy.spatial.transform import Rotation
 
 from ..errors import SettingError
 from ..formats.database import MotionDatabase
-from ..motion.beats import motion_beats
 from ..motion.canonical import CanonicalMotion
 from ..motion.features import foot_skating
 from ..motion.rotation import blend_offsets, sixd_to_matrix, yaw_matrix, yaw_of
 from ..motion.skeleton import forward_kinematics
 from ..timing import UNIT_FRAMES, UNIT_SECONDS, dance_frame
-from .beat_sync import EXTRA_DANCE, plan_warp, warp_motion
+from .beat_sync import EXTRA_DANCE, music_intervals, path_beats, plan_warp, tempo_cost, usable_beats, warp_motion
 from .compose import compose
 from .costs import CostWeights, anchor_similarity, consistency, facing_poses, stretch
 from .graph import MotionGraph, adaptive_nodes, general_set, subgraph
-from .search import SearchWeights, alternatives, viterbi
+from .search import SearchResult, SearchWeights, alternatives, viterbi
 
 
 @dataclass
@@ -78,6 +77,7 @@ class SynthesisResult:
     anchor_error_cm: list = field(default_factory=list)  # (before, after) the blend, per anchor
     skating: dict = field(default_factory=dict)  # mean foot sliding (m/s) near cuts and inside units
     beat_sync: dict = field(default_factory=dict)  # matched and music_beats, or a warning why not
+    unit_starts: np.ndarray | None = None  # song second at which each unit of path starts playing
 
 
 def unit_travel(db: MotionDatabase) -> tuple[np.ndarray, np.ndarray]:
@@ -122,12 +122,11 @@ def synthesize(
             raise SettingError("anchor", f"{where} is outside the song (0 to {song_seconds:.2f} s)")
 
     nodes, sub, node_cost = _node_costs(db, graph, music_style, music_rhythm, dance_style, dance_rhythm, anchors, s)
+    beats = usable_beats(music_beats, song_seconds) if s.beat_sync else None
+    if beats is not None:
+        # Beyond the paper: prefer units whose pulse the warp can put on the song's beats.
+        node_cost = node_cost + s.cost.tempo * tempo_cost(db.beat_interval[nodes], music_intervals(beats, n_units))
     travel, turn = unit_travel(db)
-    if s.beat_sync:
-        # A dance slower than the song is played faster, so it needs more material than the song is
-        # long: the search runs on past the song's end, on the last unit's costs.
-        extra = int(np.ceil(EXTRA_DANCE * n_units)) + 1
-        node_cost = np.concatenate([node_cost, np.repeat(node_cost[-1:], extra, axis=0)])
     if s.alternative:
         found = alternatives(sub, node_cost, travel[nodes], turn[nodes], s.alternative + 1, s.search)
         # A small graph may have fewer distinct paths than asked for: take the last one found.
@@ -135,35 +134,67 @@ def synthesize(
     else:
         result = viterbi(sub, node_cost, travel[nodes], turn[nodes], s.search)
     path = nodes[result.path]
+    if s.beat_sync:
+        # A dance slower than the song is played faster, so it needs more material than the song is
+        # long. The units under the song are the ones searched for it (as with beat sync off); the
+        # dance then goes on from the last of them, searched on the last unit's costs.
+        extra = int(np.ceil(EXTRA_DANCE * n_units)) + 1
+        tail = _continuation(sub, node_cost[-1], result.path[-1], extra, travel[nodes], turn[nodes], s.search)
+        path = np.concatenate([path, nodes[tail.path]])
+        result.step_costs = {k: np.concatenate([v, tail.step_costs[k]]) for k, v in result.step_costs.items()}
     composed = compose(db, path, s.blend_frames)
     motion, cuts, sync = composed.motion, composed.cuts, {}
+    starts = np.arange(len(path)) * float(UNIT_SECONDS)
     if s.beat_sync:
-        motion, cuts, sync = _beat_sync(motion, cuts, music_beats, n_units * UNIT_FRAMES)
+        motion, cuts, sync, starts = _beat_sync(db, path, motion, cuts, beats, n_units * UNIT_FRAMES)
         # The search ran past the song; keep the units that are heard, with their terms.
-        path = path[: sync["units_played"]]
+        path = path[: len(starts)]
         result.step_costs = {k: v[: len(path)] for k, v in result.step_costs.items()}
     errors = _pull_to_anchors(motion, anchors, s.anchor_blend_frames)
     skating = skating_near_cuts(motion, cuts, s.blend_frames)
-    return SynthesisResult(motion, path, result.step_costs, len(nodes), sub.n_edges, cuts, errors, skating, sync)
+    return SynthesisResult(
+        motion, path, result.step_costs, len(nodes), sub.n_edges, cuts, errors, skating, sync, starts
+    )
 
 
-def _beat_sync(motion: CanonicalMotion, cuts: np.ndarray, music_beats, n_frames: int):
-    """The first ``n_frames`` of the song danced from the composed motion warped onto the song's
-    beats, the cuts where they now play, and a summary (with ``units_played``, the units heard). With
-    no usable beats the composed motion plays unwarped, with a warning."""
-    beats = np.asarray(music_beats if music_beats is not None else [], dtype=np.float64)
+def _continuation(sub, last_cost, last_node: int, steps: int, travel, turn, weights) -> SearchResult:
+    """``steps`` more nodes of ``sub`` after ``last_node``, searched on the node costs ``last_cost``,
+    with their per-step terms."""
+    cost = np.repeat(last_cost[None], steps + 1, axis=0)
+    cost[0] = np.inf
+    cost[0, last_node] = 0.0  # the continuation starts where the dance is
+    found = viterbi(sub, cost, travel, turn, weights)
+    found.path = found.path[1:]
+    found.step_costs = {k: v[1:] for k, v in found.step_costs.items()}
+    return found
+
+
+def _beat_sync(db, path, motion: CanonicalMotion, cuts: np.ndarray, beats, n_frames: int):
+    """The first ``n_frames`` of the song danced from the composed motion of ``path`` warped onto
+    the song's ``beats`` (None: no usable beats), the cuts where they now play, a summary, and the
+    song second at which each unit that is heard starts. With no usable beats, or a path without
+    motion beats, the composed motion plays unwarped, with a warning."""
     song_seconds = n_frames / motion.fps
-    warp = plan_warp(beats, motion_beats(motion.positions(), motion.fps), song_seconds, motion.duration)
+    warp = None
+    if beats is not None:
+        times, confidence = path_beats(db.beat_times, db.beat_confidence, path)
+        warp = plan_warp(beats, times, song_seconds, motion.duration, confidence)
     if warp is None:
-        warning = "the song has no usable beats (silence, speech or free rhythm): the dance keeps plain 2-s units"
+        if beats is None:
+            warning = "the song has no usable beats (silence, speech or free rhythm): the dance keeps plain 2-s units"
+        else:
+            warning = "the dance's units have no motion beats to put on the song's: the dance keeps plain 2-s units"
         plain = CanonicalMotion(motion.local_rot[:n_frames], motion.root_pos[:n_frames], motion.fps, motion.source)
-        summary = {"matched": 0, "music_beats": len(beats), "warning": warning, "units_played": n_frames // UNIT_FRAMES}
-        return plain, cuts[cuts < n_frames], summary
+        heard = 0 if beats is None else len(beats)
+        summary = {"matched": 0, "music_beats": heard, "warning": warning}
+        return plain, cuts[cuts < n_frames], summary, np.arange(n_frames // UNIT_FRAMES) * float(UNIT_SECONDS)
     warped, times = warp_motion(motion, warp, n_frames)
     played = cuts[cuts / motion.fps < times[-1]]
     moved_cuts = np.searchsorted(times, played / motion.fps).astype(int)
     units = int(np.floor(times[-1] * motion.fps / UNIT_FRAMES)) + 1
-    return warped, moved_cuts, {"matched": warp.matched, "music_beats": warp.music_beats, "units_played": units}
+    # Unit k starts at dance time k * UNIT_SECONDS; the song reaches it where the clock does.
+    starts = np.interp(np.arange(units) * float(UNIT_SECONDS), times, np.arange(n_frames) / motion.fps)
+    return warped, moved_cuts, {"matched": warp.matched, "music_beats": warp.music_beats}, starts
 
 
 def _node_costs(db, graph, music_style, music_rhythm, dance_style, dance_rhythm, anchors, s):

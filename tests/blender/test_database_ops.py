@@ -60,6 +60,16 @@ def test_build_from_bvh_files_matches_the_cores_own_reader(fresh_scene, installe
     diff = _relative(db.positions[0]) - _relative(core.positions()[:60])
     per_joint = 100 * np.linalg.norm(diff, axis=-1).max(axis=0)
     assert per_joint.max() < 0.2, per_joint  # cm: about 0.07 at the toes, 0.05 at the wrists
+    # Add Mirrored: the same clip and its left-right mirror image, each unit with its motion beats.
+    mirror = importlib.import_module(f"{installed}.pcdance_addon.motion.mirror")
+    scene.pcdance.database_mirror = True
+    scene.pcdance.database_out = str(tmp_path / "mirrored.npz")
+    assert bpy.ops.pcdance.build_database_from_bvh(directory=str(FIXTURES), files=[{"name": BVH.name}]) == {"FINISHED"}
+    both = database.load_database(tmp_path / "mirrored.npz")
+    assert both.n_units == 2 * db.n_units and both.sources[1]["mirrored"] is True
+    original, image = both.positions[both.source_index == 0], both.positions[both.source_index == 1]
+    assert np.abs(image - original[:, :, mirror.TWIN] @ mirror.REFLECT).max() < 1e-6
+    assert (both.beat_times >= 0).any(axis=1).all()
 
 
 def test_bad_inputs_build_nothing(fresh_scene, tmp_path):

@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Beat-synchronous composition: the warp's rate bounds, its continuity, half time, no beats, anchors."""
 
+import copy
+
 import numpy as np
 import pytest
 
@@ -8,8 +10,16 @@ from pcdance_addon import DEFAULT_DATABASE
 from pcdance_addon.formats.database import load_database
 from pcdance_addon.motion.beats import beat_alignment_score, motion_beats
 from pcdance_addon.motion.canonical import CanonicalMotion
-from pcdance_addon.synthesis.beat_sync import RATE_BOUNDS, plan_warp, warp_motion
+from pcdance_addon.synthesis.beat_sync import (
+    RATE_BOUNDS,
+    music_intervals,
+    plan_warp,
+    tempo_cost,
+    usable_beats,
+    warp_motion,
+)
 from pcdance_addon.synthesis.compose import compose, unit_rotations
+from pcdance_addon.synthesis.costs import CostWeights
 from pcdance_addon.synthesis.graph import build_graph
 from pcdance_addon.synthesis.synthesize import Anchor, SynthesisSettings, synthesize
 
@@ -104,3 +114,30 @@ def test_warp_motion_keeps_the_source_info():
     warp = plan_warp(np.arange(0.5, 3.0, 0.5), np.arange(0.45, 3.0, 0.52), 3.0, 3.0)
     warped, _ = warp_motion(motion, warp, 90)
     assert warped.source["name"] == "x" and warped.source["beat_sync"]["matched"] == warp.matched
+
+
+def test_the_tempo_term_picks_units_whose_pulse_fits_the_song(small_db):
+    db, graph = small_db
+    emb = _embeddings(db, 6)
+    music = np.arange(0.4, 12.0, 0.55)
+    need = music_intervals(usable_beats(music, 12.0), 6)
+
+    def misfit(weight):
+        settings = SynthesisSettings(cost=CostWeights(tempo=weight))
+        path = synthesize(db, graph, *emb, settings=settings, music_beats=music).path
+        # The search runs past the song on its last unit's costs (a faster dance needs more units).
+        fits = [tempo_cost(db.beat_interval[[u]], need[[min(k, 5)]])[0, 0] for k, u in enumerate(path)]
+        return float(np.mean(fits))
+
+    # Measured: 1.34 without the term, 0.83 at the default 30, 0.30 at 300.
+    assert misfit(300.0) < misfit(30.0) - 0.2 < misfit(0.0) - 0.4
+
+
+def test_units_without_motion_beats_warn_and_keep_plain_units(small_db):
+    db, graph = small_db
+    still = copy.copy(db)
+    still.beat_times = np.full_like(db.beat_times, -1.0)
+    still.beat_confidence = np.zeros_like(db.beat_confidence)
+    result = synthesize(still, graph, *_embeddings(db, 6), music_beats=np.arange(0.4, 12.0, 0.48))
+    assert "no motion beats" in result.beat_sync["warning"]
+    assert result.motion.n_frames == 6 * 60 and result.beat_sync["matched"] == 0

@@ -46,8 +46,9 @@ def test_cuts_continue_position_and_heading_and_are_smoothed(db):
         # The root steps on across the cut about as far as within the units, and keeps its heading.
         jump = np.linalg.norm(raw.motion.root_pos[cut, [0, 2]] - raw.motion.root_pos[cut - 1, [0, 2]])
         assert jump < 0.2
-        turn = np.angle(np.exp(1j * (yaw_of(raw.motion.local_rot[cut, 0]) - yaw_of(raw.motion.local_rot[cut - 1, 0]))))
-        assert abs(turn) < 0.2
+        yaw = yaw_of(raw.motion.local_rot[cut - 2 : cut + 1, 0])
+        turn, spin_before = np.angle(np.exp(1j * np.diff(yaw)))[::-1]
+        assert abs(turn - spin_before) < 1e-6  # the dancer turns on across the cut as fast as before it
         # Smoothing shrinks the body-pose jump at the cut.
         rel_raw = pos_raw[[cut - 1, cut]] - pos_raw[[cut - 1, cut], :1]
         rel_smooth = pos_smooth[[cut - 1, cut]] - pos_smooth[[cut - 1, cut], :1]

@@ -13,6 +13,7 @@ from pcdance_addon.formats.database import (
     save_database,
 )
 from pcdance_addon.formats.motion_files import load_clip
+from pcdance_addon.motion.mirror import REFLECT, TWIN
 from pcdance_addon.motion.rotation import sixd_to_matrix
 from pcdance_addon.motion.skeleton import forward_kinematics
 from pcdance_addon.motion.units import cut_units
@@ -107,6 +108,52 @@ def test_bad_database_files(tmp_path, two_clips):
         load_database(tmp_path / "nan.npz")
 
 
+def test_a_database_from_before_motion_beats_says_how_to_rebuild(tmp_path, two_clips):
+    good = save_database(build_database(two_clips), tmp_path / "good.npz")
+    _rewrite(good, tmp_path / "v2.npz", schema_version=np.array(2), beat_times=None, beat_confidence=None)
+    with pytest.raises(
+        InputFileError, match="schema version 2 was built before units carried their motion beats"
+    ) as info:
+        load_database(tmp_path / "v2.npz")
+    assert "v2.npz" in str(info.value) and "build-db" in str(info.value) and "Build from BVH Files" in str(info.value)
+    with np.load(good) as data:
+        beats = data["beat_times"].copy()
+    beats[0, 0] = np.inf
+    _rewrite(good, tmp_path / "inf.npz", beat_times=beats)
+    with pytest.raises(InputFileError, match="'beat_times' holds NaN or infinity"):
+        load_database(tmp_path / "inf.npz")
+
+
+def test_mirrored_units_are_the_mirror_image(two_clips):
+    plain, both = build_database(two_clips), build_database(two_clips, mirror=True)
+    assert both.n_units == 2 * plain.n_units
+    names = [s["name"] for s in both.sources]
+    assert names == ["salsa", "salsa (mirrored)", "ballet", "ballet (mirrored)"]
+    assert both.sources[1]["mirrored"] is True and both.sources[1]["style"] == "salsa"
+    for src in (0, 2):
+        original = both.positions[both.source_index == src]
+        image = both.positions[both.source_index == src + 1]
+        # Left for right and x for -x: every joint sits where its twin's mirror image was.
+        assert np.abs(image - original[:, :, TWIN] @ REFLECT).max() < 1e-6
+        # The clips are not symmetric themselves, so the mirror is a new motion.
+        assert np.abs(image - original).max() > 0.05
+    # A mirrored clip's units follow each other as the original's do, and are their own clip.
+    assert len(set(both.clip_index.tolist())) == 4
+
+
+def test_units_carry_their_motion_beats(two_clips):
+    db = build_database(two_clips)
+    valid = db.beat_times >= 0
+    assert valid.any(axis=1).all()  # every dance unit has a beat
+    assert (db.beat_times[valid] < 2.0).all() and ((db.beat_confidence >= 0) & (db.beat_confidence <= 1)).all()
+    assert (db.beat_confidence[~valid] == 0).all()
+    # Beats are sorted within a unit, and dancers keep a pulse of about 0.3 to 2 s.
+    for row, ok in zip(db.beat_times, valid, strict=True):
+        assert np.all(np.diff(row[ok]) > 0)
+    pulse = db.beat_interval[db.beat_interval > 0]
+    assert len(pulse) and ((pulse > 0.3) & (pulse < 2.0)).all()
+
+
 def test_failed_save_leaves_old_file_and_no_partial(tmp_path, two_clips, monkeypatch):
     db = build_database(two_clips)
     target = save_database(db, tmp_path / "db.npz")
@@ -142,6 +189,9 @@ def test_shipped_default_database():
     assert not any("melody" in json.dumps(s).lower() for s in db.sources)
     styles = {s["style"] for s in db.sources}
     assert {"salsa", "ballet/modern"} <= styles
+    # It ships with every clip mirrored too (beat sync: twice the material).
+    mirrored = [s for s in db.sources if s.get("mirrored")]
+    assert len(mirrored) == len(db.sources) // 2
     # Consecutive units of one clip follow each other in the source.
     same = db.clip_index[1:] == db.clip_index[:-1]
     assert (db.frame_start[1:][same] == db.frame_end[:-1][same]).all()

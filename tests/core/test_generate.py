@@ -25,7 +25,10 @@ def test_generate_writes_a_dance_as_long_as_the_song(tmp_path):
     bvh = load_bvh(tmp_path / "dance.bvh")
     assert bvh.n_frames == 6 * 60 and bvh.fps == 30.0  # 12 s = 6 units
     summary = (tmp_path / "dance.txt").read_text().splitlines()
-    assert len(summary) == 1 + 6 and summary[1].split()[0] == "0.0"
+    # One line per unit heard, at the song second it starts: beat sync may play a little more or
+    # less than the 6 units' worth of material in 12 s.
+    starts = [float(line.split()[0]) for line in summary[1:]]
+    assert 5 <= len(starts) <= 8 and starts[0] == 0.0 and starts[-1] < 12.0 and np.all(np.diff(starts) > 1.5)
     assert "units kept" in out.stdout
 
 
