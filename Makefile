@@ -10,7 +10,7 @@ PY := $(VENV)/bin/python
 PY45 := $(VENV45)/bin/python
 EXT_TEST_DIR := build/ext-test
 
-.PHONY: setup demo test lint format test-core test-blender extension extension-test models train eval bench clean
+.PHONY: setup demo test lint format test-core test-blender extension extension-test models train eval bench check-musicality clean
 
 setup: $(VENV)/.installed $(VENV45)/.installed
 
@@ -84,6 +84,11 @@ eval: $(VENV)/.installed
 
 bench: $(VENV)/.installed
 	$(PY) -m tools.bench
+
+# Does the music drive the dance? BAS on the get-music.sh songs against three beat trackers.
+check-musicality: $(VENV)/.installed
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps -r requirements-check.txt
+	$(PY) -m tools.check_musicality
 
 clean:
 	rm -rf build dist .pytest_cache .ruff_cache

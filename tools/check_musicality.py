@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Does the music drive the dance? BAS on songs the project never tuned on, against its chance level.
 
-    python -m tools.check_musicality [--songs SONG ...] [--db DB] [--seed N]
+    python -m tools.check_musicality [--songs SONG ...] [--db DB] [--seed N]    (make check-musicality)
 
 For every song that ``../shared/data/get-music.sh`` unpacks (or the ``--songs`` given), a dance is
 generated with the default database, with beat sync on and off. The check is independent of the
@@ -12,6 +12,11 @@ code it checks where it can be:
 - BAS is Bailando's: the mean over music beats of exp(-d^2 / (2 * 0.05^2)), d the distance to the
   nearest motion beat. Beside it, the same dance against the song's beats shifted by half a beat:
   a dance that follows the beat scores well above that, a dance that ignores it scores the same.
+With essentia installed (``requirements-check.txt``; AGPL, a checking tool only, never shipped),
+the same two scores against essentia's multi-feature beat tracker (``RhythmExtractor2013``) are
+printed too: a third tracker, so that a song on which librosa and the add-on's tracker disagree
+can be told apart from a dance that misses the beat.
+
 Also printed: cuts per minute, foot skating (cm/s) and the mean joint jerk at cuts (m/s^3), and,
 to tell the warp's failures from the trackers' disagreements, BAS against the beats the warp was
 given (the add-on's own tracker), how well the two trackers agree (F-measure, 70 ms window), and by
@@ -43,6 +48,16 @@ def librosa_beats(song: Path) -> np.ndarray:
     y, sr = librosa.load(str(song), sr=22050, mono=True)
     _, frames = librosa.beat.beat_track(y=y, sr=sr, units="frames")
     return librosa.frames_to_time(frames, sr=sr)
+
+
+def essentia_beats(song: Path) -> np.ndarray | None:
+    """Beat times (s) from essentia's multi-feature tracker, or None without essentia."""
+    try:
+        import essentia.standard as es
+    except ImportError:
+        return None
+    audio = es.MonoLoader(filename=str(song), sampleRate=44100)()
+    return np.asarray(es.RhythmExtractor2013(method="multifeature")(audio)[1], dtype=np.float64)
 
 
 def speed_minima(positions: np.ndarray, fps: float) -> np.ndarray:
@@ -85,6 +100,10 @@ def measure(song: Path, beat_sync: bool, db=None, seed: int = 0) -> dict:
     motion_beats = speed_minima(positions, motion.fps)
     own = dance.analysis.beats[dance.analysis.beats < motion.duration]
     agreement, offset = tracker_agreement(music, own)
+    third = essentia_beats(song)
+    if third is not None:
+        third = third[third < motion.duration]
+        third_half = 0.5 * float(np.median(np.diff(third))) if len(third) > 1 else 0.0
     j = jerk(positions, motion.fps)
     near = np.zeros(len(j), dtype=bool)
     for c in dance.result.cuts:
@@ -102,6 +121,9 @@ def measure(song: Path, beat_sync: bool, db=None, seed: int = 0) -> dict:
         "bas_own": bas(own, motion_beats),
         "tracker_f": agreement,
         "offset_ms": 1000.0 * offset,
+        "bas_essentia": bas(third, motion_beats) if third is not None else None,
+        "bas_essentia_shifted": bas(third + third_half, motion_beats) if third is not None else None,
+        "essentia_f": tracker_agreement(music, third)[0] if third is not None else None,
     }
 
 
@@ -119,7 +141,7 @@ def main(argv=None) -> int:
         songs = xmoto_tracks()
     header = (
         "song          beat sync   BAS   shifted  ratio  cuts/min  skating cm/s  jerk at cuts  beats matched"
-        "  | BAS own beats  trackers F  librosa later by"
+        "  | BAS own beats  trackers F  librosa later by | essentia: BAS  shifted  F with librosa"
     )
     print(header)
     rows = []
@@ -137,11 +159,19 @@ def main(argv=None) -> int:
                 f"{r['song']:13s} {'on ' if beat_sync else 'off':9s} {r['bas']:6.3f} {r['bas_shifted']:7.3f} "
                 f"{ratio:6.2f} {r['cuts_per_min']:8.1f} {r['skating_cm_s']:12.2f} {r['jerk_at_cuts']:12.0f}  "
                 f"{matched:>13s}  | {r['bas_own']:13.3f} {r['tracker_f']:11.2f} {r['offset_ms']:11.0f} ms"
+                + (
+                    f" | {r['bas_essentia']:13.3f} {r['bas_essentia_shifted']:8.3f} {r['essentia_f']:15.2f}"
+                    if r["bas_essentia"] is not None
+                    else ""
+                )
             )
             sys.stdout.flush()
     on = [r for r in rows if r["beat_sync"]]
     passed = [r["bas"] >= 0.30 and r["bas"] >= 2 * r["bas_shifted"] for r in on]
     print(f"beat sync on: {sum(passed)} of {len(on)} songs reach BAS >= 0.30 and >= 2x their shifted score")
+    if on and on[0]["bas_essentia"] is not None:
+        third = [r["bas_essentia"] >= 0.30 and r["bas_essentia"] >= 2 * r["bas_essentia_shifted"] for r in on]
+        print(f"  against essentia's beats: {sum(third)} of {len(on)} songs")
     return 0
 
 

@@ -49,6 +49,24 @@ def split(limit_train: int | None = None, limit_test: int | None = None) -> tupl
     return data["train"][:limit_train], data["test"][:limit_test]
 
 
+VALIDATION_SEED = 1
+
+
+def validation_split() -> tuple[list[str], list[str]]:
+    """The training dances split once more, for choosing synthesis settings without the test dances:
+    a fifth of each style with at least three dances (seeded, whole dances) is held out, and the
+    database is made of the rest. The encoders were trained on all the training dances, these
+    included, so a figure here is a choice's evidence, not a held-out score."""
+    train, _ = split()
+    rng = np.random.default_rng(VALIDATION_SEED)
+    held = []
+    for style in STYLES:
+        dances = sorted(n for n in train if n.split("_")[1] == style)
+        if len(dances) >= 3:
+            held += sorted(rng.choice(dances, max(1, round(len(dances) / 5)), replace=False).tolist())
+    return [n for n in train if n not in held], held
+
+
 def _alignment() -> tuple[float, dict]:
     if not ALIGNMENT.exists():
         return 1.0, {}

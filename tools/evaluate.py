@@ -79,8 +79,11 @@ class Dance:
 
 
 class Harness:
-    def __init__(self, tiny: bool, seeds: int):
-        train, test = eval_data.split(4, 2) if tiny else eval_data.split()
+    def __init__(self, tiny: bool, seeds: int, validation: bool = False):
+        if validation:
+            train, test = eval_data.validation_split()
+        else:
+            train, test = eval_data.split(4, 2) if tiny else eval_data.split()
         self.tiny = tiny
         self.seeds = list(range(1 if tiny else seeds))
         self.db, self.unit_styles = eval_data.training_database(train)
@@ -194,46 +197,77 @@ def _features(motions) -> tuple[np.ndarray, np.ndarray]:
     return np.array(kin), np.array(geo)
 
 
-def row_metrics(h: Harness, dances: list[Dance], reference) -> dict:
-    kin, geo = _features(d.positions for d in dances)
-    ref_k, ref_g = reference
-    rk, k = normalise(ref_k, kin)
-    rg, g = normalise(ref_g, geo)
+def dance_record(h: Harness, d: Dance) -> dict:
+    """Everything the table needs of one dance, so that a row's figures over any set of its dances
+    (the bootstrap's draws) are sums, not new feature extractions."""
     songs = {s.name: s for s in h.songs}
-    bas = [beat_alignment_score(songs[d.song].beats, motion_beats(d.positions, 30.0)) for d in dances]
-    correct = []
-    for d in dances:
-        if d.predicted_styles is not None:
-            correct += list(d.predicted_styles == songs[d.song].style)
-    skating = [foot_skating(d.positions, 30.0).mean() for d in dances]
-    jerk_cut, jerk_in = [], []
-    for d in dances:
-        j = jerk(d.positions, 30.0)
-        near = np.zeros(len(j), dtype=bool)
-        for c in d.cuts:
-            near[max(0, c - 3) : c + 2] = True
-        if near.any():
-            jerk_cut.append(j[near].mean())
-        jerk_in.append(j[~near].mean())
+    kin, geo = _features([d.positions])
+    j = jerk(d.positions, 30.0)
+    near = np.zeros(len(j), dtype=bool)
+    for c in d.cuts:
+        near[max(0, c - 3) : c + 2] = True
+    correct = list(d.predicted_styles == songs[d.song].style) if d.predicted_styles is not None else []
+    return {
+        "kin": kin,
+        "geo": geo,
+        "bas": beat_alignment_score(songs[d.song].beats, motion_beats(d.positions, 30.0)),
+        "correct": correct,
+        "skating": float(foot_skating(d.positions, 30.0).mean()),
+        "pfc": pfc(d.positions, 30.0),
+        "jerk_cut": float(j[near].mean()) if near.any() else None,
+        "jerk_in": float(j[~near].mean()),
+        "anchor_error": list(d.anchor_error),
+    }
+
+
+def aggregate(records: list[dict], reference) -> dict:
+    """A row's figures over the dances whose records are given (repeats allowed)."""
+    ref_k, ref_g = reference
+    rk, k = normalise(ref_k, np.concatenate([r["kin"] for r in records]))
+    rg, g = normalise(ref_g, np.concatenate([r["geo"] for r in records]))
+    correct = [c for r in records for c in r["correct"]]
+    jerk_cut = [r["jerk_cut"] for r in records if r["jerk_cut"] is not None]
     out = {
         "FID_k": frechet_distance(rk, k),
         "FID_g": frechet_distance(rg, g),
         "Div_k": diversity(k),
         "Div_g": diversity(g),
-        "BAS": float(np.mean(bas)),
+        "BAS": float(np.mean([r["bas"] for r in records])),
         "Style acc": float(np.mean(correct)) if correct else float("nan"),
-        "Skating (cm/s)": 100 * float(np.mean(skating)),
-        "PFC": float(np.mean([pfc(d.positions, 30.0) for d in dances])),
+        "Skating (cm/s)": 100 * float(np.mean([r["skating"] for r in records])),
+        "PFC": float(np.mean([r["pfc"] for r in records])),
         "Jerk at cuts": float(np.mean(jerk_cut)) if jerk_cut else float("nan"),
-        "Jerk inside": float(np.mean(jerk_in)),
+        "Jerk inside": float(np.mean([r["jerk_in"] for r in records])),
     }
-    errors = [e for d in dances for e in d.anchor_error]
+    errors = [e for r in records for e in r["anchor_error"]]
     if errors:
         out["Anchor cm (before / after)"] = (
             float(np.mean([b for b, _ in errors])),
             float(np.mean([a for _, a in errors])),
         )
     return out
+
+
+def row_metrics(h: Harness, dances: list[Dance], reference) -> dict:
+    """The row's figures over all its dances."""
+    return aggregate([dance_record(h, d) for d in dances], reference)
+
+
+RESAMPLES = 200  # bootstrap draws over songs
+
+
+def song_intervals(h: Harness, dances: list[Dance], reference, resamples: int = RESAMPLES) -> dict:
+    """90 % bootstrap interval of every column over the songs (drawn with replacement, seeded).
+
+    With 8 songs the draws repeat dances, which lowers a row's diversity and can move its FID, so an
+    interval shows how much a figure depends on which songs were drawn, not a sampling law."""
+    records = [dance_record(h, d) for d in dances]
+    rng = np.random.default_rng(0)
+    draws = [
+        aggregate([records[i] for i in rng.integers(0, len(records), len(records))], reference)
+        for _ in range(resamples)
+    ]
+    return {c: tuple(np.nanpercentile([d[c] for d in draws], [5, 95])) for c in COLUMNS}
 
 
 COLUMNS = [
@@ -250,20 +284,25 @@ COLUMNS = [
 ]
 
 
-def _cell(values) -> str:
+def _cell(values, interval=None) -> str:
+    """Mean over seeds, the seeds' spread where it is not negligible, and the songs' 90 % interval."""
     values = [v for v in values if not (isinstance(v, float) and np.isnan(v))]
     if not values:
         return "-"
-    if len(values) == 1:
-        return f"{values[0]:.3g}"
-    return f"{np.mean(values):.3g} ± {np.std(values):.2g}"
+    mean, spread = float(np.mean(values)), float(np.std(values))
+    text = f"{mean:.3g}"
+    if len(values) > 1 and spread > 0.01 * abs(mean):
+        text += f" ± {spread:.2g}"
+    if interval is not None and np.all(np.isfinite(interval)):
+        text += f" [{interval[0]:.3g}, {interval[1]:.3g}]"
+    return text
 
 
 def run(out_dir: Path, seeds: int, tiny: bool) -> dict:
     start = time.perf_counter()
     h = Harness(tiny, seeds)
     ref = _reference(h)
-    results, dances_by_row = {}, {}
+    results, dances_by_row, intervals = {}, {}, {}
     for row in ROWS:
         per_seed = []
         for seed in h.seeds if row.seeded else [0]:
@@ -271,11 +310,12 @@ def run(out_dir: Path, seeds: int, tiny: bool) -> dict:
             per_seed.append(row_metrics(h, dances, ref))
             dances_by_row.setdefault(row.name, dances)
         results[row.name] = per_seed
+        intervals[row.name] = song_intervals(h, dances_by_row[row.name], ref, 20 if tiny else RESAMPLES)
         print(f"{row.name}: {per_seed[0]}", file=sys.stderr)
     elapsed = time.perf_counter() - start
     out_dir.mkdir(parents=True, exist_ok=True)
     figures = _figures(h, dances_by_row, results, out_dir)
-    _write_report(h, results, figures, out_dir, elapsed, tiny)
+    _write_report(h, results, intervals, figures, out_dir, elapsed, tiny)
     return results
 
 
@@ -381,6 +421,11 @@ CLAIMS = [
      "beat sync off (the paper's plain 2-s units)", "BAS", False),
     ("... and above the real dances", "PC-Dance (full)", "Real dances (test split)", "BAS", False),
     ("... and above a random walk", "PC-Dance (full)", "Random walk on the motion graph", "BAS", False),
+    ("Beat sync costs nothing in realism: FID_k no higher than the plain units'", "PC-Dance (full)",
+     "beat sync off (the paper's plain 2-s units)", "FID_k", True),
+    ("... nor FID_g", "PC-Dance (full)", "beat sync off (the paper's plain 2-s units)", "FID_g", True),
+    ("... nor style accuracy lower", "PC-Dance (full)", "beat sync off (the paper's plain 2-s units)",
+     "Style acc", False),
     ("PC-Dance is closer to real dances than a random walk on the graph (FID_k)", "PC-Dance (full)",
      "Random walk on the motion graph", "FID_k", True),
     ("... and on geometric features (FID_g)", "PC-Dance (full)", "Random walk on the motion graph", "FID_g", True),
@@ -401,24 +446,35 @@ CLAIMS = [
 ]  # fmt: skip
 
 
-def _claims(results: dict) -> list[str]:
-    """Each claim with both rows' means and whether it holds (beyond the seeds' spread) here."""
+def claim_verdict(mean_a, mean_b, interval_a, interval_b, lower: bool) -> str:
+    """ "holds" when row a is better and the two rows' intervals over songs do not overlap, "no" when
+    it is worse and they do not, "tie" when they overlap."""
+    overlap = interval_a[0] <= interval_b[1] and interval_b[0] <= interval_a[1]
+    if overlap:
+        return "tie (intervals overlap)"
+    better = mean_a < mean_b if lower else mean_a > mean_b
+    return "holds" if better else "no"
+
+
+def _claims(results: dict, intervals: dict) -> list[str]:
+    """Each claim with both rows' means and intervals, and whether it holds here."""
     lines = ["| claim | PC-Dance or full | other row | holds here |", "| --- | ---: | ---: | --- |"]
     for claim, a, b, metric, lower in CLAIMS:
         va = [r[metric] for r in results.get(a, []) if np.isfinite(r[metric])]
         vb = [r[metric] for r in results.get(b, []) if np.isfinite(r[metric])]
-        if not va or not vb:
+        ia, ib = intervals.get(a, {}).get(metric), intervals.get(b, {}).get(metric)
+        if not va or not vb or ia is None or ib is None:
             lines.append(f"| {claim} | - | - | not measurable here |")
             continue
         ma, mb = np.mean(va), np.mean(vb)
-        spread = max(np.std(va), np.std(vb))
-        better = ma < mb if lower else ma > mb
-        verdict = "yes" if better and abs(ma - mb) > spread else ("no" if not better else "within the seeds' spread")
-        lines.append(f"| {claim} | {ma:.3g} | {mb:.3g} | {verdict} |")
+        verdict = claim_verdict(ma, mb, ia, ib, lower)
+        lines.append(f"| {claim} | {_cell(va, ia)} | {_cell(vb, ib)} | {verdict} |")
     return lines
 
 
-def _write_report(h: Harness, results: dict, figures: list[str], out: Path, elapsed: float, tiny: bool) -> None:
+def _write_report(
+    h: Harness, results: dict, intervals: dict, figures: list[str], out: Path, elapsed: float, tiny: bool
+) -> None:
     lines = [
         "# Evaluation on Dance with Melody (held-out dances)",
         "",
@@ -427,13 +483,14 @@ def _write_report(h: Harness, results: dict, figures: list[str], out: Path, elap
         f"Songs: {len(h.songs)} held-out dances of tools/split.json ({', '.join(s.name for s in h.songs)}), "
         f"{sum(s.n_units for s in h.songs) * 2} s of music in all. Database: the {len(h.db.sources)} training "
         f"dances, {h.db.n_units} units, graph of {h.graph.n_edges} edges. Seeds: {len(h.seeds)} for the rows "
-        "with randomness (mean ± standard deviation over seeds).",
+        "with randomness. A cell is the mean over seeds (± their standard deviation where it exceeds 1 % of the "
+        "mean) and [the 90 % bootstrap interval over the songs].",
         "",
         "| row | " + " | ".join(COLUMNS) + " |",
         "| --- |" + " ---: |" * len(COLUMNS),
     ]
     for name, per_seed in results.items():
-        cells = [_cell([r[c] for r in per_seed]) for c in COLUMNS]
+        cells = [_cell([r[c] for r in per_seed], intervals[name][c]) for c in COLUMNS]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     anchors = [r for r in results.get("PC-Dance with 3 anchors", []) if "Anchor cm (before / after)" in r]
     if anchors:
@@ -444,7 +501,7 @@ def _write_report(h: Harness, results: dict, figures: list[str], out: Path, elap
             f"Anchor fidelity (3 anchors per song, poses of the real dance): mean joint error {before:.2f} cm "
             f"before the blend, {after:.2g} cm after.",
         ]
-    lines += ["", "## The paper's claims on this data", ""] + _claims(results)
+    lines += ["", "## The paper's claims, and PC-Dance's own, on this data", ""] + _claims(results, intervals)
     lines += [
         "",
         "## Metrics",
@@ -462,6 +519,12 @@ def _write_report(h: Harness, results: dict, figures: list[str], out: Path, elap
         "",
         "## Reading the table",
         "",
+        "- The intervals come from drawing the songs with replacement. A draw repeats dances, which narrows "
+        "a row's spread of windows, so a bootstrap FID tends to sit above the FID of all songs: read an "
+        "interval as how much a figure depends on which songs are in the set. A claim holds only where the "
+        "two rows' intervals do not overlap.",
+        '- For the beat-sync claims that say "no higher", a tie is what is claimed: no difference these songs '
+        "can show.",
         "- The reference set of both FIDs is the training dances, which are also the database. Rows built from "
         "database units (random walk, PC-Dance) reuse that very motion, so they can score below the real test "
         "dances, which are other dances: the real row is the distance between two sets of real dances, not a "

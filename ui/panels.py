@@ -155,6 +155,7 @@ class PCDANCE_PT_advanced(_PCDancePanel, bpy.types.Panel):
             "lambda_repetition",
             "lambda_stretch",
             "lambda_anchor",
+            "lambda_tempo",
         ):
             col.prop(settings, name)
 

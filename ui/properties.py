@@ -142,6 +142,16 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         default=100.0,
         min=0.0,
     )
+    lambda_tempo: bpy.props.FloatProperty(
+        name="Tempo Fit",
+        description=(
+            "Beat Sync's own weight (PC-Dance's, beyond the paper): how strongly the search picks units whose "
+            "pulse the warp can put on the song's beats. 10 makes a unit at the warp's rate limit cost as much "
+            "as one more centimetre of gap at a cut"
+        ),
+        default=10.0,
+        min=0.0,
+    )
     blend_frames: bpy.props.IntProperty(
         name="Cut Smoothing (frames)",
         description="Frames on each side of a cut over which the jump is blended away (0: no smoothing)",
@@ -186,6 +196,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
                 lambda2=self.lambda_rhythm,
                 lambda8=self.lambda_stretch,
                 lambda9=self.lambda_anchor,
+                tempo=self.lambda_tempo,
             ),
             search=SearchWeights(
                 lambda4=self.lambda_transition, lambda6=self.lambda_range, lambda7=self.lambda_repetition

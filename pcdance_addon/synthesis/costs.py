@@ -24,10 +24,10 @@ class CostWeights:
     lambda8: float = 1.0  # limb stretch
     lambda9: float = 100.0  # anchor pose
     beta: float = 100.0  # stretch scale (eq. 16)
-    # Beyond the paper (PC-Dance's own, not tuned): beat sync's tempo compatibility
-    # (beat_sync.tempo_cost, 1 at the warp's rate bound). 30 makes a unit one rate bound off cost
-    # as much as 3 cm more gap at a cut at the shipped lambda4 of 10.
-    tempo: float = 30.0
+    # Beyond the paper (PC-Dance's own): beat sync's tempo compatibility (beat_sync.tempo_cost, 1 at
+    # the warp's rate bound). 10 is lambda4: a unit one rate bound off costs as much as one more
+    # centimetre of gap at a cut. Not tuned; the README gives what else was tried, and where.
+    tempo: float = 10.0
 
 
 def embedding_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:

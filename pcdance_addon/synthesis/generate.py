@@ -36,8 +36,9 @@ class GeneratedDance:
         for t, unit in enumerate(self.result.path):
             src = db.sources[int(db.source_index[unit])]["name"]
             terms = {k: v[t] for k, v in self.result.terms.items()}
+            frames = f"{int(db.frame_start[unit]):5d}-{int(db.frame_end[unit]):<5d}"
             lines.append(
-                f"{starts[t]:8.2f}  {int(unit):4d}  {src:28s} {int(db.frame_start[unit]):5d}-{int(db.frame_end[unit]):<5d} "
+                f"{starts[t]:8.2f}  {int(unit):4d}  {src:28s} {frames} "
                 f"{terms['transition']:10.1f} {terms['node']:6.1f} {terms['range']:6.1f} {terms['repetition']:10.1f}"
             )
         return "\n".join(lines)

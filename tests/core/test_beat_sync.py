@@ -129,7 +129,7 @@ def test_the_tempo_term_picks_units_whose_pulse_fits_the_song(small_db):
         fits = [tempo_cost(db.beat_interval[[u]], need[[min(k, 5)]])[0, 0] for k, u in enumerate(path)]
         return float(np.mean(fits))
 
-    # Measured: 1.34 without the term, 0.83 at the default 30, 0.30 at 300.
+    # Measured: 1.34 without the term, 0.83 at 30, 0.30 at 300.
     assert misfit(300.0) < misfit(30.0) - 0.2 < misfit(0.0) - 0.4
 
 

@@ -65,3 +65,12 @@ def test_jerk_is_zero_for_a_parabola_and_constant_for_a_cubic():
     pos = _standing(60)
     assert np.allclose(jerk(pos + (t**2)[:, None, None] * [1.0, 0, 0], 30.0), 0.0, atol=1e-6)
     assert np.allclose(jerk(pos + (t**3)[:, None, None] * [1.0, 0, 0], 30.0), 6.0, atol=1e-6)
+
+
+def test_a_claim_holds_only_when_the_intervals_part():
+    from tools.evaluate import claim_verdict
+
+    assert claim_verdict(1.0, 2.0, (0.8, 1.2), (1.5, 2.5), lower=True) == "holds"
+    assert claim_verdict(1.0, 2.0, (0.8, 1.6), (1.5, 2.5), lower=True).startswith("tie")
+    assert claim_verdict(1.0, 2.0, (0.8, 1.2), (1.5, 2.5), lower=False) == "no"
+    assert claim_verdict(2.0, 1.0, (1.5, 2.5), (0.8, 1.2), lower=False) == "holds"

@@ -21,5 +21,9 @@ def test_the_harness_runs_every_row_and_writes_the_report(tmp_path):
     assert after < 1e-6 < before
     report = (tmp_path / "eval.md").read_text()
     assert "| PC-Dance (full) |" in report and "Command: `python -m tools.evaluate --tiny`" in report
+    # Every figure carries its interval over the songs, and claims are judged by them.
+    full = next(line for line in report.splitlines() if line.startswith("| PC-Dance (full) |"))
+    assert full.count(" [") >= 8
+    assert any(v in report for v in ("| holds |", "| no |", "| tie (intervals overlap) |"))
     for figure in ("beats.png", "cost_terms.png", "cut_smoothing.png", "fid.png"):
         assert (tmp_path / figure).stat().st_size > 1000 and f"]({figure})" in report

@@ -1,0 +1,72 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Choose beat sync's tempo weight on the validation split, never the test split.
+
+    python -m tools.choose_tempo_weight [--weights 0 3 10 30 100] [--resamples 200]
+
+Dance with Melody's training dances are split once more (``eval_data.validation_split``): the
+database is made of 25 of them, and the other 6 are the songs. Every weight is run with beat sync
+on, beside beat sync off (the paper's plain units). Bootstrap over the songs gives each figure a
+90 % interval.
+
+The rule, fixed before any run: a weight is admissible when its FID_k, FID_g and foot skating are
+no worse than the upper end of beat sync off's interval, and its style accuracy no lower than beat
+sync off's minus 0.02. The admissible weight with the highest BAS is chosen; the table and the
+choice are printed for the README.
+"""
+
+import argparse
+import sys
+
+from pcdance_addon.synthesis.costs import CostWeights
+from tools.evaluate import RESAMPLES, Harness, Row, _reference, aggregate, dance_record, song_intervals
+
+METRICS = ("FID_k", "FID_g", "BAS", "Style acc", "Skating (cm/s)")
+
+
+def figures(h: Harness, dances, reference, resamples: int) -> dict:
+    """metric -> (value over all songs, 5th and 95th percentile over the songs' bootstrap)."""
+    whole = aggregate([dance_record(h, d) for d in dances], reference)
+    spread = song_intervals(h, dances, reference, resamples)
+    return {m: (whole[m], *spread[m]) for m in METRICS}
+
+
+def admissible(row: dict, baseline: dict) -> bool:
+    """The rule of the module docstring."""
+    for metric in ("FID_k", "FID_g", "Skating (cm/s)"):
+        if row[metric][0] > baseline[metric][2]:
+            return False
+    return row["Style acc"][0] >= baseline["Style acc"][0] - 0.02
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--weights", type=float, nargs="+", default=[0.0, 3.0, 10.0, 30.0, 100.0])
+    parser.add_argument("--resamples", type=int, default=RESAMPLES)
+    args = parser.parse_args(argv)
+    h = Harness(tiny=False, seeds=1, validation=True)
+    reference = _reference(h)
+    print(f"validation songs: {', '.join(s.name for s in h.songs)}; database of {h.db.n_units} units")
+    rows = {"beat sync off": Row("beat sync off", "pcdance", settings={"beat_sync": False})}
+    for w in args.weights:
+        rows[f"tempo {w:g}"] = Row(f"tempo {w:g}", "pcdance", settings={"cost": CostWeights(tempo=w)})
+    results = {}
+    print("row            " + "".join(f"{m:>24s}" for m in METRICS) + "  admissible")
+    for name, row in rows.items():
+        results[name] = figures(h, h.run_row(row, 0), reference, args.resamples)
+        cells = "".join(f"{v:9.3g} [{lo:5.3g}, {hi:5.3g}]" for v, lo, hi in results[name].values())
+        ok = (
+            "-" if name == "beat sync off" else ("yes" if admissible(results[name], results["beat sync off"]) else "no")
+        )
+        print(f"{name:15s}{cells}  {ok}")
+        sys.stdout.flush()
+    chosen = [n for n in results if n != "beat sync off" and admissible(results[n], results["beat sync off"])]
+    if chosen:
+        best = max(chosen, key=lambda n: results[n]["BAS"][0])
+        print(f"chosen: {best} (highest BAS of the admissible weights)")
+    else:
+        print("chosen: none admissible")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
