@@ -173,3 +173,18 @@ def test_no_armature_and_a_database_from_other_encoders_are_refused(fresh_scene,
     with pytest.raises(RuntimeError, match="other.npz: its embeddings come from other encoder files"):
         bpy.ops.pcdance.generate()
     assert obj.animation_data is None
+
+
+def test_a_database_from_before_motion_beats_is_refused_with_how_to_rebuild(fresh_scene, installed, tmp_path):
+    core = importlib.import_module(f"{installed}.pcdance_addon")
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    obj = _dancer()
+    with np.load(core.DEFAULT_DATABASE) as data:
+        content = {k: data[k] for k in data.files if not k.startswith("beat_")}
+    content["schema_version"] = np.array(2)
+    np.savez(tmp_path / "old.npz", **content)
+    scene.pcdance.database = str(tmp_path / "old.npz")
+    with pytest.raises(RuntimeError, match="old.npz: database schema version 2 was built before units carried"):
+        bpy.ops.pcdance.generate()
+    assert obj.animation_data is None
