@@ -13,7 +13,8 @@ Options:
   --anchors FILE      anchor poses (JSON: scene frames or song times, and pose-bone rotations by bone
                       name, see pcdance_addon/formats/anchor_file.py); they replace the armature's anchors
   --db FILE           motion database (default: the one that ships)
-  --seed N            another dance for the same song
+  --seed N            0 (default): the best dance; another seed: a variation near it
+  --variation V       how far a seed's dance may stray from the best, 0 to 2 (default 0.5)
   --no-beat-sync      the paper's plain 2-s units instead of the dance warped onto the song's beats
   --out OUT.blend     save the scene, the dance and the song strip
   --bvh OUT.bvh       the dance on the canonical skeleton
@@ -48,6 +49,7 @@ def _arguments(argv):
     parser.add_argument("--anchors")
     parser.add_argument("--db")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--variation", type=float, default=0.5)
     parser.add_argument(
         "--no-beat-sync", action="store_true", help="the paper's plain 2-s units, not warped onto the beat"
     )
@@ -156,6 +158,9 @@ def run(argv) -> int:
             raise ValueError(settings.song_error)
         settings.database = str(Path(args.db).resolve()) if args.db else ""
         settings.seed = args.seed
+        if not 0.0 <= args.variation <= 2.0:
+            raise ValueError(f"--variation {args.variation}: must be between 0 and 2")
+        settings.variation = args.variation
         settings.beat_sync = not args.no_beat_sync
         request = generate_ops.gather(context)
         print(f"PC-Dance: {song.name} onto '{obj.name}'", file=sys.stderr)

@@ -109,6 +109,8 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     text = f"'{action.name}': {len(r.path)} units, {len(r.cuts)} cuts"
     if r.anchor_error_cm:
         text += f", {len(r.anchor_error_cm)} anchors hit within {max(a for _, a in r.anchor_error_cm):.2g} cm"
+    if r.variation:
+        text += f", variation {r.variation['percent_above_best']:+.1f} % cost against the best"
     text += f", {seconds:.1f} s"
     if request.binding.family != "pcdance":
         text += f"; retargeted ({request.binding.family}), feet lifted up to {moved.foot_lift_cm:.1f} cm"

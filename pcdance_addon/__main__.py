@@ -4,7 +4,7 @@
 Commands:
   analyze SONG [--json] [--no-madmom]
                                  duration, units, tempo, beat count and the beat tracker used
-  generate --audio SONG [--db DB] [--anchors FILE] [--seed N] [--no-beat-sync] --out OUT.bvh
+  generate --audio SONG [--db DB] [--anchors FILE] [--seed N] [--variation V] [--no-beat-sync] --out OUT.bvh
                                  the whole pipeline: a dance for the song, as BVH, and its path
   db-summary [DB] [--json]       unit count, minutes and sources of a motion database
   build-db OUT FILE... [--hop N] [--mapping MAP.json] [--mirror]
@@ -75,7 +75,10 @@ def _parser() -> argparse.ArgumentParser:
     p_gen.add_argument("--audio", required=True)
     p_gen.add_argument("--db", default=None, help="motion database (default: the one that ships)")
     p_gen.add_argument("--anchors", default=None, help="anchor pose file (JSON)")
-    p_gen.add_argument("--seed", type=int, default=0)
+    p_gen.add_argument("--seed", type=int, default=0, help="0: the best dance; another seed: a variation near it")
+    p_gen.add_argument(
+        "--variation", type=float, default=0.5, help="how far a seed's dance may stray from the best (0 to 2)"
+    )
     p_gen.add_argument(
         "--no-beat-sync", action="store_true", help="the paper's plain 2-s units, not warped onto the song's beats"
     )
@@ -124,7 +127,7 @@ def _generate(args) -> None:
         args.audio,
         args.db,
         args.anchors,
-        SynthesisSettings(seed=args.seed, beat_sync=not args.no_beat_sync),
+        SynthesisSettings(seed=args.seed, variation=args.variation, beat_sync=not args.no_beat_sync),
         _progress_bar(),
     )
     out = write_bvh(dance.result.motion, args.out)
@@ -138,6 +141,8 @@ def _generate(args) -> None:
     sk = r.skating
     print(f"  foot sliding: {sk['near_cuts']:.3f} m/s near cuts, {sk['inside_units']:.3f} inside units")
     print("  time: " + ", ".join(f"{k} {v:.2f} s" for k, v in dance.timings.items()))
+    if r.variation:
+        print(f"  variation: cost {r.variation['percent_above_best']:+.1f} % against the search's best dance")
     sync = r.beat_sync
     if "warning" in sync:
         print(f"  warning: {sync['warning']}")

@@ -144,7 +144,7 @@ class PCDANCE_PT_advanced(_PCDancePanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         settings = context.scene.pcdance
-        for name in ("seed", "alternative", "theta", "general_fraction", "delta", "blend_frames"):
+        for name in ("seed", "variation", "alternative", "theta", "general_fraction", "delta", "blend_frames"):
             layout.prop(settings, name)
         col = layout.column(heading="Cost Weights", align=True)
         for name in (

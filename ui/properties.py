@@ -72,9 +72,23 @@ class PCDanceSettings(bpy.types.PropertyGroup):
     )
     seed: bpy.props.IntProperty(
         name="Seed",
-        description="Another seed breaks near-ties differently and gives another dance for the same song",
+        description=(
+            "0 gives the best dance for the song; any other seed a variation near it (PC-Dance's own, beyond "
+            "the paper): the search runs on costs with seeded noise, and the report says how far its cost is "
+            "from the best"
+        ),
         default=0,
         min=0,
+    )
+    variation: bpy.props.FloatProperty(
+        name="Variation",
+        description=(
+            "How far a seed's dance may stray from the best: the noise on the search's costs, in their spread "
+            "over the units (PC-Dance's own; 0.5 keeps dances within about 1 % of the best cost here)"
+        ),
+        default=0.5,
+        min=0.0,
+        max=2.0,
     )
     beat_sync: bpy.props.BoolProperty(
         name="Beat Sync",
@@ -203,6 +217,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             ),
             blend_frames=self.blend_frames,
             seed=self.seed,
+            variation=self.variation,
             alternative=self.alternative,
             beat_sync=self.beat_sync,
         )

@@ -22,7 +22,7 @@ from .beat_sync import EXTRA_DANCE, music_intervals, path_beats, plan_warp, temp
 from .compose import compose
 from .costs import CostWeights, anchor_similarity, consistency, facing_poses, stretch
 from .graph import MotionGraph, adaptive_nodes, general_set, subgraph
-from .search import SearchResult, SearchWeights, alternatives, viterbi
+from .search import SearchResult, SearchWeights, alternatives, path_cost, viterbi
 
 
 @dataclass
@@ -45,7 +45,9 @@ class SynthesisSettings:
     search: SearchWeights = field(default_factory=SearchWeights)
     blend_frames: int = 4
     anchor_blend_frames: int = 8
+    # Beyond the paper: seed 0 is the best dance; another seed a variation near it (see _varied).
     seed: int = 0
+    variation: float = 0.5  # noise on the node costs, in their spread over the units; 0 to 2
     # Beyond the paper (PC-Dance's own, on by default): time-warp the dance so its motion beats land on
     # the song's beats (beat_sync.py). Off gives the paper's plain 2-s units.
     beat_sync: bool = True
@@ -57,13 +59,15 @@ class SynthesisSettings:
             raise SettingError("general_fraction", f"{self.general_fraction} is not between 0 and 1")
         if not self.delta > 0 or not np.isfinite(self.delta):
             raise SettingError("delta", f"{self.delta} cm: the transition threshold must be a positive number")
+        if not 0.0 <= self.variation <= 2.0:
+            raise SettingError("variation", f"{self.variation} is not between 0 and 2")
         for name in ("blend_frames", "anchor_blend_frames", "seed", "alternative"):
             if getattr(self, name) < 0:
                 raise SettingError(name, f"{getattr(self, name)} is negative")
         for group in (self.cost, self.search):
             for name, value in vars(group).items():
-                if not value >= 0:
-                    raise SettingError(name, f"{value}: cost weights must be zero or positive")
+                if not (np.isfinite(value) and value >= 0):
+                    raise SettingError(name, f"{value}: cost weights must be finite and zero or positive")
 
 
 @dataclass
@@ -78,6 +82,7 @@ class SynthesisResult:
     skating: dict = field(default_factory=dict)  # mean foot sliding (m/s) near cuts and inside units
     beat_sync: dict = field(default_factory=dict)  # matched and music_beats, or a warning why not
     unit_starts: np.ndarray | None = None  # song second at which each unit of path starts playing
+    variation: dict = field(default_factory=dict)  # a seed's or alternative's cost against the best
 
 
 def unit_travel(db: MotionDatabase) -> tuple[np.ndarray, np.ndarray]:
@@ -127,12 +132,19 @@ def synthesize(
         # Beyond the paper: prefer units whose pulse the warp can put on the song's beats.
         node_cost = node_cost + s.cost.tempo * tempo_cost(db.beat_interval[nodes], music_intervals(beats, n_units))
     travel, turn = unit_travel(db)
+    graph_searched, searched = _varied(sub, node_cost, s)
     if s.alternative:
-        found = alternatives(sub, node_cost, travel[nodes], turn[nodes], s.alternative + 1, s.search)
+        found = alternatives(graph_searched, searched, travel[nodes], turn[nodes], s.alternative + 1, s.search)
         # A small graph may have fewer distinct paths than asked for: take the last one found.
         result = found[min(s.alternative, len(found) - 1)]
     else:
-        result = viterbi(sub, node_cost, travel[nodes], turn[nodes], s.search)
+        result = viterbi(graph_searched, searched, travel[nodes], turn[nodes], s.search)
+    variation = {}
+    if searched is not node_cost or s.alternative:
+        # What the variation costs: the path's cost under the true node costs against the best path's.
+        result.cost, result.step_costs = path_cost(sub, result.path, node_cost, travel[nodes], turn[nodes], s.search)
+        best = viterbi(sub, node_cost, travel[nodes], turn[nodes], s.search).cost
+        variation = {"cost": result.cost, "best_cost": best, "percent_above_best": 100.0 * (result.cost - best) / best}
     path = nodes[result.path]
     if s.beat_sync:
         # A dance slower than the song is played faster, so it needs more material than the song is
@@ -153,8 +165,27 @@ def synthesize(
     errors = _pull_to_anchors(motion, anchors, s.anchor_blend_frames)
     skating = skating_near_cuts(motion, cuts, s.blend_frames)
     return SynthesisResult(
-        motion, path, result.step_costs, len(nodes), sub.n_edges, cuts, errors, skating, sync, starts
+        motion, path, result.step_costs, len(nodes), sub.n_edges, cuts, errors, skating, sync, starts, variation
     )
+
+
+def _varied(sub: MotionGraph, node_cost: np.ndarray, s: SynthesisSettings) -> tuple[MotionGraph, np.ndarray]:
+    """The graph and node costs the search runs on: the true ones for seed 0 (the best dance); for
+    any other seed, both perturbed by Gaussian noise drawn from the seed ("perturb and MAP"): each
+    node cost by ``variation`` times the node costs' typical spread over the units (the median over
+    song units of their standard deviation), each transition gap by ``variation`` times the gaps'
+    standard deviation. Near-best choices trade places, the path's cut points among them, so the
+    dance changes while its true cost stays near the best; the result reports how near."""
+    if not s.seed or not s.variation:
+        return sub, node_cost
+    rng = np.random.default_rng(s.seed)
+    finite = np.where(np.isfinite(node_cost), node_cost, np.nan)
+    spread = float(np.nanmedian(np.nanstd(finite, axis=1)))
+    node_noise = rng.standard_normal(node_cost.shape) * s.variation * (spread if spread > 0 else 1.0)
+    gap_spread = float(np.std(sub.gap)) if sub.n_edges else 0.0
+    gap_noise = rng.standard_normal(sub.n_edges) * s.variation * (gap_spread if gap_spread > 0 else 1.0)
+    varied = MotionGraph(sub.n_nodes, sub.src, sub.dst, sub.gap + gap_noise, sub.natural)
+    return varied, node_cost + node_noise
 
 
 def _continuation(sub, last_cost, last_node: int, steps: int, travel, turn, weights) -> SearchResult:
@@ -199,7 +230,7 @@ def _beat_sync(db, path, motion: CanonicalMotion, cuts: np.ndarray, beats, n_fra
 
 def _node_costs(db, graph, music_style, music_rhythm, dance_style, dance_rhythm, anchors, s):
     """The kept nodes (eq. 10), their subgraph and the node cost [song units, kept nodes] of eq. 17:
-    consistency, limb stretch, the seed's tie-breaking noise and the anchors."""
+    consistency, limb stretch and the anchors."""
     cons = consistency(music_style, music_rhythm, dance_style, dance_rhythm, s.cost)
     similarity = _song_similarity(music_style, dance_style)
     keep = adaptive_nodes(graph, similarity, s.theta, general_set(graph, s.general_fraction))
@@ -207,9 +238,6 @@ def _node_costs(db, graph, music_style, music_rhythm, dance_style, dance_rhythm,
         raise SettingError("motion database", "its motion graph has no two units that can follow each other")
     sub, nodes = subgraph(graph, keep)
     node_cost = s.cost.lambda5 * cons[:, nodes] + s.cost.lambda8 * stretch(db.liveness[nodes], s.cost)[None]
-    if s.seed:
-        # A seed breaks near-ties differently: noise far below any real cost difference.
-        node_cost = node_cost + np.random.default_rng(s.seed).uniform(0, 1e-3, node_cost.shape) * node_cost.std()
     if anchors:
         frames = facing_poses(db.positions[nodes])
         for a in anchors:

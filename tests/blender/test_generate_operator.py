@@ -188,3 +188,24 @@ def test_a_database_from_before_motion_beats_is_refused_with_how_to_rebuild(fres
     with pytest.raises(RuntimeError, match="old.npz: database schema version 2 was built before units carried"):
         bpy.ops.pcdance.generate()
     assert obj.animation_data is None
+
+
+def test_seeds_change_the_dance_and_the_report_says_by_how_much(fresh_scene):
+    obj = _dancer()
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+
+    def keys(seed):
+        scene.pcdance.seed = seed
+        assert bpy.ops.pcdance.generate() == {"FINISHED"}
+        bag = _bag(obj.animation_data.action)
+        curves = [fc for fc in bag.fcurves if fc.data_path.endswith("rotation_quaternion")]
+        return np.array([[k.co[1] for k in fc.keyframe_points] for fc in curves]), scene.pcdance.last_report
+
+    best, report_best = keys(0)
+    varied, report_varied = keys(1)
+    again, _ = keys(1)
+    assert best.shape == varied.shape
+    assert np.abs(best - varied).mean() > 0.05  # quaternion components: another dance
+    assert np.array_equal(varied, again)  # the same seed, the same dance
+    assert "variation" not in report_best and "% cost against the best" in report_varied

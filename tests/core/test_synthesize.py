@@ -104,8 +104,12 @@ def test_bad_inputs(setup):
         synthesize(db, graph, bad, music, dance, dance)
     with pytest.raises(SettingError, match="no units"):
         synthesize(db, graph, music[:0], music[:0], dance, dance)
-    with pytest.raises(SettingError, match="infinite"):
-        synthesize(db, graph, music, music, dance, dance, settings=SynthesisSettings(cost=CostWeights(beta=np.inf)))
+    for weights in (CostWeights(beta=np.inf), CostWeights(lambda1=-1.0), CostWeights(tempo=np.nan)):
+        with pytest.raises(SettingError, match="must be finite and zero or positive"):
+            synthesize(db, graph, music, music, dance, dance, settings=SynthesisSettings(cost=weights))
+    for variation in (-0.1, 2.5, np.nan):
+        with pytest.raises(SettingError, match="variation"):
+            synthesize(db, graph, music, music, dance, dance, settings=SynthesisSettings(seed=1, variation=variation))
 
 
 def test_feet_slide_no_more_at_cuts_than_inside_units(setup):

@@ -1,0 +1,52 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Variation: a seed gives another dance near the best one's cost, the same seed the same dance."""
+
+import numpy as np
+import pytest
+
+from pcdance_addon.synthesis.generate import generate
+from pcdance_addon.synthesis.synthesize import SynthesisSettings
+from tests.conftest import FIXTURES
+
+SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
+WITHIN_PERCENT = 5.0  # the cost a variation may add to the search's best, at the default variation
+
+
+def _dance(seed, variation=0.5):
+    dance, _ = generate(SONG, settings=SynthesisSettings(seed=seed, variation=variation))
+    return dance.result
+
+
+def _mean_joint_distance_cm(a, b) -> float:
+    """Mean distance between the two dances' joints, each relative to its own pelvis, frame by frame."""
+    pa, pb = a.motion.positions(), b.motion.positions()
+    n = min(len(pa), len(pb))
+    rel_a, rel_b = pa[:n] - pa[:n, :1], pb[:n] - pb[:n, :1]
+    return 100.0 * float(np.linalg.norm(rel_a - rel_b, axis=-1).mean())
+
+
+@pytest.fixture(scope="module")
+def dances():
+    return {seed: _dance(seed) for seed in (0, 1, 2)}
+
+
+def test_two_seeds_give_visibly_different_dances_near_the_best_cost(dances):
+    # Measured on this song: 18.5 cm between seed 0 and 1, 22.2 between 0 and 2; +0.6 % and +0.2 %.
+    assert _mean_joint_distance_cm(dances[1], dances[2]) > 10.0
+    assert _mean_joint_distance_cm(dances[0], dances[1]) > 10.0
+    for seed in (1, 2):
+        v = dances[seed].variation
+        assert abs(v["percent_above_best"]) < WITHIN_PERCENT
+        assert v["percent_above_best"] == pytest.approx(100 * (v["cost"] - v["best_cost"]) / v["best_cost"])
+    assert dances[0].variation == {}  # seed 0 is the best dance itself
+
+
+def test_the_same_seed_gives_the_same_dance(dances):
+    again = _dance(1)
+    assert np.array_equal(again.path, dances[1].path)
+    assert np.abs(again.motion.local_rot - dances[1].motion.local_rot).max() == 0.0
+
+
+def test_no_variation_is_the_best_dance(dances):
+    still = _dance(1, variation=0.0)
+    assert np.array_equal(still.path, dances[0].path)
