@@ -14,7 +14,7 @@ Options:
                       name, see pcdance_addon/formats/anchor_file.py); they replace the armature's anchors
   --db FILE           motion database (default: the one that ships)
   --seed N            0 (default): the best dance; another seed: a variation near it
-  --variation V       how far a seed's dance may stray from the best, 0 to 2 (default 0.5)
+  --variation V       how far a seed's dance may stray from the best, 0 to 2 (default 0.25)
   --no-beat-sync      the paper's plain 2-s units instead of the dance warped onto the song's beats
   --out OUT.blend     save the scene, the dance and the song strip
   --bvh OUT.bvh       the dance on the canonical skeleton
@@ -49,7 +49,7 @@ def _arguments(argv):
     parser.add_argument("--anchors")
     parser.add_argument("--db")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--variation", type=float, default=0.5)
+    parser.add_argument("--variation", type=float, default=0.25)
     parser.add_argument(
         "--no-beat-sync", action="store_true", help="the paper's plain 2-s units, not warped onto the beat"
     )

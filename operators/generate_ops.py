@@ -13,7 +13,7 @@ from pathlib import Path
 
 import bpy
 
-from ..pcdance_addon.timing import SONG_START_FRAME, TARGET_FPS
+from ..pcdance_addon.timing import SONG_START_FRAME, TARGET_FPS, song_seconds
 from ..scene.timeline import scene_fps, song_end_frame
 from .active_armature import active_armature
 
@@ -67,7 +67,7 @@ def gather(context) -> Request:
         if anchor.frame < SONG_START_FRAME:
             raise UserError(f"Anchor at frame {anchor.frame} is before the song starts (frame {SONG_START_FRAME})")
         pose = anchor_to_canonical(binding, anchor)
-        anchors.append(Anchor((anchor.frame - SONG_START_FRAME) / fps, pose, f"at frame {anchor.frame}"))
+        anchors.append(Anchor(song_seconds(anchor.frame, fps), pose, f"at frame {anchor.frame}"))
     return Request(
         armature=obj.name,
         binding=binding,

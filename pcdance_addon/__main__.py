@@ -77,7 +77,7 @@ def _parser() -> argparse.ArgumentParser:
     p_gen.add_argument("--anchors", default=None, help="anchor pose file (JSON)")
     p_gen.add_argument("--seed", type=int, default=0, help="0: the best dance; another seed: a variation near it")
     p_gen.add_argument(
-        "--variation", type=float, default=0.5, help="how far a seed's dance may stray from the best (0 to 2)"
+        "--variation", type=float, default=0.25, help="how far a seed's dance may stray from the best (0 to 2)"
     )
     p_gen.add_argument(
         "--no-beat-sync", action="store_true", help="the paper's plain 2-s units, not warped onto the song's beats"

@@ -13,6 +13,11 @@ FRAME_SECONDS = 1.0 / TARGET_FPS
 SONG_START_FRAME = 1
 
 
+def song_seconds(scene_frame: float, fps: float) -> float:
+    """Song time (s) at a scene frame of a scene at ``fps``: the song starts at ``SONG_START_FRAME``."""
+    return (scene_frame - SONG_START_FRAME) / fps
+
+
 def dance_frame(seconds: float, n_frames: int | None = None) -> int:
     """The 30-fps dance frame nearest to ``seconds`` (clamped to ``n_frames`` when given)."""
     frame = int(round(seconds * TARGET_FPS))

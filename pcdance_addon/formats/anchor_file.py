@@ -26,7 +26,7 @@ from pathlib import Path
 
 from ..errors import InputFileError
 from ..files import atomic_write, read_json
-from ..timing import SONG_START_FRAME
+from ..timing import SONG_START_FRAME, song_seconds
 
 VERSION = 2
 READABLE_VERSIONS = (1, 2)
@@ -43,7 +43,7 @@ class PoseAnchor:
 
     def seconds(self, fps: float) -> float:
         """Song time (s) of the anchor in a scene of ``fps`` frames per second."""
-        return self.time if self.time is not None else (self.frame - SONG_START_FRAME) / fps
+        return self.time if self.time is not None else song_seconds(self.frame, fps)
 
     def scene_frame(self, fps: float) -> int:
         """The scene frame of the anchor at ``fps`` (a time is rounded to the nearest frame)."""

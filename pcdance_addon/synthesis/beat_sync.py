@@ -152,7 +152,7 @@ def tempo_cost(unit_interval: np.ndarray, song_interval: np.ndarray) -> np.ndarr
 
 
 def plan_warp(
-    music_beats, motion_beats, song_seconds: float, dance_seconds: float, motion_confidence=None
+    music_beats, motion_beats, song_seconds: float, dance_seconds: float, motion_confidence=None, fixed=()
 ) -> BeatWarp | None:
     """The warp that puts the most motion beats on music beats within the rate bounds, or None when
     the song has too few beats (silence, speech, free rhythm) or the dance none to move.
@@ -160,6 +160,8 @@ def plan_warp(
     ``dance_seconds`` may exceed ``song_seconds``: a dance a little slower than the song is played
     a little faster all along and uses more of the composed material; its end is left free.
     ``motion_confidence`` (one per motion beat, in [0, 1]; default all 1) weighs each match.
+    ``fixed`` are (song s, dance s) knots the clock must pass through, an anchor's time and the
+    dance time the search scored for it: the chain is planned between them, piece by piece.
     """
     music = usable_beats(music_beats, song_seconds)
     motion = np.asarray(motion_beats, dtype=np.float64)
@@ -167,16 +169,51 @@ def plan_warp(
     order = np.argsort(motion, kind="stable")
     motion, weight = motion[order], weight[order]
     inside = (motion > 0) & (motion < dance_seconds)
-    motion, gain_of = motion[inside], 0.5 + 0.5 * np.clip(weight[inside], 0.0, 1.0)
+    motion, gain = motion[inside], 0.5 + 0.5 * np.clip(weight[inside], 0.0, 1.0)
     if music is None or len(motion) < 2:
         return None
+    knots_song, knots_dance, matched = [0.0], [0.0], 0
+    ends = sorted((float(a), float(b)) for a, b in fixed if 0.0 < a < song_seconds)
+    for end in [*ends, None]:
+        s0, d0 = knots_song[-1], knots_dance[-1]
+        s1 = end[0] if end else song_seconds
+        # Beats strictly inside the piece, clear of a fixed end (a knot there would be a second one).
+        m_in = (music > s0 + 1e-6) & (music < s1 - (0.05 if end else 1e-6))
+        j_in = (motion > d0 + 1e-6) & (motion < (end[1] - 0.05 if end else dance_seconds))
+        chain = _chain(music[m_in], motion[j_in], gain[j_in], (s0, d0), end, song_seconds, dance_seconds)
+        knots_song += chain[0]
+        knots_dance += chain[1]
+        matched += len(chain[0])
+        if end:
+            knots_song.append(end[0])
+            knots_dance.append(end[1])
+    if matched == 0 and not ends:
+        return None
+    if song_seconds > knots_song[-1]:
+        # Past the last knot the dance plays on at rate 1, or as fast as the material left allows.
+        rest = song_seconds - knots_song[-1]
+        rate = min(1.0, (dance_seconds - knots_dance[-1]) / rest)
+        knots_song.append(song_seconds)
+        knots_dance.append(knots_dance[-1] + max(rate, KNOT_RATE[0]) * rest)
+    return BeatWarp(np.array(knots_song), np.array(knots_dance), matched, len(music))
+
+
+def _chain(music, motion, gain, start, end, song_seconds, dance_seconds) -> tuple[list, list]:
+    """The best chain of (music beat, motion beat) knots from ``start`` (song s, dance s): the most
+    matches (each worth its ``gain``) less the rate penalty, every step within ``KNOT_RATE``. It
+    must reach the fixed knot ``end`` within the rate bounds, or, when ``end`` is None, be able to
+    play on to the song's end. Returns the knots' song and dance times (empty when none fits)."""
     n_music, n_motion = len(music), len(motion)
+    if n_music == 0 or n_motion == 0:
+        return [], []
     lo_rate, hi_rate = np.log(KNOT_RATE[0]), np.log(KNOT_RATE[1])
-    # score[i, j]: most beats matched by a chain of knots ending with music beat i on motion beat j,
-    # less the rate penalty. A chain starts from (0, 0) at a rate within the bounds.
-    start_rate = np.log(motion[None, :] / music[:, None])  # both filtered to positive times above
+    s0, d0 = start
+    # score[i, j]: best chain ending with music beat i on motion beat j. It starts from ``start``
+    # at a rate within the bounds.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        start_rate = np.log((motion[None, :] - d0) / (music[:, None] - s0))
     score = np.where(
-        (start_rate >= lo_rate) & (start_rate <= hi_rate), gain_of[None, :] - RATE_PENALTY * np.abs(start_rate), -np.inf
+        (start_rate >= lo_rate) & (start_rate <= hi_rate), gain[None, :] - RATE_PENALTY * np.abs(start_rate), -np.inf
     )
     back = np.full((n_music, n_motion, 2), -1, dtype=np.int64)
     for i in range(1, n_music):
@@ -185,32 +222,29 @@ def plan_warp(
             for dj in range(1, min(LOOKAHEAD, n_motion - 1) + 1):
                 log_rate = np.log((motion[dj:] - motion[:-dj]) / span_song)
                 ok = (log_rate >= lo_rate) & (log_rate <= hi_rate)
-                gain = score[i - di, :-dj] + gain_of[dj:] - RATE_PENALTY * np.abs(log_rate)
-                gain[~ok] = -np.inf
-                better = gain > score[i, dj:]
+                candidate = score[i - di, :-dj] + gain[dj:] - RATE_PENALTY * np.abs(log_rate)
+                candidate[~ok] = -np.inf
+                better = candidate > score[i, dj:]
                 cols = np.flatnonzero(better) + dj
-                score[i, cols] = gain[better]
+                score[i, cols] = candidate[better]
                 back[i, cols, 0] = i - di
                 back[i, cols, 1] = cols - dj
-    # The chain must be able to play on from its last knot to the song's end within the bounds.
-    finish = motion[None, :] + (song_seconds - music[:, None]) * KNOT_RATE[0] <= dance_seconds
+    if end is None:
+        # The chain must be able to play on from its last knot to the song's end within the bounds.
+        finish = motion[None, :] + (song_seconds - music[:, None]) * KNOT_RATE[0] <= dance_seconds
+    else:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            end_rate = np.log((end[1] - motion[None, :]) / (end[0] - music[:, None]))
+        finish = (end_rate >= lo_rate) & (end_rate <= hi_rate)
     score = np.where(finish, score, -np.inf)
     if not np.isfinite(score).any():
-        return None
+        return [], []
     i, j = np.unravel_index(int(np.argmax(score)), score.shape)
     chain = [(int(i), int(j))]
     while back[chain[-1]][0] >= 0:
         chain.append(tuple(int(v) for v in back[chain[-1]]))
     chain = chain[::-1]
-    knots_song = [0.0] + [music[a] for a, _ in chain]
-    knots_dance = [0.0] + [motion[b] for _, b in chain]
-    if song_seconds > knots_song[-1]:
-        # Past the last knot the dance plays on at rate 1, or as fast as the material left allows.
-        rest = song_seconds - knots_song[-1]
-        rate = min(1.0, (dance_seconds - knots_dance[-1]) / rest)
-        knots_song.append(song_seconds)
-        knots_dance.append(knots_dance[-1] + max(rate, KNOT_RATE[0]) * rest)
-    return BeatWarp(np.array(knots_song), np.array(knots_dance), len(chain), n_music)
+    return [float(music[a]) for a, _ in chain], [float(motion[b]) for _, b in chain]
 
 
 def warp_motion(motion: CanonicalMotion, warp: BeatWarp, n_frames: int) -> tuple[CanonicalMotion, np.ndarray]:

@@ -111,12 +111,18 @@ def general_set(graph: MotionGraph, fraction: float = 0.1, minimum: int = 16) ->
     Rule: rank nodes by min(in-degree, out-degree) (a node is only as useful as its weaker side for
     passing through) and keep the top ``fraction`` of them, at least ``minimum``. Well-connected
     nodes are the neutral, transitional poses many others reach and leave, so with them the kept
-    graph stays connected whatever the song selects.
+    graph stays connected whatever the song selects. Ties (many nodes reach the out-degree cap)
+    go to the node whose edges have the smaller mean gap, so the set depends on the motion, not on
+    the order of the database's files.
     """
     score = np.minimum(graph.in_degree(), graph.out_degree())
+    gap_sum = np.bincount(graph.src, weights=graph.gap, minlength=graph.n_nodes) + np.bincount(
+        graph.dst, weights=graph.gap, minlength=graph.n_nodes
+    )
+    mean_gap = gap_sum / np.maximum(graph.in_degree() + graph.out_degree(), 1)
     count = min(graph.n_nodes, max(minimum, int(np.ceil(fraction * graph.n_nodes))))
     keep = np.zeros(graph.n_nodes, dtype=bool)
-    keep[np.argsort(-score, kind="stable")[:count]] = True
+    keep[np.lexsort((mean_gap, -score))[:count]] = True
     return keep
 
 

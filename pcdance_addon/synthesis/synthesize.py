@@ -17,7 +17,7 @@ from ..motion.canonical import CanonicalMotion
 from ..motion.features import foot_skating
 from ..motion.rotation import blend_offsets, sixd_to_matrix, yaw_matrix, yaw_of
 from ..motion.skeleton import forward_kinematics
-from ..timing import UNIT_FRAMES, UNIT_SECONDS, dance_frame
+from ..timing import TARGET_FPS, UNIT_FRAMES, UNIT_SECONDS, dance_frame
 from .beat_sync import EXTRA_DANCE, music_intervals, path_beats, plan_warp, tempo_cost, usable_beats, warp_motion
 from .compose import compose
 from .costs import CostWeights, anchor_similarity, consistency, facing_poses, stretch
@@ -47,7 +47,9 @@ class SynthesisSettings:
     anchor_blend_frames: int = 8
     # Beyond the paper: seed 0 is the best dance; another seed a variation near it (see _varied).
     seed: int = 0
-    variation: float = 0.5  # noise on the node costs, in their spread over the units; 0 to 2
+    # Noise on the search's costs, in their spread; 0 to 2. 0.25 kept seeds 1-10 within 1.2 % of the best
+    # cost on the demo song, 7 of them more than 10 cm of mean joint distance from it (0.5: up to 8.5 %).
+    variation: float = 0.25
     # Beyond the paper (PC-Dance's own, on by default): time-warp the dance so its motion beats land on
     # the song's beats (beat_sync.py). Off gives the paper's plain 2-s units.
     beat_sync: bool = True
@@ -132,7 +134,7 @@ def synthesize(
         # Beyond the paper: prefer units whose pulse the warp can put on the song's beats.
         node_cost = node_cost + s.cost.tempo * tempo_cost(db.beat_interval[nodes], music_intervals(beats, n_units))
     travel, turn = unit_travel(db)
-    graph_searched, searched = _varied(sub, node_cost, s)
+    graph_searched, searched = _varied(sub, node_cost, unit_keys(db.positions[nodes]) if s.seed else None, s)
     if s.alternative:
         found = alternatives(graph_searched, searched, travel[nodes], turn[nodes], s.alternative + 1, s.search)
         # A small graph may have fewer distinct paths than asked for: take the last one found.
@@ -158,7 +160,10 @@ def synthesize(
     motion, cuts, sync = composed.motion, composed.cuts, {}
     starts = np.arange(len(path)) * float(UNIT_SECONDS)
     if s.beat_sync:
-        motion, cuts, sync, starts = _beat_sync(db, path, motion, cuts, beats, n_units * UNIT_FRAMES)
+        # The clock passes through every anchor: at its song time the dance plays the frame the search
+        # scored for it.
+        fixed = [(a.time, dance_frame(a.time) / TARGET_FPS) for a in anchors]
+        motion, cuts, sync, starts = _beat_sync(db, path, motion, cuts, beats, n_units * UNIT_FRAMES, fixed)
         # The search ran past the song; keep the units that are heard, with their terms.
         path = path[: len(starts)]
         result.step_costs = {k: v[: len(path)] for k, v in result.step_costs.items()}
@@ -169,23 +174,59 @@ def synthesize(
     )
 
 
-def _varied(sub: MotionGraph, node_cost: np.ndarray, s: SynthesisSettings) -> tuple[MotionGraph, np.ndarray]:
+def _varied(
+    sub: MotionGraph, node_cost: np.ndarray, keys: np.ndarray, s: SynthesisSettings
+) -> tuple[MotionGraph, np.ndarray]:
     """The graph and node costs the search runs on: the true ones for seed 0 (the best dance); for
     any other seed, both perturbed by Gaussian noise drawn from the seed ("perturb and MAP"): each
     node cost by ``variation`` times the node costs' typical spread over the units (the median over
     song units of their standard deviation), each transition gap by ``variation`` times the gaps'
     standard deviation. Near-best choices trade places, the path's cut points among them, so the
-    dance changes while its true cost stays near the best; the result reports how near."""
+    dance changes while its true cost stays near the best; the result reports how near.
+
+    The noise of a node or an edge is a hash of the seed and the units' content (``keys``), not of
+    their place in the database, so a seed gives the same dance whatever order the files were in.
+    """
     if not s.seed or not s.variation:
         return sub, node_cost
-    rng = np.random.default_rng(s.seed)
     finite = np.where(np.isfinite(node_cost), node_cost, np.nan)
     spread = float(np.nanmedian(np.nanstd(finite, axis=1)))
-    node_noise = rng.standard_normal(node_cost.shape) * s.variation * (spread if spread > 0 else 1.0)
+    steps = np.arange(len(node_cost), dtype=np.uint64)[:, None]
+    node_noise = hashed_normal(s.seed, keys[None, :], steps) * s.variation * (spread if spread > 0 else 1.0)
     gap_spread = float(np.std(sub.gap)) if sub.n_edges else 0.0
-    gap_noise = rng.standard_normal(sub.n_edges) * s.variation * (gap_spread if gap_spread > 0 else 1.0)
-    varied = MotionGraph(sub.n_nodes, sub.src, sub.dst, sub.gap + gap_noise, sub.natural)
+    gap_noise = hashed_normal(s.seed, keys[sub.src], keys[sub.dst] ^ np.uint64(0x9E3779B97F4A7C15))
+    varied = MotionGraph(
+        sub.n_nodes, sub.src, sub.dst, sub.gap + gap_noise * s.variation * (gap_spread or 1.0), sub.natural
+    )
     return varied, node_cost + node_noise
+
+
+def unit_keys(positions: np.ndarray) -> np.ndarray:
+    """A 64-bit key per unit from its content (positions [N, 60, 22, 3]), for order-free noise."""
+    import hashlib
+
+    data = np.ascontiguousarray(positions, dtype=np.float32).reshape(len(positions), -1)
+    return np.array(
+        [int.from_bytes(hashlib.blake2b(row.tobytes(), digest_size=8).digest(), "little") for row in data],
+        dtype=np.uint64,
+    )
+
+
+def _mix(x: np.ndarray) -> np.ndarray:
+    """splitmix64's finaliser: a well-spread 64-bit hash of each element."""
+    x = (x ^ (x >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
+    x = (x ^ (x >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
+    return x ^ (x >> np.uint64(31))
+
+
+def hashed_normal(seed: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Standard normal samples, one per element of broadcast(a, b), that depend only on the seed
+    and the two uint64 keys (Box-Muller on two hashed uniforms)."""
+    with np.errstate(over="ignore"):
+        base = _mix(_mix(np.uint64(seed) + np.asarray(a, dtype=np.uint64)) + np.asarray(b, dtype=np.uint64))
+        u1 = (_mix(base) >> np.uint64(11)).astype(np.float64) / 2.0**53
+        u2 = (_mix(base + np.uint64(1)) >> np.uint64(11)).astype(np.float64) / 2.0**53
+    return np.sqrt(-2.0 * np.log1p(-u1)) * np.cos(2.0 * np.pi * u2)
 
 
 def _continuation(sub, last_cost, last_node: int, steps: int, travel, turn, weights) -> SearchResult:
@@ -200,7 +241,7 @@ def _continuation(sub, last_cost, last_node: int, steps: int, travel, turn, weig
     return found
 
 
-def _beat_sync(db, path, motion: CanonicalMotion, cuts: np.ndarray, beats, n_frames: int):
+def _beat_sync(db, path, motion: CanonicalMotion, cuts: np.ndarray, beats, n_frames: int, fixed=()):
     """The first ``n_frames`` of the song danced from the composed motion of ``path`` warped onto
     the song's ``beats`` (None: no usable beats), the cuts where they now play, a summary, and the
     song second at which each unit that is heard starts. With no usable beats, or a path without
@@ -209,7 +250,7 @@ def _beat_sync(db, path, motion: CanonicalMotion, cuts: np.ndarray, beats, n_fra
     warp = None
     if beats is not None:
         times, confidence = path_beats(db.beat_times, db.beat_confidence, path)
-        warp = plan_warp(beats, times, song_seconds, motion.duration, confidence)
+        warp = plan_warp(beats, times, song_seconds, motion.duration, confidence, fixed)
     if warp is None:
         if beats is None:
             warning = "the song has no usable beats (silence, speech or free rhythm): the dance keeps plain 2-s units"
@@ -239,24 +280,38 @@ def _node_costs(db, graph, music_style, music_rhythm, dance_style, dance_rhythm,
     sub, nodes = subgraph(graph, keep)
     node_cost = s.cost.lambda5 * cons[:, nodes] + s.cost.lambda8 * stretch(db.liveness[nodes], s.cost)[None]
     if anchors:
-        frames = facing_poses(db.positions[nodes])
         for a in anchors:
+            # The unit and frame that will sit at the anchor's time (beat sync keeps it there), with the
+            # rounding the pull uses.
+            unit, frame = divmod(dance_frame(a.time), UNIT_FRAMES)
             pose = forward_kinematics(a.local_rot[None], np.zeros((1, 3)))[0]
-            sim, _ = anchor_similarity(pose, frames)
-            node_cost[int(a.time // UNIT_SECONDS)] += s.cost.lambda9 * (1.0 - sim)
+            sim, _ = anchor_similarity(pose, facing_poses(db.positions[nodes][:, frame : frame + 1]))
+            node_cost[min(unit, len(node_cost) - 1)] += s.cost.lambda9 * (1.0 - sim)
     if not np.isfinite(node_cost).any(axis=1).all():
         raise SettingError("cost weights", "make every cost infinite at some unit")
     return nodes, sub, node_cost
 
 
+def anchor_frames(seconds: float, n_frames: int, fps: float) -> tuple[int, ...]:
+    """The frames of a ``fps`` motion that hold an anchor at ``seconds``: its own frame when the time
+    is on the grid, else the two around it, so that any time between them (a 24-fps scene frame
+    between two 30-fps ones) interpolates between two copies of the pose, which is the pose."""
+    x = seconds * fps
+    if abs(x - round(x)) < 1e-6 or n_frames < 2:
+        return (min(int(round(x)), n_frames - 1),)
+    first = min(int(np.floor(x)), n_frames - 2)
+    return first, first + 1
+
+
 def _pull_to_anchors(motion: CanonicalMotion, anchors, width: int) -> list:
-    """Pull ``motion`` exactly onto every anchor at its frame; (before, after) error in cm per anchor."""
+    """Pull ``motion`` exactly onto every anchor at its time; (before, after) error in cm per anchor
+    (before: at the anchor's nearest frame; after: the worst of the frames holding it)."""
     errors = []
     for a in anchors:
-        frame = dance_frame(a.time, motion.n_frames)
-        before = _anchor_error_cm(motion, frame, a)
-        pull_to_pose(motion.local_rot, frame, a.local_rot, width)
-        errors.append((before, _anchor_error_cm(motion, frame, a)))
+        held = anchor_frames(a.time, motion.n_frames, motion.fps)
+        before = _anchor_error_cm(motion, dance_frame(a.time, motion.n_frames), a)
+        pull_to_pose(motion.local_rot, held[0], a.local_rot, width, hold=len(held))
+        errors.append((before, max(_anchor_error_cm(motion, f, a) for f in held)))
     return errors
 
 
@@ -279,22 +334,30 @@ def _song_similarity(music_style: np.ndarray, dance_style: np.ndarray) -> np.nda
     return (d @ m.T).max(axis=1)
 
 
-def pull_to_pose(local: np.ndarray, frame: int, target: np.ndarray, width: int) -> None:
-    """Blend frames ``frame - width .. frame + width`` onto ``target`` local rotations, exactly at ``frame``.
+def pull_to_pose(local: np.ndarray, frame: int, target: np.ndarray, width: int, hold: int = 1) -> None:
+    """Put frames ``frame .. frame + hold - 1`` exactly onto ``target`` local rotations, and blend
+    ``width`` frames on each side towards it (each side from its own end of the hold).
 
-    The pelvis keeps the dance's heading at that frame and takes the anchor's tilt, so the anchor
+    The pelvis keeps the dance's heading at ``frame`` and takes the anchor's tilt, so the anchor
     sets the body's pose and the dance keeps travelling where it was going.
     """
     target = target.copy()
     target[0] = yaw_matrix(yaw_of(local[frame, 0]) - yaw_of(target[0])) @ target[0]
-    frames = np.arange(max(0, frame - width), min(len(local), frame + width + 1))
-    offsets = np.array(
-        [
-            (Rotation.from_matrix(local[frame, j]).inv() * Rotation.from_matrix(target[j])).as_rotvec()
-            for j in range(local.shape[1])
-        ]
-    )
-    blend_offsets(local, frames, frames - frame, offsets, width + 1)
+    last = frame + hold - 1
+
+    def offsets_at(f):
+        return np.array(
+            [
+                (Rotation.from_matrix(local[f, j]).inv() * Rotation.from_matrix(target[j])).as_rotvec()
+                for j in range(local.shape[1])
+            ]
+        )
+
+    before, after = offsets_at(frame), offsets_at(last)  # both from the dance as it was
+    left = np.arange(max(0, frame - width), frame + 1)
+    blend_offsets(local, left, frame - left, before, width + 1)
+    right = np.arange(frame + 1 if hold == 1 else last, min(len(local), last + width + 1))
+    blend_offsets(local, right, right - last, after, width + 1)
 
 
 def _anchor_error_cm(motion: CanonicalMotion, frame: int, anchor: Anchor) -> float:

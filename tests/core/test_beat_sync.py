@@ -141,3 +141,34 @@ def test_units_without_motion_beats_warn_and_keep_plain_units(small_db):
     result = synthesize(still, graph, *_embeddings(db, 6), music_beats=np.arange(0.4, 12.0, 0.48))
     assert "no motion beats" in result.beat_sync["warning"]
     assert result.motion.n_frames == 6 * 60 and result.beat_sync["matched"] == 0
+
+
+def test_the_warp_passes_through_fixed_knots():
+    music = np.arange(0.5, 29.5, 0.5)
+    motion = 0.13 + np.arange(0, 33, 0.53)
+    fixed = [(7.31, 7.3), (20.0, 20.0)]
+    warp = plan_warp(music, motion, 30.0, 33.0, fixed=fixed)
+    t = np.arange(int(30 * FPS)) / FPS
+    clock = warp.dance_times(t, FPS)
+    for song_t, dance_t in fixed:
+        assert abs(np.interp(song_t, t, clock) - dance_t) < 1e-3
+    assert warp.matched >= 0.6 * len(music)
+    rates = _rates(warp, 30.0)
+    assert rates.min() >= RATE_BOUNDS[0] - 1e-9 and rates.max() <= RATE_BOUNDS[1] + 1e-9
+
+
+@pytest.mark.parametrize(("fps", "frame"), [(24, 121), (24, 122), (25, 127), (60, 301)])
+@pytest.mark.parametrize("beat_sync", [True, False])
+def test_anchors_hold_at_off_grid_scene_frames(small_db, fps, frame, beat_sync):
+    """A scene frame between two dance frames gets the pose too, after resampling to the scene's rate."""
+    from pcdance_addon.synthesis.synthesize import _anchor_error_cm
+
+    db, graph = small_db
+    pose = unit_rotations(db, 42)[20]
+    t = frame / fps
+    assert abs(t * FPS - round(t * FPS)) > 1e-3  # off the 30-fps grid
+    music = np.arange(0.4, 12.0, 0.48)
+    settings = SynthesisSettings(beat_sync=beat_sync)
+    result = synthesize(db, graph, *_embeddings(db, 6), [Anchor(t, pose)], settings, music)
+    scene = result.motion.resampled(float(fps))
+    assert _anchor_error_cm(scene, frame, Anchor(t, pose)) < 0.01

@@ -9,11 +9,12 @@ from pcdance_addon.synthesis.synthesize import SynthesisSettings
 from tests.conftest import FIXTURES
 
 SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
-WITHIN_PERCENT = 5.0  # the cost a variation may add to the search's best, at the default variation
+WITHIN_PERCENT = 2.0  # the cost a variation may add to the search's best, at the default variation
 
 
-def _dance(seed, variation=0.5):
-    dance, _ = generate(SONG, settings=SynthesisSettings(seed=seed, variation=variation))
+def _dance(seed, variation=None):
+    settings = SynthesisSettings(seed=seed) if variation is None else SynthesisSettings(seed=seed, variation=variation)
+    dance, _ = generate(SONG, settings=settings)
     return dance.result
 
 
@@ -27,14 +28,16 @@ def _mean_joint_distance_cm(a, b) -> float:
 
 @pytest.fixture(scope="module")
 def dances():
-    return {seed: _dance(seed) for seed in (0, 1, 2)}
+    return {seed: _dance(seed) for seed in range(7)}
 
 
-def test_two_seeds_give_visibly_different_dances_near_the_best_cost(dances):
-    # Measured on this song: 18.5 cm between seed 0 and 1, 22.2 between 0 and 2; +0.6 % and +0.2 %.
-    assert _mean_joint_distance_cm(dances[1], dances[2]) > 10.0
-    assert _mean_joint_distance_cm(dances[0], dances[1]) > 10.0
-    for seed in (1, 2):
+def test_seeds_give_visibly_different_dances_near_the_best_cost(dances):
+    # Measured on this song at the default variation, seeds 1-6 against seed 0: 17.7, 0, 20.3, 20.3,
+    # 7.8 and 20.4 cm, costs +0.0 to +1.2 %. A seed may land on the best dance itself (seed 2 here).
+    far = [s for s in range(1, 7) if _mean_joint_distance_cm(dances[0], dances[s]) > 10.0]
+    assert len(far) >= 4
+    assert any(_mean_joint_distance_cm(dances[a], dances[b]) > 10.0 for a in far for b in far if a < b)
+    for seed in range(1, 7):
         v = dances[seed].variation
         assert abs(v["percent_above_best"]) < WITHIN_PERCENT
         assert v["percent_above_best"] == pytest.approx(100 * (v["cost"] - v["best_cost"]) / v["best_cost"])
