@@ -143,6 +143,8 @@ def _generate(args) -> None:
     print("  time: " + ", ".join(f"{k} {v:.2f} s" for k, v in dance.timings.items()))
     if r.variation:
         print(f"  variation: cost {r.variation['percent_above_best']:+.1f} % against the search's best dance")
+    if r.shares:
+        print("  cost shares: " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in r.shares.items()))
     sync = r.beat_sync
     if "warning" in sync:
         print(f"  warning: {sync['warning']}")

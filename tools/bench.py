@@ -163,8 +163,11 @@ def random_graph(n_edges: int, out_degree: int = 50, seed: int = 0):
     n_nodes = max(n_edges // out_degree, 2)
     src = rng.integers(0, n_nodes, n_edges)
     dst = (src + 1 + rng.integers(0, n_nodes - 1, n_edges)) % n_nodes  # never a self loop
-    order = np.lexsort((src, dst))
-    return MotionGraph(n_nodes, src[order], dst[order], rng.uniform(0, 20, n_edges), np.zeros(n_edges, bool))
+    # One edge per pair, as in a real graph: a repeated pair would give a path two gaps.
+    pairs = np.unique(dst.astype(np.int64) * n_nodes + src)
+    src, dst = pairs % n_nodes, pairs // n_nodes  # sorted by destination, then source
+    n = len(pairs)
+    return MotionGraph(n_nodes, src, dst, rng.uniform(0, 20, n), np.zeros(n, bool))
 
 
 def python_loop_viterbi(graph, node_cost, w):

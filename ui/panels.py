@@ -150,10 +150,15 @@ class PCDANCE_PT_advanced(_PCDancePanel, bpy.types.Panel):
         for name in (
             "lambda_style",
             "lambda_rhythm",
+            "lambda_carry",
             "lambda_transition",
+            "lambda_consistency",
             "lambda_range",
             "lambda_repetition",
+            "repetition_alpha",
+            "repetition_window",
             "lambda_stretch",
+            "stretch_beta",
             "lambda_anchor",
             "lambda_tempo",
         ):

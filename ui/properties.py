@@ -84,7 +84,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         name="Variation",
         description=(
             "How far a seed's dance may stray from the best: the noise on the search's costs, in their spread "
-            "over the units (PC-Dance's own; 0.25 kept ten seeds within 1.2 % of the best cost on the demo song)"
+            "over the units (PC-Dance's own; 0.25 kept ten seeds within 4 % of the best cost on the demo song)"
         ),
         default=0.25,
         min=0.0,
@@ -123,36 +123,79 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         min=0.1,
         soft_max=100.0,
     )
+    # The weights of eq. 17, defaults the paper's (section 5.1). Every term with a unit of its own is
+    # divided by its spread first (a departure from the paper, see synthesis/costs.py).
     lambda_style: bpy.props.FloatProperty(
-        name="Style", description="lambda1 (eq. 12): weight of the style distance to the song", default=1.0, min=0.0
+        name="Style",
+        description="lambda1 (eq. 12; paper 1): weight of the style distance to the song",
+        default=1.0,
+        min=0.0,
     )
     lambda_rhythm: bpy.props.FloatProperty(
-        name="Rhythm", description="lambda2 (eq. 12): weight of the rhythm distance to the song", default=10.0, min=0.0
+        name="Rhythm",
+        description="lambda2 (eq. 12; paper 10): weight of the rhythm distance to the song",
+        default=10.0,
+        min=0.0,
+    )
+    lambda_carry: bpy.props.FloatProperty(
+        name="Carry",
+        description="lambda3 (eq. 17; paper 1): how much of the cost so far each step carries on",
+        default=1.0,
+        min=0.0,
+        max=1.0,
     )
     lambda_transition: bpy.props.FloatProperty(
-        name="Transition", description="lambda4 (eq. 17): weight of the pose gap at each cut", default=10.0, min=0.0
+        name="Transition",
+        description="lambda4 (eq. 17; paper 2): weight of the pose gap at each cut",
+        default=2.0,
+        min=0.0,
+    )
+    lambda_consistency: bpy.props.FloatProperty(
+        name="Consistency",
+        description="lambda5 (eq. 17; paper 1): weight of the style and rhythm distances together",
+        default=1.0,
+        min=0.0,
     )
     lambda_range: bpy.props.FloatProperty(
         name="Range of Motion",
-        description="lambda6 (eq. 17): keeps the dancer near where it started",
-        default=1.0,
+        description="lambda6 (eq. 17; paper 10): keeps the dancer near where it started",
+        default=10.0,
         min=0.0,
     )
     lambda_repetition: bpy.props.FloatProperty(
         name="Repetition",
-        description="lambda7 (eq. 17): weight against using a unit again within the last few units",
-        default=10.0,
+        description="lambda7 (eq. 17; paper 1): weight against using a unit again within the window",
+        default=1.0,
         min=0.0,
+    )
+    repetition_alpha: bpy.props.FloatProperty(
+        name="Repetition Scale (alpha)",
+        description="alpha (eq. 15; paper 100): the cost of each repeat within the window",
+        default=100.0,
+        min=0.0,
+    )
+    repetition_window: bpy.props.IntProperty(
+        name="Repetition Window (p)",
+        description="p (eq. 15), in 2-s units: PC-Dance's own 8, the paper gives no value",
+        default=8,
+        min=1,
+        max=64,
     )
     lambda_stretch: bpy.props.FloatProperty(
         name="Limb Stretch",
-        description="lambda8 (eq. 17): favours units with lively, extended limbs",
-        default=1.0,
+        description="lambda8 (eq. 17; paper 10): favours units with lively, extended limbs",
+        default=10.0,
+        min=0.0,
+    )
+    stretch_beta: bpy.props.FloatProperty(
+        name="Stretch Scale (beta)",
+        description="beta (eq. 16; paper 100): scales the stretch term (it cancels once the term is in spreads)",
+        default=100.0,
         min=0.0,
     )
     lambda_anchor: bpy.props.FloatProperty(
         name="Anchor Pose",
-        description="lambda9 (eq. 17): how strongly the search picks units that contain the anchor poses",
+        description="lambda9 (eq. 17; paper 100): how strongly the search picks units that hold the anchor poses",
         default=100.0,
         min=0.0,
     )
@@ -160,8 +203,8 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         name="Tempo Fit",
         description=(
             "Beat Sync's own weight (PC-Dance's, beyond the paper): how strongly the search picks units whose "
-            "pulse the warp can put on the song's beats. 10 makes a unit at the warp's rate limit cost as much "
-            "as one more centimetre of gap at a cut"
+            "pulse the warp can put on the song's beats. 10 (the paper's rhythm weight) makes a unit at the warp's "
+            "rate limit cost as much as one spread of rhythm distance"
         ),
         default=10.0,
         min=0.0,
@@ -208,12 +251,19 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             cost=CostWeights(
                 lambda1=self.lambda_style,
                 lambda2=self.lambda_rhythm,
+                lambda5=self.lambda_consistency,
                 lambda8=self.lambda_stretch,
                 lambda9=self.lambda_anchor,
+                beta=self.stretch_beta,
                 tempo=self.lambda_tempo,
             ),
             search=SearchWeights(
-                lambda4=self.lambda_transition, lambda6=self.lambda_range, lambda7=self.lambda_repetition
+                lambda3=self.lambda_carry,
+                lambda4=self.lambda_transition,
+                lambda6=self.lambda_range,
+                lambda7=self.lambda_repetition,
+                alpha=self.repetition_alpha,
+                window=self.repetition_window,
             ),
             blend_frames=self.blend_frames,
             seed=self.seed,

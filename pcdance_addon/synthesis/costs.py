@@ -2,6 +2,16 @@
 """The per-(unit, node) terms of eq. 17: consistency (eq. 12), limb stretch (eq. 16), anchors (eq. 11).
 
 The path-dependent terms (transition, range, repetition) live in :mod:`search`.
+
+A departure from the paper: the synthesis divides every term that has a unit of its own (the two
+embedding distances of eq. 12, the stretch of eq. 16, the transition gap of eq. 13, the range of
+eq. 14) by its spread before the lambdas weigh it (:func:`spread`; node terms also start from their
+lowest value, :func:`in_spreads`), so that lambda1 = 1 against
+lambda2 = 10 means what it says. Without that, the stretch term moved the node cost four times as
+much as the consistency term on the demo song, and 32 of 347 units passed theta. The anchor term
+(a cosine distance), the repetition count and beat sync's tempo term (in rate bounds) are already
+unitless and are used as they are. beta scales the stretch before its spread is taken out, so it
+cancels; it stays for eq. 16's form.
 """
 
 from dataclasses import dataclass
@@ -16,17 +26,18 @@ EPS = 1e-9
 
 @dataclass
 class CostWeights:
-    """lambda1, lambda2 (eq. 12), lambda5, lambda8, lambda9 (eq. 17) and beta (eq. 16): paper defaults."""
+    """lambda1, lambda2 (eq. 12), lambda5, lambda8, lambda9 (eq. 17) and beta (eq. 16): the paper's
+    values (its section 5.1), on terms divided by their spread (see the module docstring)."""
 
-    lambda1: float = 1.0  # style distance
-    lambda2: float = 10.0  # rhythm distance
-    lambda5: float = 1.0  # consistency
-    lambda8: float = 1.0  # limb stretch
-    lambda9: float = 100.0  # anchor pose
-    beta: float = 100.0  # stretch scale (eq. 16)
+    lambda1: float = 1.0  # style distance (paper: 1)
+    lambda2: float = 10.0  # rhythm distance (paper: 10)
+    lambda5: float = 1.0  # consistency (paper: 1)
+    lambda8: float = 10.0  # limb stretch (paper: 10)
+    lambda9: float = 100.0  # anchor pose (paper: 100)
+    beta: float = 100.0  # stretch scale (eq. 16; paper: 100; cancels once the term's spread is taken out)
     # Beyond the paper (PC-Dance's own): beat sync's tempo compatibility (beat_sync.tempo_cost, 1 at
-    # the warp's rate bound). 10 is lambda4: a unit one rate bound off costs as much as one more
-    # centimetre of gap at a cut. Not tuned; the README gives what else was tried, and where.
+    # the warp's rate bound). 10 is the paper's rhythm weight lambda2: a unit at the rate bound costs
+    # as much as one spread of rhythm distance. Not tuned; the README says what else was tried, where.
     tempo: float = 10.0
 
 
@@ -40,21 +51,41 @@ def embedding_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return euclid + cosine
 
 
-def consistency(music_style, music_rhythm, dance_style, dance_rhythm, w: CostWeights) -> np.ndarray:
-    """C_cons of eq. 12 for every song unit and graph node, [I, N]."""
+def spread(values: np.ndarray) -> float:
+    """The standard deviation of the finite values, or 1 where there is none (a constant term)."""
+    finite = np.asarray(values, dtype=np.float64)
+    finite = finite[np.isfinite(finite)]
+    sd = float(finite.std()) if finite.size else 0.0
+    return sd if sd > 1e-12 else 1.0
+
+
+def consistency_distances(music_style, music_rhythm, dance_style, dance_rhythm) -> tuple[np.ndarray, np.ndarray]:
+    """D_s and D_r of eq. 12 for every song unit and graph node, each [I, N]."""
     named = {"music style": music_style, "music rhythm": music_rhythm}
     named.update({"dance style": dance_style, "dance rhythm": dance_rhythm})
     for name, arr in named.items():
         if not np.isfinite(arr).all():
             raise SettingError("embeddings", f"{name} embeddings hold NaN or infinity")
-    return w.lambda1 * embedding_distance(music_style, dance_style) + w.lambda2 * embedding_distance(
-        music_rhythm, dance_rhythm
-    )
+    return embedding_distance(music_style, dance_style), embedding_distance(music_rhythm, dance_rhythm)
+
+
+def in_spreads(values: np.ndarray) -> np.ndarray:
+    """A node term measured from its lowest value in units of its spread. The offset changes no
+    choice (every path has one node per step); taking it out lets the shares of the total cost
+    show what moved the choice rather than a constant."""
+    values = np.asarray(values, dtype=np.float64)
+    finite = values[np.isfinite(values)]
+    return (values - (finite.min() if finite.size else 0.0)) / spread(values)
+
+
+def consistency(style_distance: np.ndarray, rhythm_distance: np.ndarray, w: CostWeights) -> np.ndarray:
+    """C_cons of eq. 12 from D_s and D_r, each in spreads first (:func:`in_spreads`), [I, N]."""
+    return w.lambda1 * in_spreads(style_distance) + w.lambda2 * in_spreads(rhythm_distance)
 
 
 def stretch(liveness: np.ndarray, w: CostWeights) -> np.ndarray:
-    """C_stre of eq. 16 per node, [N]: beta over the liveness (limb stretch, m)."""
-    return w.beta / np.maximum(np.asarray(liveness, dtype=np.float64), 1e-3)
+    """C_stre of eq. 16 per node, [N]: beta over the liveness (limb stretch, m), in spreads."""
+    return in_spreads(w.beta / np.maximum(np.asarray(liveness, dtype=np.float64), 1e-3))
 
 
 def facing_poses(positions: np.ndarray) -> np.ndarray:

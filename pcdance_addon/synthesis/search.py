@@ -24,14 +24,16 @@ from .graph import MotionGraph
 
 @dataclass
 class SearchWeights:
-    """The weights of eq. 17 that the search applies (the paper's defaults)."""
+    """The weights of eq. 17 that the search applies: the paper's values (its section 5.1), except
+    the window p, which the paper does not give. The synthesis hands the search gaps and travel
+    divided by their spread (see costs.py)."""
 
-    lambda3: float = 1.0  # carry of the accumulated cost
-    lambda4: float = 10.0  # transition gap
-    lambda6: float = 1.0  # range of motion
-    lambda7: float = 10.0  # repetition
-    alpha: float = 100.0  # repetition count scale (eq. 15)
-    window: int = 8  # p of eq. 15, in units
+    lambda3: float = 1.0  # carry of the accumulated cost (paper: 1)
+    lambda4: float = 2.0  # transition gap (paper: 2)
+    lambda6: float = 10.0  # range of motion (paper: 10)
+    lambda7: float = 1.0  # repetition (paper: 1)
+    alpha: float = 100.0  # repetition count scale, eq. 15 (paper: 100)
+    window: int = 8  # p of eq. 15, in units: PC-Dance's own (16 s), the paper gives no value
 
 
 @dataclass
@@ -66,21 +68,43 @@ def _segment_argmin(values: np.ndarray, dst: np.ndarray, starts: np.ndarray, n_n
     return best, edge
 
 
-def _pruned_best_edges(base, starts, counts, seg_nodes, seg_margin, lambda6, pos, acc, exact):
+def _pruned_best_edges(
+    base, starts, counts, seg_nodes, seg_margin, lambda6, pos, acc, exact, edges, disp_abs, prune=True
+):
     """Per node, the cheapest incoming edge's full step cost and the edge, by the exact pruning.
 
     ``base`` [E] is each edge's carried cost plus gap, ``starts``/``counts`` the destination runs of
     the edge list, ``seg_margin`` lambda6 |D| per run, ``exact(edges, base)`` the full step cost of
     some edges. Only edges within their node's bound get ``exact``; a node whose best passing edge
-    ends above the bound (repetition landed on it) gets all its edges.
+    ends above the bound (repetition landed on it) gets all its edges. ``edges`` is (src, dst) and
+    ``disp_abs`` each node's |D|.
     """
     n_nodes = len(acc)
+    src, dst = edges
+    pos_abs = np.abs(pos).astype(np.float32)
+    if not prune:
+        cand, cand_dst = exact(np.arange(len(base)), base)
+        best, edge = _segment_argmin(cand, cand_dst, np.flatnonzero(_run_starts(cand_dst)), n_nodes)
+        return best, edge
     if len(starts):
         finite = np.isfinite(acc)
         range_max = np.float32(np.max(np.abs(pos), where=finite, initial=0.0))
         # A hair over the bound, for float32 rounding in the range term.
         limit = np.minimum.reduceat(base, starts) + (lambda6 * range_max + seg_margin) * np.float32(1.0001)
         kept = np.flatnonzero(base <= np.repeat(limit, counts))
+        if lambda6 > 0 and len(kept):
+            # Tighter, still exact: the exact cost of each node's cheapest edge by base bounds its
+            # best from above, and an edge costs at least its base plus lambda6 (|P_src| - |D_dst|)
+            # (triangle inequality), so an edge whose lower bound is above that cannot win.
+            _, cheapest = _segment_argmin(base, dst, starts, n_nodes)
+            first = cheapest[seg_nodes]
+            first_cost, _ = exact(first, base[first])
+            upper = np.full(n_nodes, np.inf, dtype=np.float32)
+            upper[seg_nodes] = first_cost
+            e_src, e_dst = src[kept], dst[kept]
+            lower = base[kept] + lambda6 * np.maximum(pos_abs[e_src] - disp_abs[e_dst], np.float32(0))
+            # A hair of slack for float32 rounding, as above.
+            kept = kept[lower <= upper[e_dst] * np.float32(1.0001) + np.float32(1e-4)]
     else:
         limit, kept = np.zeros(0, np.float32), np.zeros(0, dtype=np.int64)
     cand, cand_dst = exact(kept, base[kept])
@@ -132,10 +156,12 @@ def viterbi(
     displacement: np.ndarray,
     turn: np.ndarray,
     weights: SearchWeights | None = None,
+    prune: bool = True,
 ) -> SearchResult:
     """Best path of ``len(node_cost)`` steps. ``node_cost`` is [steps, nodes]; ``displacement`` [nodes, 2]
     is each unit's root travel (m, floor plane, in its own start frame) and ``turn`` [nodes] its change
-    of heading (rad), which the range term accumulates along the path."""
+    of heading (rad), which the range term accumulates along the path. ``prune=False`` gives every
+    edge the full step cost (the same result, slower: for tests of the pruning)."""
     w = weights or SearchWeights()
     n_steps, n_nodes = node_cost.shape
     if n_steps == 0:
@@ -173,6 +199,7 @@ def viterbi(
     counts = np.diff(np.r_[starts, n_edges]) if len(starts) else np.zeros(0, int)
     seg_nodes = dst[starts] if len(starts) else np.zeros(0, int)
     seg_margin = (f32(w.lambda6) * np.abs(disp_node[seg_nodes])).astype(f32)
+    disp_abs = np.abs(disp_node).astype(f32)
 
     def exact(edges, base_of):
         """Full eq. 17 step cost of ``edges`` (sorted by destination) from their base costs."""
@@ -189,7 +216,9 @@ def viterbi(
         rotated = (pos * head).astype(np.complex64)
         base = (w.lambda3 * acc).astype(f32)[src]
         base += edge_fixed
-        best, edge = _pruned_best_edges(base, starts, counts, seg_nodes, seg_margin, f32(w.lambda6), pos, acc, exact)
+        best, edge = _pruned_best_edges(
+            base, starts, counts, seg_nodes, seg_margin, f32(w.lambda6), pos, acc, exact, (src, dst), disp_abs, prune
+        )
         reached = np.flatnonzero(edge >= 0)
         prev = src[edge[reached]]
         acc = np.full(n_nodes, np.inf)

@@ -20,7 +20,15 @@ from ..motion.skeleton import forward_kinematics
 from ..timing import TARGET_FPS, UNIT_FRAMES, UNIT_SECONDS, dance_frame
 from .beat_sync import EXTRA_DANCE, music_intervals, path_beats, plan_warp, tempo_cost, usable_beats, warp_motion
 from .compose import compose
-from .costs import CostWeights, anchor_similarity, consistency, facing_poses, stretch
+from .costs import (
+    CostWeights,
+    anchor_similarity,
+    consistency,
+    consistency_distances,
+    facing_poses,
+    spread,
+    stretch,
+)
 from .graph import MotionGraph, adaptive_nodes, general_set, subgraph
 from .search import SearchResult, SearchWeights, alternatives, path_cost, viterbi
 
@@ -47,8 +55,9 @@ class SynthesisSettings:
     anchor_blend_frames: int = 8
     # Beyond the paper: seed 0 is the best dance; another seed a variation near it (see _varied).
     seed: int = 0
-    # Noise on the search's costs, in their spread; 0 to 2. 0.25 kept seeds 1-10 within 1.2 % of the best
-    # cost on the demo song, 7 of them more than 10 cm of mean joint distance from it (0.5: up to 8.5 %).
+    # Noise on the search's costs, in their spread; 0 to 2. 0.25 kept seeds 1-10 within -1.7 to +3.8 % of
+    # the best cost on the demo song, 9 of them more than 10 cm of mean joint distance from it (0.5: up
+    # to +10.8 %).
     variation: float = 0.25
     # Beyond the paper (PC-Dance's own, on by default): time-warp the dance so its motion beats land on
     # the song's beats (beat_sync.py). Off gives the paper's plain 2-s units.
@@ -85,6 +94,7 @@ class SynthesisResult:
     beat_sync: dict = field(default_factory=dict)  # matched and music_beats, or a warning why not
     unit_starts: np.ndarray | None = None  # song second at which each unit of path starts playing
     variation: dict = field(default_factory=dict)  # a seed's or alternative's cost against the best
+    shares: dict = field(default_factory=dict)  # each term's share of the path's total cost (sums to 1)
 
 
 def unit_travel(db: MotionDatabase) -> tuple[np.ndarray, np.ndarray]:
@@ -128,12 +138,18 @@ def synthesize(
             where = f"{a.label} ({a.time:.2f} s)" if a.label else f"at {a.time:.2f} s"
             raise SettingError("anchor", f"{where} is outside the song (0 to {song_seconds:.2f} s)")
 
-    nodes, sub, node_cost = _node_costs(db, graph, music_style, music_rhythm, dance_style, dance_rhythm, anchors, s)
+    nodes, sub, terms = _node_costs(db, graph, music_style, music_rhythm, dance_style, dance_rhythm, anchors, s)
     beats = usable_beats(music_beats, song_seconds) if s.beat_sync else None
     if beats is not None:
         # Beyond the paper: prefer units whose pulse the warp can put on the song's beats.
-        node_cost = node_cost + s.cost.tempo * tempo_cost(db.beat_interval[nodes], music_intervals(beats, n_units))
+        terms["tempo"] = s.cost.tempo * tempo_cost(db.beat_interval[nodes], music_intervals(beats, n_units))
+    node_cost = sum(np.broadcast_to(t, (n_units, len(nodes))) for t in terms.values())
+    if not np.isfinite(node_cost).any(axis=1).all():
+        raise SettingError("cost weights", "make every cost infinite at some unit")
+    # The path terms in spreads too: the gaps (cm) by theirs, the travel (m) by the median unit's.
+    sub = MotionGraph(sub.n_nodes, sub.src, sub.dst, sub.gap / spread(sub.gap), sub.natural)
     travel, turn = unit_travel(db)
+    travel = travel / max(float(np.median(np.linalg.norm(travel[nodes], axis=1))), 1e-3)
     graph_searched, searched = _varied(sub, node_cost, unit_keys(db.positions[nodes]) if s.seed else None, s)
     if s.alternative:
         found = alternatives(graph_searched, searched, travel[nodes], turn[nodes], s.alternative + 1, s.search)
@@ -147,14 +163,16 @@ def synthesize(
         result.cost, result.step_costs = path_cost(sub, result.path, node_cost, travel[nodes], turn[nodes], s.search)
         best = viterbi(sub, node_cost, travel[nodes], turn[nodes], s.search).cost
         variation = {"cost": result.cost, "best_cost": best, "percent_above_best": 100.0 * (result.cost - best) / best}
-    path = nodes[result.path]
+    node_path = result.path
+    path = nodes[node_path]
     if s.beat_sync:
         # A dance slower than the song is played faster, so it needs more material than the song is
         # long. The units under the song are the ones searched for it (as with beat sync off); the
         # dance then goes on from the last of them, searched on the last unit's costs.
         extra = int(np.ceil(EXTRA_DANCE * n_units)) + 1
         tail = _continuation(sub, node_cost[-1], result.path[-1], extra, travel[nodes], turn[nodes], s.search)
-        path = np.concatenate([path, nodes[tail.path]])
+        node_path = np.concatenate([node_path, tail.path])
+        path = nodes[node_path]
         result.step_costs = {k: np.concatenate([v, tail.step_costs[k]]) for k, v in result.step_costs.items()}
     composed = compose(db, path, s.blend_frames)
     motion, cuts, sync = composed.motion, composed.cuts, {}
@@ -167,11 +185,27 @@ def synthesize(
         # The search ran past the song; keep the units that are heard, with their terms.
         path = path[: len(starts)]
         result.step_costs = {k: v[: len(path)] for k, v in result.step_costs.items()}
+    shares = term_shares(terms, node_path[: len(path)], result.step_costs)
     errors = _pull_to_anchors(motion, anchors, s.anchor_blend_frames)
     skating = skating_near_cuts(motion, cuts, s.blend_frames)
     return SynthesisResult(
-        motion, path, result.step_costs, len(nodes), sub.n_edges, cuts, errors, skating, sync, starts, variation
+        motion, path, result.step_costs, len(nodes), sub.n_edges, cuts, errors, skating, sync, starts, variation, shares
     )
+
+
+def term_shares(node_terms: dict, node_path: np.ndarray, step_costs: dict) -> dict:
+    """Each term's share of the path's total cost: the node terms by name along ``node_path`` (steps
+    past the song use the song's last unit's costs, as the search did) and the path terms."""
+    n_rows = max(len(np.atleast_2d(t)) for t in node_terms.values())
+    rows = np.minimum(np.arange(len(node_path)), n_rows - 1)
+    totals = {}
+    for name, term in node_terms.items():
+        term = np.atleast_2d(term)
+        totals[name] = float(term[np.minimum(rows, len(term) - 1), node_path].sum())
+    for name in ("transition", "range", "repetition"):
+        totals[name] = float(np.sum(step_costs[name]))
+    whole = sum(totals.values())
+    return {k: v / whole for k, v in totals.items()} if whole else {}
 
 
 def _varied(
@@ -270,26 +304,28 @@ def _beat_sync(db, path, motion: CanonicalMotion, cuts: np.ndarray, beats, n_fra
 
 
 def _node_costs(db, graph, music_style, music_rhythm, dance_style, dance_rhythm, anchors, s):
-    """The kept nodes (eq. 10), their subgraph and the node cost [song units, kept nodes] of eq. 17:
-    consistency, limb stretch and the anchors."""
-    cons = consistency(music_style, music_rhythm, dance_style, dance_rhythm, s.cost)
+    """The kept nodes (eq. 10), their subgraph and the node terms of eq. 17 by name, each
+    broadcastable to [song units, kept nodes]: consistency, limb stretch and the anchors."""
+    style_distance, rhythm_distance = consistency_distances(music_style, music_rhythm, dance_style, dance_rhythm)
     similarity = _song_similarity(music_style, dance_style)
     keep = adaptive_nodes(graph, similarity, s.theta, general_set(graph, s.general_fraction))
     if not keep.any():
         raise SettingError("motion database", "its motion graph has no two units that can follow each other")
     sub, nodes = subgraph(graph, keep)
-    node_cost = s.cost.lambda5 * cons[:, nodes] + s.cost.lambda8 * stretch(db.liveness[nodes], s.cost)[None]
+    terms = {
+        "consistency": s.cost.lambda5 * consistency(style_distance[:, nodes], rhythm_distance[:, nodes], s.cost),
+        "stretch": s.cost.lambda8 * stretch(db.liveness[nodes], s.cost)[None],
+    }
     if anchors:
+        terms["anchor"] = np.zeros((len(music_style), len(nodes)))
         for a in anchors:
             # The unit and frame that will sit at the anchor's time (beat sync keeps it there), with the
             # rounding the pull uses.
             unit, frame = divmod(dance_frame(a.time), UNIT_FRAMES)
             pose = forward_kinematics(a.local_rot[None], np.zeros((1, 3)))[0]
             sim, _ = anchor_similarity(pose, facing_poses(db.positions[nodes][:, frame : frame + 1]))
-            node_cost[min(unit, len(node_cost) - 1)] += s.cost.lambda9 * (1.0 - sim)
-    if not np.isfinite(node_cost).any(axis=1).all():
-        raise SettingError("cost weights", "make every cost infinite at some unit")
-    return nodes, sub, node_cost
+            terms["anchor"][min(unit, len(music_style) - 1)] += s.cost.lambda9 * (1.0 - sim)
+    return nodes, sub, terms
 
 
 def anchor_frames(seconds: float, n_frames: int, fps: float) -> tuple[int, ...]:

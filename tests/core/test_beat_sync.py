@@ -129,8 +129,8 @@ def test_the_tempo_term_picks_units_whose_pulse_fits_the_song(small_db):
         fits = [tempo_cost(db.beat_interval[[u]], need[[min(k, 5)]])[0, 0] for k, u in enumerate(path)]
         return float(np.mean(fits))
 
-    # Measured: 1.34 without the term, 0.83 at 30, 0.30 at 300.
-    assert misfit(300.0) < misfit(30.0) - 0.2 < misfit(0.0) - 0.4
+    # Measured: 1.08 without the term, 0.70 at the default 10, 0.08 at 100.
+    assert misfit(100.0) < misfit(10.0) - 0.2 < misfit(0.0) - 0.2
 
 
 def test_units_without_motion_beats_warn_and_keep_plain_units(small_db):
