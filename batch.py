@@ -15,6 +15,7 @@ Options:
   --db FILE           motion database (default: the one that ships)
   --seed N            0 (default): the best dance; another seed: a variation near it
   --variation V       how far a seed's dance may stray from the best, 0 to 2 (default 0.25)
+  --preset NAME       weight preset: default (the paper's weights) or on-the-beat (see README)
   --no-beat-sync      the paper's plain 2-s units instead of the dance warped onto the song's beats
   --out OUT.blend     save the scene, the dance and the song strip
   --bvh OUT.bvh       the dance on the canonical skeleton
@@ -50,6 +51,7 @@ def _arguments(argv):
     parser.add_argument("--db")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--variation", type=float, default=0.25)
+    parser.add_argument("--preset", default="default")
     parser.add_argument(
         "--no-beat-sync", action="store_true", help="the paper's plain 2-s units, not warped onto the beat"
     )
@@ -161,6 +163,10 @@ def run(argv) -> int:
         if not 0.0 <= args.variation <= 2.0:
             raise ValueError(f"--variation {args.variation}: must be between 0 and 2")
         settings.variation = args.variation
+        presets = importlib.import_module(f"{pkg}.pcdance_addon.synthesis.presets").PRESETS
+        if args.preset not in presets:
+            raise ValueError(f"--preset {args.preset}: not a preset (choose from {', '.join(presets)})")
+        settings.preset = args.preset
         settings.beat_sync = not args.no_beat_sync
         request = generate_ops.gather(context)
         print(f"PC-Dance: {song.name} onto '{obj.name}'", file=sys.stderr)

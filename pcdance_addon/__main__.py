@@ -4,7 +4,8 @@
 Commands:
   analyze SONG [--json] [--no-madmom]
                                  duration, units, tempo, beat count and the beat tracker used
-  generate --audio SONG [--db DB] [--anchors FILE] [--seed N] [--variation V] [--no-beat-sync] --out OUT.bvh
+  generate --audio SONG [--db DB] [--anchors FILE] [--seed N] [--variation V] [--preset NAME]
+           [--no-beat-sync] --out OUT.bvh
                                  the whole pipeline: a dance for the song, as BVH, and its path
   db-summary [DB] [--json]       unit count, minutes and sources of a motion database
   build-db OUT FILE... [--hop N] [--mapping MAP.json] [--mirror]
@@ -79,6 +80,7 @@ def _parser() -> argparse.ArgumentParser:
     p_gen.add_argument(
         "--variation", type=float, default=0.25, help="how far a seed's dance may stray from the best (0 to 2)"
     )
+    p_gen.add_argument("--preset", default="default", help="weight preset: default or on-the-beat (see README)")
     p_gen.add_argument(
         "--no-beat-sync", action="store_true", help="the paper's plain 2-s units, not warped onto the song's beats"
     )
@@ -121,15 +123,11 @@ def _generate(args) -> None:
     """generate: the whole pipeline, a dance for the song as BVH with its path summary beside it."""
     from .formats.bvh_export import write_bvh
     from .synthesis.generate import generate
+    from .synthesis.presets import preset_settings
     from .synthesis.synthesize import SynthesisSettings
 
-    dance, db = generate(
-        args.audio,
-        args.db,
-        args.anchors,
-        SynthesisSettings(seed=args.seed, variation=args.variation, beat_sync=not args.no_beat_sync),
-        _progress_bar(),
-    )
+    settings = SynthesisSettings(seed=args.seed, variation=args.variation, beat_sync=not args.no_beat_sync)
+    dance, db = generate(args.audio, args.db, args.anchors, preset_settings(args.preset, settings), _progress_bar())
     out = write_bvh(dance.result.motion, args.out)
     summary = Path(out).with_suffix(".txt")
     summary.write_text(dance.path_summary(db) + "\n")

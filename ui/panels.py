@@ -146,6 +146,7 @@ class PCDANCE_PT_advanced(_PCDancePanel, bpy.types.Panel):
         settings = context.scene.pcdance
         for name in ("seed", "variation", "alternative", "theta", "general_fraction", "delta", "blend_frames"):
             layout.prop(settings, name)
+        layout.prop(settings, "preset")
         col = layout.column(heading="Cost Weights", align=True)
         for name in (
             "lambda_style",

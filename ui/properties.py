@@ -51,6 +51,17 @@ class PCDanceAnchor(bpy.types.PropertyGroup):
     bones: bpy.props.CollectionProperty(type=PCDanceAnchorBone)
 
 
+_PRESET_ITEMS = []  # Blender needs the enum items kept alive while they are shown
+
+
+def _preset_items():
+    from ..pcdance_addon.synthesis.presets import PRESETS
+
+    if not _PRESET_ITEMS:
+        _PRESET_ITEMS.extend((key, p["label"], p["about"]) for key, p in PRESETS.items())
+    return _PRESET_ITEMS
+
+
 class PCDanceSettings(bpy.types.PropertyGroup):
     song: bpy.props.StringProperty(
         name="Song",
@@ -122,6 +133,12 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         default=20.0,
         min=0.1,
         soft_max=100.0,
+    )
+    preset: bpy.props.EnumProperty(
+        name="Preset",
+        description="Sets every weight below: the paper's, or a set chosen on the validation split (README)",
+        items=lambda self, context: _preset_items(),
+        update=lambda self, context: self.apply_preset(),
     )
     # The weights of eq. 17, defaults the paper's (section 5.1). Every term with a unit of its own is
     # divided by its spread first (a departure from the paper, see synthesis/costs.py).
@@ -237,6 +254,22 @@ class PCDanceSettings(bpy.types.PropertyGroup):
     # State for the panel: a generation running, what the last one did.
     running: bpy.props.BoolProperty(default=False, options={"SKIP_SAVE"})
     last_report: bpy.props.StringProperty(name="Last Result", default="")
+
+    def apply_preset(self):
+        """Set every weight property from the chosen preset."""
+        from ..pcdance_addon.synthesis.presets import preset_settings
+
+        s = preset_settings(self.preset)
+        c, w = s.cost, s.search
+        self.lambda_style, self.lambda_rhythm, self.lambda_consistency = c.lambda1, c.lambda2, c.lambda5
+        self.lambda_stretch, self.stretch_beta, self.lambda_anchor, self.lambda_tempo = (
+            c.lambda8,
+            c.beta,
+            c.lambda9,
+            c.tempo,
+        )
+        self.lambda_carry, self.lambda_transition, self.lambda_range = w.lambda3, w.lambda4, w.lambda6
+        self.lambda_repetition, self.repetition_alpha, self.repetition_window = w.lambda7, w.alpha, w.window
 
     def synthesis_settings(self):
         """These settings as the core's SynthesisSettings."""

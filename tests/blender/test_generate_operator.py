@@ -209,3 +209,16 @@ def test_seeds_change_the_dance_and_the_report_says_by_how_much(fresh_scene):
     assert np.abs(best - varied).mean() > 0.05  # quaternion components: another dance
     assert np.array_equal(varied, again)  # the same seed, the same dance
     assert "variation" not in report_best and "% cost against the best" in report_varied
+
+
+def test_a_preset_sets_the_weights_and_the_dance_follows(fresh_scene, installed):
+    generate = importlib.import_module(f"{installed}.pcdance_addon.synthesis.generate")
+    settings = bpy.context.scene.pcdance
+    assert settings.preset == "default" and settings.lambda_tempo == 10.0 and settings.lambda_transition == 2.0
+    settings.preset = "on-the-beat"
+    assert settings.lambda_tempo == 30.0 and settings.synthesis_settings().cost.tempo == 30.0
+    tuned, _ = generate.generate(SONG, settings=settings.synthesis_settings())
+    settings.preset = "default"
+    assert settings.lambda_tempo == 10.0
+    plain, _ = generate.generate(SONG, settings=settings.synthesis_settings())
+    assert not np.array_equal(tuned.result.path, plain.result.path)

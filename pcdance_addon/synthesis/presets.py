@@ -1,0 +1,39 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Named weight presets: the shipped defaults, and settings chosen on the validation split.
+
+Every preset says where its values come from. "default" is the paper's weights (section 5.1) with
+PC-Dance's own untuned tempo weight. A tuned preset is chosen by a tool on the validation split of
+Dance with Melody's training dances, never on the test split; its evidence is in the README.
+"""
+
+from dataclasses import replace
+
+from ..errors import SettingError
+from .synthesize import SynthesisSettings
+
+PRESETS = {
+    "default": {
+        "label": "Default (the paper's weights)",
+        "about": "The paper's weights (section 5.1); beat sync's Tempo Fit 10, PC-Dance's own and untuned",
+        "cost": {},
+        "search": {},
+    },
+    "on-the-beat": {
+        "label": "On the Beat (validated)",
+        "about": (
+            "Tempo Fit 30: the weight python -m tools.choose_tempo_weight picked on the validation split "
+            "(BAS 0.423 against 0.403 for 10, FID_k 30.3 against 33.4; README, On the beat)"
+        ),
+        "cost": {"tempo": 30.0},
+        "search": {},
+    },
+}
+
+
+def preset_settings(name: str, settings: SynthesisSettings | None = None) -> SynthesisSettings:
+    """``settings`` (default: the defaults) with the weights of preset ``name``."""
+    if name not in PRESETS:
+        raise SettingError("preset", f"'{name}' is not a preset (choose from {', '.join(PRESETS)})")
+    base = settings or SynthesisSettings()
+    preset = PRESETS[name]
+    return replace(base, cost=replace(base.cost, **preset["cost"]), search=replace(base.search, **preset["search"]))

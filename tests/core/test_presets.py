@@ -1,0 +1,50 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Weight presets: each says where it comes from, sets what it names, and changes the dance."""
+
+import numpy as np
+import pytest
+
+from pcdance_addon.errors import SettingError
+from pcdance_addon.synthesis.costs import CostWeights
+from pcdance_addon.synthesis.generate import generate
+from pcdance_addon.synthesis.presets import PRESETS, preset_settings
+from pcdance_addon.synthesis.search import SearchWeights
+from pcdance_addon.synthesis.synthesize import SynthesisSettings
+from tests.conftest import FIXTURES
+
+
+def test_the_default_preset_is_the_papers_weights():
+    s = preset_settings("default")
+    assert s.cost == CostWeights() and s.search == SearchWeights()
+    # Section 5.1: alpha, beta, lambda1..lambda9 = 100, 100, 1, 10, 1, 2, 1, 10, 1, 10, 100.
+    c, w = s.cost, s.search
+    paper = (
+        w.alpha,
+        c.beta,
+        c.lambda1,
+        c.lambda2,
+        w.lambda3,
+        w.lambda4,
+        c.lambda5,
+        w.lambda6,
+        w.lambda7,
+        c.lambda8,
+        c.lambda9,
+    )
+    assert paper == (100, 100, 1, 10, 1, 2, 1, 10, 1, 10, 100)
+    assert all(p["about"] for p in PRESETS.values())
+
+
+def test_a_preset_keeps_the_other_settings_and_changes_the_dance():
+    base = SynthesisSettings(seed=3, beat_sync=True)
+    tuned = preset_settings("on-the-beat", base)
+    assert tuned.cost.tempo == 30.0 and tuned.seed == 3 and base.cost.tempo == 10.0
+    song = FIXTURES / "xmoto_madeirastew_trim.ogg"
+    a, _ = generate(song, settings=SynthesisSettings())
+    b, _ = generate(song, settings=preset_settings("on-the-beat"))
+    assert not np.array_equal(a.result.path, b.result.path)
+
+
+def test_an_unknown_preset_is_named():
+    with pytest.raises(SettingError, match="'loud' is not a preset"):
+        preset_settings("loud")
