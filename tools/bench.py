@@ -24,6 +24,19 @@ from pathlib import Path
 from tools.shared_data import REPO, shared_dir
 
 
+def peak_mb() -> float:
+    """This process's peak resident memory (MB). Linux keeps ru_maxrss across exec, so a child
+    started from a parent that had loaded Blender would report the parent's peak; VmHWM is the
+    process's own."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
 def write_song(source: Path, seconds: float, out: Path) -> Path:
     """Loop ``source`` to ``seconds`` and write it as Ogg Vorbis in blocks (libsndfile 1.2.2 crashed
     writing a ~200-s Vorbis file in one call)."""
@@ -58,7 +71,7 @@ def analyse_once(path: str) -> None:
                 "duration": cold.duration,
                 "cold": {**cold.timings, "total": t1 - t0},
                 "warm": {**warm.timings, "total": t2 - t1},
-                "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+                "peak_mb": peak_mb(),
                 "tracker": cold.tracker.split(" ")[0],
             }
         )
@@ -310,7 +323,7 @@ def search_once(spec: str) -> None:
         t0 = time.perf_counter()
         viterbi(graph, node_cost, disp, turn)
         times.append(time.perf_counter() - t0)
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    peak = peak_mb()
     print(json.dumps({"time": times[0], "best": min(times), "peak_mb": peak, "nodes": graph.n_nodes}))
 
 
