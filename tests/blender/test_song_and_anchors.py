@@ -106,31 +106,10 @@ def _joint_positions(obj, frame, names):
     return np.array([np.array(obj.pose.bones[n].head) for n in names])
 
 
-def test_anchor_round_trip_the_dance_takes_the_pose_set_in_pose_mode(fresh_scene, installed):
-    """Set a pose, add an anchor, generate, read the pose back at that frame (root-relative, facing)."""
-    costs = importlib.import_module(f"{installed}.pcdance_addon.synthesis.costs")
-    names = importlib.import_module(f"{installed}.pcdance_addon.motion.skeleton").JOINT_NAMES
-    obj = _dancer()
-    scene = bpy.context.scene
-    scene.pcdance.song = str(SONG)
-    frame = 181  # 6 s into the song at 30 fps
-    scene.frame_set(frame)
-    _pose(obj)
-    want = _joint_positions(obj, frame, names)
-    assert bpy.ops.pcdance.add_anchor() == {"FINISHED"}
-    assert bpy.ops.pcdance.generate() == {"FINISHED"}
-    got = _joint_positions(obj, frame, names)
-    # Armature space is z up; the core compares poses y up, root-relative and turned to face +z.
-    to_y_up = np.array([[1.0, 0, 0], [0, 0, 1.0], [0, -1.0, 0]])
-    a, b = costs.facing_poses(got @ to_y_up.T), costs.facing_poses(want @ to_y_up.T)
-    error_cm = 100 * np.linalg.norm((a - b).reshape(-1, 3), axis=-1)
-    assert error_cm.mean() < 0.5, error_cm
-    assert "anchors hit" in scene.pcdance.last_report
-
-
 @pytest.mark.parametrize(("fps", "frame"), [(24, 122), (24, 123), (25, 128), (60, 302), (30, 181)])
 def test_anchors_are_hit_at_any_scene_frame_rate(fresh_scene, installed, fps, frame):
-    """Off the dance's 30-fps grid too: 24-fps frame 123 is 5.083 s, between two dance frames."""
+    """Set a pose in Pose Mode, add an anchor, generate, read the pose back at that frame (root-relative,
+    facing +z). Off the dance's 30-fps grid too: 24-fps frame 123 is 5.083 s, between two dance frames."""
     costs = importlib.import_module(f"{installed}.pcdance_addon.synthesis.costs")
     names = importlib.import_module(f"{installed}.pcdance_addon.motion.skeleton").JOINT_NAMES
     obj = _dancer()
@@ -147,6 +126,7 @@ def test_anchors_are_hit_at_any_scene_frame_rate(fresh_scene, installed, fps, fr
     a, b = costs.facing_poses(got @ to_y_up.T), costs.facing_poses(want @ to_y_up.T)
     error_cm = 100 * np.linalg.norm((a - b).reshape(-1, 3), axis=-1)
     assert error_cm.max() < 0.01, error_cm
+    assert "anchors hit" in scene.pcdance.last_report
 
 
 def test_an_anchor_beyond_the_song_is_refused_and_nothing_is_written(fresh_scene):
