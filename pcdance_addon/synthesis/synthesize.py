@@ -148,20 +148,20 @@ def synthesize(
         raise SettingError("cost weights", "make every cost infinite at some unit")
     # The path terms in spreads too: the gaps (cm) by theirs, the travel (m) by the median unit's.
     sub = MotionGraph(sub.n_nodes, sub.src, sub.dst, sub.gap / spread(sub.gap), sub.natural)
-    travel, turn = unit_travel(db)
-    travel = travel / max(float(np.median(np.linalg.norm(travel[nodes], axis=1))), 1e-3)
+    travel, turn = (v[nodes] for v in unit_travel(db))
+    travel = travel / max(float(np.median(np.linalg.norm(travel, axis=1))), 1e-3)
     graph_searched, searched = _varied(sub, node_cost, unit_keys(db.positions[nodes]) if s.seed else None, s)
     if s.alternative:
-        found = alternatives(graph_searched, searched, travel[nodes], turn[nodes], s.alternative + 1, s.search)
+        found = alternatives(graph_searched, searched, travel, turn, s.alternative + 1, s.search)
         # A small graph may have fewer distinct paths than asked for: take the last one found.
         result = found[min(s.alternative, len(found) - 1)]
     else:
-        result = viterbi(graph_searched, searched, travel[nodes], turn[nodes], s.search)
+        result = viterbi(graph_searched, searched, travel, turn, s.search)
     variation = {}
     if searched is not node_cost or s.alternative:
         # What the variation costs: the path's cost under the true node costs against the best path's.
-        result.cost, result.step_costs = path_cost(sub, result.path, node_cost, travel[nodes], turn[nodes], s.search)
-        best = viterbi(sub, node_cost, travel[nodes], turn[nodes], s.search).cost
+        result.cost, result.step_costs = path_cost(sub, result.path, node_cost, travel, turn, s.search)
+        best = viterbi(sub, node_cost, travel, turn, s.search).cost
         variation = {"cost": result.cost, "best_cost": best, "percent_above_best": 100.0 * (result.cost - best) / best}
     node_path = result.path
     path = nodes[node_path]
@@ -170,7 +170,7 @@ def synthesize(
         # long. The units under the song are the ones searched for it (as with beat sync off); the
         # dance then goes on from the last of them, searched on the last unit's costs.
         extra = int(np.ceil(EXTRA_DANCE * n_units)) + 1
-        tail = _continuation(sub, node_cost[-1], result.path[-1], extra, travel[nodes], turn[nodes], s.search)
+        tail = _continuation(sub, node_cost[-1], result.path[-1], extra, travel, turn, s.search)
         node_path = np.concatenate([node_path, tail.path])
         path = nodes[node_path]
         result.step_costs = {k: np.concatenate([v, tail.step_costs[k]]) for k, v in result.step_costs.items()}
