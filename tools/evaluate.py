@@ -27,6 +27,7 @@ from pcdance_addon.synthesis.compose import compose
 from pcdance_addon.synthesis.costs import CostWeights
 from pcdance_addon.synthesis.encoders import embed_dance, embed_music
 from pcdance_addon.synthesis.graph import build_graph
+from pcdance_addon.synthesis.presets import preset_settings
 from pcdance_addon.synthesis.synthesize import Anchor, SynthesisSettings, synthesize
 from tools import eval_data
 from tools.eval_metrics import diversity, frechet_distance, geometric_features, jerk, kinetic_features, normalise, pfc
@@ -57,6 +58,11 @@ ROWS = [
     Row("PC-Dance (full)", "pcdance"),
     Row("beat sync off (the paper's plain 2-s units)", "pcdance", settings={"beat_sync": False}),
     Row("beat sync without its tempo term", "pcdance", settings={"cost": CostWeights(tempo=0.0)}),
+    Row(
+        "On the Beat preset (Tempo Fit 30, validated)",
+        "pcdance",
+        settings={"cost": preset_settings("on-the-beat").cost, "search": preset_settings("on-the-beat").search},
+    ),
     Row("without triplet loss", "pcdance", encoders="no_triplet"),
     Row("without rhythm alignment", "pcdance", encoders="no_rhythm"),
     Row("without adaptive graph", "pcdance", settings={"theta": -2.0, "general_fraction": 1.0}),

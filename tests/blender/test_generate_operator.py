@@ -194,19 +194,25 @@ def test_seeds_change_the_dance_and_the_report_says_by_how_much(fresh_scene):
     obj = _dancer()
     scene = bpy.context.scene
     scene.pcdance.song = str(SONG)
+    frames = range(1, 361, 12)  # every 0.4 s of the 12-s song
 
-    def keys(seed):
+    def dance(seed):
+        """The joints' armature-space positions, relative to the pelvis, at ``frames`` [F, J, 3] (m)."""
         scene.pcdance.seed = seed
         assert bpy.ops.pcdance.generate() == {"FINISHED"}
-        bag = _bag(obj.animation_data.action)
-        curves = [fc for fc in bag.fcurves if fc.data_path.endswith("rotation_quaternion")]
-        return np.array([[k.co[1] for k in fc.keyframe_points] for fc in curves]), scene.pcdance.last_report
+        out = []
+        for f in frames:
+            scene.frame_set(f)
+            bpy.context.view_layer.update()
+            heads = np.array([np.array(b.head) for b in obj.pose.bones])
+            out.append(heads - heads[:1])
+        return np.array(out), scene.pcdance.last_report
 
-    best, report_best = keys(0)
-    varied, report_varied = keys(1)
-    again, _ = keys(1)
-    assert best.shape == varied.shape
-    assert np.abs(best - varied).mean() > 0.05  # quaternion components: another dance
+    best, report_best = dance(0)
+    varied, report_varied = dance(1)
+    again, _ = dance(1)
+    distance_cm = 100 * np.linalg.norm(best - varied, axis=-1).mean()
+    assert distance_cm > 10.0, distance_cm  # another dance (measured 18 cm in the core)
     assert np.array_equal(varied, again)  # the same seed, the same dance
     assert "variation" not in report_best and "% cost against the best" in report_varied
 
