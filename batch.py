@@ -204,9 +204,10 @@ def _outputs(bpy, args, pkg, scene, obj, dance, db):
     preview = importlib.import_module(f"{pkg}.scene.preview")
     if args.bvh:
         write_bvh = importlib.import_module(f"{pkg}.pcdance_addon.formats.bvh_export").write_bvh
+        files = importlib.import_module(f"{pkg}.pcdance_addon.files")
         out = write_bvh(dance.result.motion, Path(args.bvh).resolve())
-        out.with_suffix(".txt").write_text(dance.path_summary(db) + "\n")
-        print(f"PC-Dance: BVH -> {out}, its path -> {out.with_suffix('.txt')}", file=sys.stderr)
+        summary = files.write_text_atomic(files.summary_path(out), dance.path_summary(db) + "\n")
+        print(f"PC-Dance: BVH -> {out}, its path -> {summary}", file=sys.stderr)
     if args.render or args.preview:
         preview.ensure_camera(scene, obj, args.resolution)
         preview.use_workbench(scene)

@@ -17,7 +17,6 @@ Commands:
 import argparse
 import json
 import sys
-from pathlib import Path
 
 from . import DEFAULT_DATABASE
 from .errors import PCDanceError
@@ -121,6 +120,7 @@ def _analyze(args) -> None:
 
 def _generate(args) -> None:
     """generate: the whole pipeline, a dance for the song as BVH with its path summary beside it."""
+    from .files import summary_path, write_text_atomic
     from .formats.bvh_export import write_bvh
     from .synthesis.generate import generate
     from .synthesis.presets import preset_settings
@@ -129,8 +129,7 @@ def _generate(args) -> None:
     settings = SynthesisSettings(seed=args.seed, variation=args.variation, beat_sync=not args.no_beat_sync)
     dance, db = generate(args.audio, args.db, args.anchors, preset_settings(args.preset, settings), _progress_bar())
     out = write_bvh(dance.result.motion, args.out)
-    summary = Path(out).with_suffix(".txt")
-    summary.write_text(dance.path_summary(db) + "\n")
+    summary = write_text_atomic(summary_path(out), dance.path_summary(db) + "\n")
     r = dance.result
     print(f"Dance for {args.audio}: {len(r.path)} units, {len(r.cuts)} cuts, {r.motion.n_frames} frames -> {out}")
     print(f"  graph: {r.kept_nodes} of {db.n_units} units kept, {r.kept_edges} edges")

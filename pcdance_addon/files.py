@@ -10,20 +10,60 @@ from pathlib import Path
 from .errors import InputFileError
 
 
+def current_umask() -> int:
+    """The process's umask. Read from /proc on Linux; elsewhere set and put back at once."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 @contextlib.contextmanager
 def atomic_write(path, mode: str = "wb"):
     """Open a temporary file beside ``path`` and rename it into place on success, so a failed or
-    interrupted write leaves the old file (or none), never a partial one."""
+    interrupted write leaves the old file (or none), never a partial one.
+
+    The file gets the mode a plain ``open`` would give it: an existing file's own, or 0666 less the
+    user's umask (``mkstemp`` alone makes 0600, unreadable by a team on a shared machine). It is
+    flushed to disk before the rename, so a crash cannot leave an empty file in its place.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        file_mode = path.stat().st_mode & 0o7777
+    except FileNotFoundError:
+        file_mode = 0o666 & ~current_umask()
     fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".partial", dir=path.parent)
     try:
         with os.fdopen(fd, mode) as handle:
             yield handle
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.chmod(tmp, file_mode)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def write_text_atomic(path, text: str) -> Path:
+    """``text`` written to ``path`` with :func:`atomic_write` (UTF-8)."""
+    with atomic_write(path, "w") as handle:
+        handle.write(text)
+    return Path(path)
+
+
+def summary_path(out) -> Path:
+    """Where the path summary of a dance written to ``out`` goes: beside it as .txt, or as
+    .path.txt when ``out`` itself ends in .txt, so the summary never overwrites the dance."""
+    out = Path(out)
+    beside = out.with_suffix(".txt")
+    return beside if beside != out else out.with_name(out.stem + ".path.txt")
 
 
 def read_json(path, what: str):

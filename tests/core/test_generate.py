@@ -72,3 +72,10 @@ def test_beat_sync_flag_changes_the_dance(tmp_path):
     on, off = runs["on"][0], runs["off"][0]
     assert on.shape == off.shape
     assert np.abs(on - off).max() > 0.05
+
+
+def test_an_out_file_named_txt_keeps_the_dance_and_writes_the_summary_beside_it(tmp_path):
+    out = _run("generate", "--audio", str(SONG), "--out", str(tmp_path / "dance.txt"))
+    assert out.returncode == 0, out.stderr
+    assert load_bvh(tmp_path / "dance.txt").n_frames == 6 * 60  # the dance, not its summary
+    assert (tmp_path / "dance.path.txt").read_text().startswith("time (s)")
