@@ -80,7 +80,17 @@ class _BuildDatabase(bpy.types.Operator):
     def run(self, context, collect):
         """Collect sources with ``collect(progress)``, build, save; report and return the operator result."""
         _core_pkg, _database, errors = _core()
-        out = bpy.path.abspath(context.scene.pcdance.database_out)
+        chosen = context.scene.pcdance.database_out
+        if chosen.startswith("//") and not bpy.data.filepath:
+            # Blender resolves // against its working directory for an unsaved file: not what "beside
+            # the blend file" means to the user.
+            self.report(
+                {"ERROR"},
+                f"New Database path '{chosen}' is relative to the blend file, which is not saved yet: "
+                "save the blend file or choose an absolute path",
+            )
+            return {"CANCELLED"}
+        out = bpy.path.abspath(chosen)
         if not out or not out.endswith(".npz"):
             self.report({"ERROR"}, f"New Database path '{out}' must be a .npz file")
             return {"CANCELLED"}

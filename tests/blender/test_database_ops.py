@@ -90,4 +90,9 @@ def test_bad_inputs_build_nothing(fresh_scene, tmp_path):
     scene.pcdance.database_out = str(tmp_path / "no" / "such" / "folder.npz")
     with pytest.raises(RuntimeError, match="does not exist"):
         bpy.ops.pcdance.build_database_from_bvh(directory=str(FIXTURES), files=[{"name": BVH.name}])
+    # The default "//..." path of an unsaved blend file would land in Blender's working directory.
+    assert not bpy.data.filepath
+    scene.pcdance.database_out = "//pcdance_motion_db.npz"
+    with pytest.raises(RuntimeError, match="relative to the blend file, which is not saved yet"):
+        bpy.ops.pcdance.build_database_from_bvh(directory=str(FIXTURES), files=[{"name": BVH.name}])
     assert not out.exists() and not list(tmp_path.glob("*.npz"))
