@@ -195,7 +195,10 @@ class PCDANCE_OT_generate(bpy.types.Operator):
 
     def modal(self, context, event):
         if event.type == "ESC":
+            # Esc is this job's: the worker stops at its next progress report, and the key goes
+            # no further (it would cancel other tools too).
             self._job.cancel()
+            return {"RUNNING_MODAL"}
         if event.type != "TIMER" or not self._job.done:
             if event.type == "TIMER":
                 context.window_manager.progress_update(int(100 * self._job.fraction))
@@ -207,9 +210,18 @@ class PCDANCE_OT_generate(bpy.types.Operator):
         self.report({level}, message)
         return {"FINISHED"} if level == "INFO" else {"CANCELLED"}
 
+    def cancel(self, context):
+        """Blender ends a modal operator this way, without its last modal event, when a file is
+        loaded or the window closes: stop the worker, free the timer and the Generate button."""
+        if self._job is not None:
+            self._job.cancel()
+        self._end(context)
+
     def _end(self, context):
         wm = context.window_manager
-        wm.event_timer_remove(self._timer)
+        if self._timer is not None:
+            wm.event_timer_remove(self._timer)
+            self._timer = None
         wm.progress_end()
         if context.area:
             context.area.header_text_set(None)

@@ -228,3 +228,26 @@ def test_a_preset_sets_the_weights_and_the_dance_follows(fresh_scene, installed)
     assert settings.lambda_tempo == 10.0
     plain, _ = generate.generate(SONG, settings=settings.synthesis_settings())
     assert not np.array_equal(tuned.result.path, plain.result.path)
+
+
+def test_blender_cancelling_the_modal_generate_frees_the_button_and_stops_the_worker(fresh_scene, installed):
+    """What Blender calls when it drops the modal handler (a file loaded, the window closed). Background
+    mode has no window for the modal path itself, so the operator's cancel is called as Blender would."""
+    import types
+
+    ops = importlib.import_module(f"{installed}.operators.generate_ops")
+    jobs = importlib.import_module(f"{installed}.pcdance_addon.jobs")
+    obj = _dancer()
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    job = jobs.BackgroundJob(ops.run_core, ops.gather(bpy.context))
+    ops._running["job"] = job
+    scene.pcdance.running = True
+    op = types.SimpleNamespace(_job=job, _timer=None)
+    op._end = lambda context: ops.PCDANCE_OT_generate._end(op, context)
+    assert not bpy.ops.pcdance.generate.poll()  # greyed out while the job runs
+    job.start()
+    ops.PCDANCE_OT_generate.cancel(op, bpy.context)
+    assert job.wait(60) and job.cancelled and job.result is None  # stopped at a progress report
+    assert ops._running["job"] is None and not scene.pcdance.running
+    assert bpy.ops.pcdance.generate.poll() and obj.animation_data is None
