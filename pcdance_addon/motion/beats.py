@@ -14,6 +14,7 @@ blends at cuts would make beats of their own.
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
+from scipy.signal import find_peaks
 
 SMOOTH_SECONDS = 5 / 60
 BAS_SIGMA_SECONDS = 3 / 60
@@ -53,8 +54,6 @@ def speed_minima_beats(positions: np.ndarray, fps: float) -> tuple[np.ndarray, n
     """Local minima of the smoothed mean joint speed of positions [T, J, 3]: times (s), and a
     confidence per beat, how deep the speed dips there (its prominence) against the clip's median
     speed, clipped to [0, 1]."""
-    from scipy.signal import find_peaks
-
     speed = np.linalg.norm(np.diff(positions, axis=0), axis=-1).mean(axis=1) * fps
     smooth = gaussian_filter1d(speed, SMOOTH_SECONDS * fps)
     # find_peaks, unlike a strict comparison with both neighbours, also finds a minimum that falls
@@ -69,8 +68,6 @@ def rise_fall_beats_with_confidence(positions: np.ndarray, fps: float, up_axis: 
     """The lowest points of the body's rise and fall, minima of the smoothed mean joint height at
     least ``prominence`` (m) deep: times (s), and a confidence per beat, its depth against 2 cm,
     clipped to [0, 1]."""
-    from scipy.signal import find_peaks
-
     height = gaussian_filter1d(positions[:, :, up_axis].mean(axis=1), RISE_FALL_SMOOTH_SECONDS * fps)
     minima, props = find_peaks(-height, distance=max(int(0.2 * fps), 1), prominence=prominence)
     return minima / fps, np.clip(props["prominences"] / 0.02, 0.0, 1.0)

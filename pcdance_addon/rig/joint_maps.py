@@ -24,6 +24,23 @@ def _sided(table: dict[str, str], left: str, right: str) -> dict[str, str]:
     return out
 
 
+_MIXAMO_HALF = {
+    "pelvis": "Hips",
+    "spine1": "Spine",
+    "spine2": "Spine1",
+    "spine3": "Spine2",
+    "neck": "Neck",
+    "head": "Head",
+    "{s}_collar": "{s}Shoulder",
+    "{s}_shoulder": "{s}Arm",
+    "{s}_elbow": "{s}ForeArm",
+    "{s}_wrist": "{s}Hand",
+    "{s}_hip": "{s}UpLeg",
+    "{s}_knee": "{s}Leg",
+    "{s}_ankle": "{s}Foot",
+    "{s}_foot": "{s}ToeBase",
+}
+
 RIG_TABLES: dict[str, dict[str, str]] = {
     # CMU's own BVH conversion as shipped in the salsa set (Poser-style names).
     "cmu_bvh": _sided(
@@ -67,46 +84,11 @@ RIG_TABLES: dict[str, dict[str, str]] = {
         "r",
     ),
     # Mixamo (names after the 'mixamorig:' prefix is removed).
-    "mixamo": _sided(
-        {
-            "pelvis": "Hips",
-            "spine1": "Spine",
-            "spine2": "Spine1",
-            "spine3": "Spine2",
-            "neck": "Neck",
-            "head": "Head",
-            "{s}_collar": "{s}Shoulder",
-            "{s}_shoulder": "{s}Arm",
-            "{s}_elbow": "{s}ForeArm",
-            "{s}_wrist": "{s}Hand",
-            "{s}_hip": "{s}UpLeg",
-            "{s}_knee": "{s}Leg",
-            "{s}_ankle": "{s}Foot",
-            "{s}_foot": "{s}ToeBase",
-        },
-        "Left",
-        "Right",
-    ),
-    # The cgspeed / bvhacker conversion of the CMU database (root 'Hips', 'LHipJoint').
+    "mixamo": _sided(_MIXAMO_HALF, "Left", "Right"),
+    # The cgspeed / bvhacker conversion of the CMU database (root 'Hips', 'LHipJoint'): Mixamo's limb
+    # names, its own spine.
     "cmu_cgspeed": _sided(
-        {
-            "pelvis": "Hips",
-            "spine1": "LowerBack",
-            "spine2": "Spine",
-            "spine3": "Spine1",
-            "neck": "Neck",
-            "head": "Head",
-            "{s}_collar": "{s}Shoulder",
-            "{s}_shoulder": "{s}Arm",
-            "{s}_elbow": "{s}ForeArm",
-            "{s}_wrist": "{s}Hand",
-            "{s}_hip": "{s}UpLeg",
-            "{s}_knee": "{s}Leg",
-            "{s}_ankle": "{s}Foot",
-            "{s}_foot": "{s}ToeBase",
-        },
-        "Left",
-        "Right",
+        {**_MIXAMO_HALF, "spine1": "LowerBack", "spine2": "Spine", "spine3": "Spine1"}, "Left", "Right"
     ),
     # SMPL joint names, and PC-Dance's own canonical names (a BVH this add-on exported).
     "smpl": _sided(

@@ -17,10 +17,12 @@ How the warp is chosen:
   near 1. The end is free: the composition hands the warp a little more dance than song. A step
   may skip music beats or motion beats, which is how half and double time come in: a dance
   stepping on every other beat matches every other one.
-- ``s(t)`` is the monotone cubic (PCHIP) through the knots: continuous in value and rate everywhere,
-  cuts included, so the warp never jerks the speed at a unit boundary. PCHIP can overshoot the
-  knots' rates a little inside an interval, so knots are kept within ``KNOT_RATE`` and the
-  sampled rate is clipped to ``RATE_BOUNDS`` (0.8 to 1.25) before it is integrated.
+- ``s(t)`` passes through the knots at PCHIP's rates there, as a quintic Hermite curve whose rate
+  does not change across a knot (:meth:`BeatWarp.curve`): continuous in value and rate everywhere,
+  cuts included, so the warp never jerks the speed at a unit boundary. The curve can overshoot the
+  knots' rates inside an interval, so knots are kept within ``KNOT_RATE``, the sampled rate is
+  clipped to ``RATE_BOUNDS`` (0.8 to 1.25), and the time the clipping loses is given back within
+  each interval before the rate is integrated (:meth:`BeatWarp.dance_times`).
 
 The search is told which units can reach the song's beats at all: :func:`tempo_cost`, a node cost
 term that is zero for a unit whose pulse matches the song's tempo (or twice it), grows to one at

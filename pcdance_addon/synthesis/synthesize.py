@@ -196,12 +196,11 @@ def synthesize(
 def term_shares(node_terms: dict, node_path: np.ndarray, step_costs: dict) -> dict:
     """Each term's share of the path's total cost: the node terms by name along ``node_path`` (steps
     past the song use the song's last unit's costs, as the search did) and the path terms."""
-    n_rows = max(len(np.atleast_2d(t)) for t in node_terms.values())
-    rows = np.minimum(np.arange(len(node_path)), n_rows - 1)
+    steps = np.arange(len(node_path))
     totals = {}
     for name, term in node_terms.items():
-        term = np.atleast_2d(term)
-        totals[name] = float(term[np.minimum(rows, len(term) - 1), node_path].sum())
+        term = np.atleast_2d(term)  # a term the same for every song unit has one row
+        totals[name] = float(term[np.minimum(steps, len(term) - 1), node_path].sum())
     for name in ("transition", "range", "repetition"):
         totals[name] = float(np.sum(step_costs[name]))
     whole = sum(totals.values())
@@ -224,13 +223,12 @@ def _varied(
     if not s.seed or not s.variation:
         return sub, node_cost
     finite = np.where(np.isfinite(node_cost), node_cost, np.nan)
-    spread = float(np.nanmedian(np.nanstd(finite, axis=1)))
+    node_spread = float(np.nanmedian(np.nanstd(finite, axis=1)))
     steps = np.arange(len(node_cost), dtype=np.uint64)[:, None]
-    node_noise = hashed_normal(s.seed, keys[None, :], steps) * s.variation * (spread if spread > 0 else 1.0)
-    gap_spread = float(np.std(sub.gap)) if sub.n_edges else 0.0
+    node_noise = hashed_normal(s.seed, keys[None, :], steps) * s.variation * (node_spread if node_spread > 0 else 1.0)
     gap_noise = hashed_normal(s.seed, keys[sub.src], keys[sub.dst] ^ np.uint64(0x9E3779B97F4A7C15))
     varied = MotionGraph(
-        sub.n_nodes, sub.src, sub.dst, sub.gap + gap_noise * s.variation * (gap_spread or 1.0), sub.natural
+        sub.n_nodes, sub.src, sub.dst, sub.gap + gap_noise * s.variation * spread(sub.gap), sub.natural
     )
     return varied, node_cost + node_noise
 
@@ -323,7 +321,7 @@ def _node_costs(db, graph, music_style, music_rhythm, dance_style, dance_rhythm,
             # rounding the pull uses.
             unit, frame = divmod(dance_frame(a.time), UNIT_FRAMES)
             pose = forward_kinematics(a.local_rot[None], np.zeros((1, 3)))[0]
-            sim, _ = anchor_similarity(pose, facing_poses(db.positions[nodes][:, frame : frame + 1]))
+            sim, _ = anchor_similarity(pose, facing_poses(db.positions[nodes, frame : frame + 1]))
             terms["anchor"][min(unit, len(music_style) - 1)] += s.cost.lambda9 * (1.0 - sim)
     return nodes, sub, terms
 
