@@ -59,6 +59,7 @@ class PCDANCE_OT_export_bone_map(ArmatureOperator, ExportHelper):
     filter_glob: bpy.props.StringProperty(default="*.json", options={"HIDDEN"})
 
     def execute(self, context):
+        from ..pcdance_addon.errors import OutputFileError
         from ..pcdance_addon.files import atomic_write
 
         obj = active_armature(context)
@@ -66,8 +67,12 @@ class PCDANCE_OT_export_bone_map(ArmatureOperator, ExportHelper):
         if not mapping:
             self.report({"ERROR"}, f"'{obj.name}' has no bone map yet: Detect Bone Map first")
             return {"CANCELLED"}
-        with atomic_write(Path(self.filepath), "w") as handle:
-            json.dump(mapping, handle, indent=1, ensure_ascii=False)
+        try:
+            with atomic_write(Path(self.filepath), "w") as handle:
+                json.dump(mapping, handle, indent=1, ensure_ascii=False)
+        except OutputFileError as exc:
+            self.report({"ERROR"}, f"Export Bone Map: {exc}")
+            return {"CANCELLED"}
         self.report({"INFO"}, f"Bone map saved to {self.filepath}")
         return {"FINISHED"}
 

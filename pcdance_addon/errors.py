@@ -15,6 +15,15 @@ class InputFileError(PCDanceError):
         super().__init__(f"{self.path}: {reason}")
 
 
+class OutputFileError(PCDanceError):
+    """A file cannot be written where the user asked; the message names the place and the reason."""
+
+    def __init__(self, path, reason: str):
+        self.path = str(path)
+        self.reason = reason
+        super().__init__(f"{self.path}: {reason}")
+
+
 class SettingError(PCDanceError):
     """A setting has a value that cannot work; the message names the setting."""
 

@@ -7,7 +7,7 @@ import os
 import tempfile
 from pathlib import Path
 
-from .errors import InputFileError
+from .errors import InputFileError, OutputFileError
 
 
 def current_umask() -> int:
@@ -31,21 +31,32 @@ def atomic_write(path, mode: str = "wb"):
     The file gets the mode a plain ``open`` would give it: an existing file's own, or 0666 less the
     user's umask (``mkstemp`` alone makes 0600, unreadable by a team on a shared machine). It is
     flushed to disk before the rename, so a crash cannot leave an empty file in its place.
+
+    A place that cannot be written (a folder, a read-only disk) raises OutputFileError naming it;
+    an error inside the ``with`` body is the caller's and passes through as it is.
     """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    if path.is_dir():
+        raise OutputFileError(path, "is a folder: give the name of the file to write")
     try:
-        file_mode = path.stat().st_mode & 0o7777
-    except FileNotFoundError:
-        file_mode = 0o666 & ~current_umask()
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".partial", dir=path.parent)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            file_mode = path.stat().st_mode & 0o7777
+        except FileNotFoundError:
+            file_mode = 0o666 & ~current_umask()
+        fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".partial", dir=path.parent)
+    except OSError as exc:
+        raise OutputFileError(path, f"cannot be written there ({exc.strerror or exc})") from None
     try:
         with os.fdopen(fd, mode) as handle:
             yield handle
             handle.flush()
             os.fsync(handle.fileno())
-        os.chmod(tmp, file_mode)
-        os.replace(tmp, path)
+        try:
+            os.chmod(tmp, file_mode)
+            os.replace(tmp, path)
+        except OSError as exc:
+            raise OutputFileError(path, f"cannot be written there ({exc.strerror or exc})") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise

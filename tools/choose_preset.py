@@ -40,6 +40,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--resamples", type=int, default=RESAMPLES)
     args = parser.parse_args(argv)
+    if args.resamples < 1:
+        parser.error("--resamples must be at least 1")
     h = Harness(tiny=False, seeds=1, validation=True)
     reference = _reference(h)
     print(f"validation songs: {', '.join(s.name for s in h.songs)}; database of {h.db.n_units} units")

@@ -17,6 +17,8 @@ choice are printed for the README.
 import argparse
 import sys
 
+import numpy as np
+
 from pcdance_addon.synthesis.costs import CostWeights
 from tools.evaluate import RESAMPLES, Harness, Row, _reference, aggregate, dance_record, song_intervals
 
@@ -43,6 +45,9 @@ def main(argv=None) -> int:
     parser.add_argument("--weights", type=float, nargs="+", default=[0.0, 3.0, 10.0, 30.0, 100.0])
     parser.add_argument("--resamples", type=int, default=RESAMPLES)
     args = parser.parse_args(argv)
+    bad = [w for w in args.weights if not (np.isfinite(w) and w >= 0)]
+    if bad or args.resamples < 1:
+        parser.error(f"--weights must be finite and zero or positive (got {bad}), --resamples at least 1")
     h = Harness(tiny=False, seeds=1, validation=True)
     reference = _reference(h)
     print(f"validation songs: {', '.join(s.name for s in h.songs)}; database of {h.db.n_units} units")

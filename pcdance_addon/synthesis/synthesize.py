@@ -57,7 +57,7 @@ class SynthesisSettings:
     seed: int = 0
     # Noise on the search's costs, in their spread; 0 to 2. 0.25 kept seeds 1-10 within -1.7 to +3.8 % of
     # the best cost on the demo song, 9 of them more than 10 cm of mean joint distance from it (0.5: up
-    # to +10.8 %).
+    # to +10.8 %; 0.25 was chosen over 0.5 on that song, which is not one of the evaluation's).
     variation: float = 0.25
     # Beyond the paper (PC-Dance's own, on by default): time-warp the dance so its motion beats land on
     # the song's beats (beat_sync.py). Off gives the paper's plain 2-s units.

@@ -120,6 +120,8 @@ def test_bone_map_presets_round_trip_and_bad_maps_are_refused(fresh_scene, insta
     assert bpy.ops.pcdance.detect_bone_map() == {"FINISHED"}
     preset = tmp_path / "smpl.json"
     assert bpy.ops.pcdance.export_bone_map(filepath=str(preset)) == {"FINISHED"}
+    with pytest.raises(RuntimeError, match="is a folder"):
+        bpy.ops.pcdance.export_bone_map(filepath=str(tmp_path))
     saved = json.loads(preset.read_text())
     assert saved["l_knee"] == "L_Knee" and len(saved) == 22
     assert bpy.ops.pcdance.check_bone_map() == {"FINISHED"}

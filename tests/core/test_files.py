@@ -34,3 +34,15 @@ def test_an_existing_file_keeps_its_mode_and_a_failed_write_changes_nothing(tmp_
 def test_the_summary_goes_beside_the_dance_never_onto_it(tmp_path):
     assert summary_path(tmp_path / "dance.bvh") == tmp_path / "dance.txt"
     assert summary_path(tmp_path / "dance.txt") == tmp_path / "dance.path.txt"
+
+
+def test_a_place_that_cannot_be_written_is_named(tmp_path):
+    from pcdance_addon.errors import OutputFileError
+
+    with pytest.raises(OutputFileError, match="is a folder"):
+        write_text_atomic(tmp_path, "x")
+    plain = tmp_path / "a file"
+    plain.write_text("")
+    with pytest.raises(OutputFileError, match="cannot be written there"):
+        write_text_atomic(plain / "out.txt", "x")  # its folder would have to be a file
+    assert plain.read_text() == ""
