@@ -4,15 +4,18 @@
 PYTHON ?= python3.11
 VENV := .venv
 VENV45 := .venv45
+VENV42 := .venv42
 BPY := 5.0.1
 BPY45 := 4.5.17
+BPY42 := 4.2.23
 PY := $(VENV)/bin/python
 PY45 := $(VENV45)/bin/python
+PY42 := $(VENV42)/bin/python
 EXT_TEST_DIR := build/ext-test
 
 .PHONY: setup demo test lint format test-core test-blender extension extension-test models train eval bench check-musicality clean
 
-setup: $(VENV)/.installed $(VENV45)/.installed
+setup: $(VENV)/.installed $(VENV45)/.installed $(VENV42)/.installed
 
 # The main environment: bpy 5.0.1 (real Blender as a module) and every package the core uses.
 $(VENV)/.installed: requirements.txt requirements-dev.txt
@@ -24,6 +27,12 @@ $(VENV)/.installed: requirements.txt requirements-dev.txt
 $(VENV45)/.installed: requirements-dev.txt
 	@test -x $(PY45) || $(PYTHON) -m venv $(VENV45)
 	$(PY45) -m pip install --quiet --disable-pip-version-check -r requirements-dev.txt bpy==$(BPY45)
+	@touch $@
+
+# Blender 4.2 LTS, the manifest's minimum, likewise bare (its bpy module is built without audio).
+$(VENV42)/.installed: requirements-dev.txt
+	@test -x $(PY42) || $(PYTHON) -m venv $(VENV42)
+	$(PY42) -m pip install --quiet --disable-pip-version-check -r requirements-dev.txt bpy==$(BPY42)
 	@touch $@
 
 demo: $(VENV)/.installed
@@ -43,10 +52,11 @@ test-core: $(VENV)/.installed
 extension-test: $(VENV)/.installed
 	$(PY) -m tools.build_extension --platforms linux-x64 --out $(EXT_TEST_DIR)
 
-# The Blender tier: the built zip installed into bpy 5.0.1 and 4.5 LTS as a user installs it.
+# The Blender tier: the built zip installed into bpy 5.0.1, 4.5 LTS and 4.2 LTS as a user installs it.
 test-blender: setup extension-test
 	PCDANCE_EXT_ZIP=$$(ls $(EXT_TEST_DIR)/pc_dance-*-linux_x64.zip) $(PY) -m pytest -q -p no:cacheprovider tests/blender
 	PCDANCE_EXT_ZIP=$$(ls $(EXT_TEST_DIR)/pc_dance-*-linux_x64.zip) $(PY45) -m pytest -q -p no:cacheprovider tests/blender
+	PCDANCE_EXT_ZIP=$$(ls $(EXT_TEST_DIR)/pc_dance-*-linux_x64.zip) $(PY42) -m pytest -q -p no:cacheprovider tests/blender
 
 test: setup lint test-core test-blender
 

@@ -17,6 +17,8 @@ Options:
   --variation V       how far a seed's dance may stray from the best, 0 to 2 (default 0.25)
   --preset NAME       weight preset: default (the paper's weights) or on-the-beat (see README)
   --no-beat-sync      the paper's plain 2-s units instead of the dance warped onto the song's beats
+  --beat-markers      put the song's beats on the timeline as markers "PC-Dance beat N"
+  --nla               push the dance into an NLA track named after the song
   --out OUT.blend     save the scene, the dance and the song strip
   --bvh OUT.bvh       the dance on the canonical skeleton
   --render OUT.mp4    the whole dance, Workbench, with the song muxed in as AAC
@@ -24,7 +26,8 @@ Options:
   --resolution WxH    size of rendered frames when the scene has no camera (default 640x360)
   --blend IN.blend    (bpy module only) the scene to open first
 
-Progress goes to stderr as a text bar; any failure prints "error: ..." on stderr and exits 1. Every
+Progress goes to stderr as a text bar; any failure prints "error: ..." on stderr and exits 2, as
+the command line (python -m pcdance_addon) and argparse's own usage errors do. Every
 input and output folder is checked and the dance made before the first file is written; the scene
 (--out) is saved last.
 """
@@ -37,6 +40,7 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+EXIT_ERROR = 2  # the exit code of every refused input, in batch, the CLI and argparse alike
 
 
 def _arguments(argv):
@@ -55,6 +59,8 @@ def _arguments(argv):
     parser.add_argument(
         "--no-beat-sync", action="store_true", help="the paper's plain 2-s units, not warped onto the beat"
     )
+    parser.add_argument("--beat-markers", action="store_true")
+    parser.add_argument("--nla", action="store_true")
     parser.add_argument("--out")
     parser.add_argument("--bvh")
     parser.add_argument("--render")
@@ -127,10 +133,13 @@ def run(argv) -> int:
     generate_ops = importlib.import_module(f"{pkg}.operators.generate_ops")
     song_ops = importlib.import_module(f"{pkg}.operators.song_ops")
     try:
+        files = importlib.import_module(f"{pkg}.pcdance_addon.files")
         for flag in ("out", "bvh", "render", "preview"):
             value = getattr(args, flag)
-            if value and not Path(value).resolve().parent.is_dir():
-                raise ValueError(f"--{flag} {value}: folder {Path(value).resolve().parent} does not exist")
+            if value:
+                files.check_output(Path(value).resolve(), f"--{flag}")
+        if args.blend and not Path(args.blend).is_file():
+            raise ValueError(f"--blend {args.blend}: file not found")
         if args.blend:
             bpy.ops.wm.open_mainfile(filepath=str(Path(args.blend).resolve()))
         elif not bpy.data.filepath:
@@ -159,6 +168,8 @@ def run(argv) -> int:
         if settings.song_error:
             raise ValueError(settings.song_error)
         settings.database = str(Path(args.db).resolve()) if args.db else ""
+        if args.seed < 0:
+            raise ValueError(f"--seed {args.seed}: must be 0 (the best dance) or more")
         settings.seed = args.seed
         if not 0.0 <= args.variation <= 2.0:
             raise ValueError(f"--variation {args.variation}: must be between 0 and 2")
@@ -168,16 +179,19 @@ def run(argv) -> int:
             raise ValueError(f"--preset {args.preset}: not a preset (choose from {', '.join(presets)})")
         settings.preset = args.preset
         settings.beat_sync = not args.no_beat_sync
+        settings.beat_markers, settings.push_to_nla = args.beat_markers, args.nla
+        settings.song_to_sequencer = False  # placed below in any case, replacing an earlier song's strip
         request = generate_ops.gather(context)
         print(f"PC-Dance: {song.name} onto '{obj.name}'", file=sys.stderr)
         dance, db = generate_ops.run_core(request, progress=cli._progress_bar())
         report = generate_ops.apply_result(context, request, dance, time.perf_counter() - started)
-        song_ops.add_song_strip(context.scene, str(song))
         print(f"PC-Dance: {report}", file=sys.stderr)
+        if song_ops.add_song_strip(context.scene, str(song)) is None:
+            print(f"warning: {song_ops.NO_AUDIO}; the dance is written without it", file=sys.stderr)
         _outputs(bpy, args, pkg, context.scene, obj, dance, db)
-    except (errors.PCDanceError, ValueError, RuntimeError, generate_ops.UserError) as exc:
+    except (errors.PCDanceError, ValueError, RuntimeError, OSError, generate_ops.UserError) as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 1
+        return EXIT_ERROR
     print(f"PC-Dance: done in {time.perf_counter() - started:.1f} s", file=sys.stderr)
     return 0
 
@@ -224,7 +238,27 @@ def _outputs(bpy, args, pkg, scene, obj, dance, db):
 
 
 def main() -> None:
-    sys.exit(run(sys.argv[1:]))
+    code = run(sys.argv[1:])
+    exit_past_bpy_42_teardown(code)
+    sys.exit(code)
+
+
+def exit_past_bpy_42_teardown(code: int) -> None:
+    """End the process now with ``code`` under the bpy module of Blender 4.2 and 4.3.
+
+    That module crashes (SIGSEGV) while Python shuts down once any property with a Python callback
+    has been registered, even after it is unregistered, so the exit code of finished work would be
+    lost. Every output is already written and flushed (atomic writes fsync) when this is called.
+    Blender itself (``blender -b -P``), 4.4 and later are left to exit normally.
+    """
+    import os
+
+    import bpy
+
+    if not bpy.app.binary_path and bpy.app.version < (4, 4, 0):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
 
 
 if __name__ == "__main__":

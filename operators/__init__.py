@@ -15,11 +15,23 @@ classes = (
 )
 
 
+@bpy.app.handlers.persistent
+def stop_jobs_before_load(*_args):
+    """A file is about to load: the workers' scenes go with the old file, so their jobs stop now."""
+    generate_ops.stop_running_jobs()
+
+
 def register():
     for cls in classes:
         bpy.utils.register_class(cls)
+    bpy.app.handlers.load_pre.append(stop_jobs_before_load)
 
 
 def unregister():
+    generate_ops.stop_running_jobs()
+    if stop_jobs_before_load in bpy.app.handlers.load_pre:
+        bpy.app.handlers.load_pre.remove(stop_jobs_before_load)
+    if bpy.app.timers.is_registered(song_ops.poll_song_analysis):
+        bpy.app.timers.unregister(song_ops.poll_song_analysis)
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)

@@ -106,7 +106,7 @@ class _BuildDatabase(bpy.types.Operator):
             sources = collect(lambda f: wm.progress_update(int(40 * f)))
             mirror = context.scene.pcdance.database_mirror
             text = build_and_save(context, sources, out, lambda f: wm.progress_update(40 + int(60 * f)), mirror)
-        except (errors.PCDanceError, ValueError, RuntimeError) as exc:
+        except (errors.PCDanceError, ValueError, RuntimeError, OSError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         finally:

@@ -31,6 +31,20 @@ class Request:
     settings: object
     anchors: list = field(default_factory=list)
     fps: float = TARGET_FPS
+    cache_dir: str | None = None  # the motion-graph cache: the extension's user folder
+
+
+def extension_cache_dir(kind: str) -> str | None:
+    """``kind`` under the extension's user folder (``bpy.utils.extension_path_user``), created.
+
+    None when the add-on was loaded as a plain package (batch.py from a source checkout), so the
+    core's own cache folder is used.
+    """
+    package = __package__.rpartition(".")[0]
+    try:
+        return bpy.utils.extension_path_user(package, path=kind, create=True)
+    except ValueError:
+        return None
 
 
 class UserError(Exception):
@@ -76,6 +90,7 @@ def gather(context) -> Request:
         settings=synthesis,
         anchors=anchors,
         fps=fps,
+        cache_dir=extension_cache_dir("graphs"),
     )
 
 
@@ -90,15 +105,22 @@ def run_core(request: Request, progress=None, cancel=None):
         progress=progress,
         anchors=request.anchors,
         cancel=cancel,
+        cache_dir=request.cache_dir,
     )
 
 
 def apply_result(context, request: Request, dance, seconds: float) -> str:
-    """Write the dance into a new action on the armature, set the frame range; returns the report."""
-    from ..scene.action_writer import write_action
+    """Write the dance into a new action on the armature, set the frame range; returns the report.
+
+    With the scene's playback settings on (the default), the song goes in the sequencer when the
+    scene has no PC-Dance strip yet, so Play is heard. Beat Markers and Push to NLA are opt-in.
+    """
+    from ..scene.action_writer import push_to_nla, write_action
     from ..scene.rig_binding import constrained_bones
+    from .song_ops import NO_AUDIO, add_song_strip, has_song_strip, set_beat_markers
 
     scene = context.scene
+    settings = scene.pcdance
     obj = bpy.data.objects[request.armature]
     motion = dance.result.motion
     name = f"Dance {Path(request.song).stem}"
@@ -114,10 +136,18 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     text += f", {seconds:.1f} s"
     if request.binding.family != "pcdance":
         text += f"; retargeted ({request.binding.family}), feet lifted up to {moved.foot_lift_cm:.1f} cm"
+    if settings.push_to_nla:
+        track = push_to_nla(obj, action, f"PC-Dance {Path(request.song).stem}", SONG_START_FRAME)
+        text += f"; in NLA track '{track.name}'"
+    wants_song = settings.song_to_sequencer and not has_song_strip(scene)
+    if wants_song and add_song_strip(scene, request.song) is None:
+        text += f"; {NO_AUDIO}"
+    if settings.beat_markers:
+        text += f"; {set_beat_markers(scene, dance.analysis.beats, request.fps)} beat markers"
     constrained = constrained_bones(obj, request.binding)
     if constrained:
         text += f"; warning: constraints on {', '.join(constrained[:3])} override the keys: mute them to see the dance"
-    scene.pcdance.last_report = text
+    settings.last_report = text
     return text
 
 
@@ -127,7 +157,7 @@ def finish_generation(context, request: Request, job, started: float):
 
     if job.cancelled or isinstance(job.error, Cancelled):
         return "WARNING", "Generation cancelled: nothing was changed"
-    if isinstance(job.error, PCDanceError | ValueError):
+    if isinstance(job.error, PCDanceError | ValueError | OSError):
         return "ERROR", str(job.error)
     if job.error is not None:
         return "ERROR", f"Generation failed: {type(job.error).__name__}: {job.error}"
@@ -135,6 +165,61 @@ def finish_generation(context, request: Request, job, started: float):
         return "ERROR", f"Armature '{request.armature}' was deleted while generating: nothing was written"
     dance, _db = job.result
     return "INFO", apply_result(context, request, dance, time.perf_counter() - started)
+
+
+class GenerationRun:
+    """One modal generation: the worker, its timer and the UI state, apart from the operator object.
+
+    The operator's invoke, modal and cancel hand their work to this, so a test can drive the whole
+    modal path in the bpy module (which has no window to run a modal handler in).
+    """
+
+    def __init__(self, request: Request):
+        self.request = request
+        self.job = None
+        self.timer = None
+        self.started = 0.0
+
+    def start(self, context) -> None:
+        """Start the worker and the progress timer; the Generate button greys out."""
+        from ..pcdance_addon.jobs import BackgroundJob
+
+        self.started = time.perf_counter()
+        self.job = BackgroundJob(run_core, self.request).start()
+        _running["job"] = self.job
+        context.scene.pcdance.running = True
+        wm = context.window_manager
+        wm.progress_begin(0, 100)
+        if context.window is not None:
+            self.timer = wm.event_timer_add(0.2, window=context.window)
+
+    def tick(self, context):
+        """A timer event: progress while the worker runs; (level, message) once it has ended and been written."""
+        if not self.job.done:
+            context.window_manager.progress_update(int(100 * self.job.fraction))
+            if context.area:
+                context.area.header_text_set(f"PC-Dance: {self.job.stage} {100 * self.job.fraction:.0f}% (Esc)")
+            return None
+        self.end(context)
+        return finish_generation(context, self.request, self.job, self.started)
+
+    def cancel(self, context) -> None:
+        """Stop the worker and end the run (Blender dropping the operator: a file load, the window closing)."""
+        self.job.cancel()
+        self.end(context)
+
+    def end(self, context) -> None:
+        wm = context.window_manager
+        if self.timer is not None:
+            wm.event_timer_remove(self.timer)
+            self.timer = None
+        wm.progress_end()
+        if context.area:
+            context.area.header_text_set(None)
+        if _running["job"] is self.job:
+            _running["job"] = None
+        if context.scene is not None:
+            context.scene.pcdance.running = False
 
 
 class PCDANCE_OT_generate(bpy.types.Operator):
@@ -145,14 +230,17 @@ class PCDANCE_OT_generate(bpy.types.Operator):
     bl_label = "Generate Dance"
     bl_options = {"REGISTER", "UNDO"}
 
-    _timer = None
-    _job = None
-    _request = None
-    _started = 0.0
+    _run = None
 
     @classmethod
     def poll(cls, context):
-        return active_armature(context) is not None and _running["job"] is None
+        if _running["job"] is not None:
+            cls.poll_message_set("A dance is being generated (Esc or Cancel stops it)")
+            return False
+        if active_armature(context) is None:
+            cls.poll_message_set("Select an armature to dance (or use Create Dancer)")
+            return False
+        return True
 
     def execute(self, context):
         from ..pcdance_addon.errors import PCDanceError
@@ -167,7 +255,7 @@ class PCDANCE_OT_generate(bpy.types.Operator):
         wm.progress_begin(0, 100)
         try:
             dance, _db = run_core(request, progress=lambda stage, f: wm.progress_update(int(100 * f)))
-        except (PCDanceError, ValueError) as exc:
+        except (PCDanceError, ValueError, OSError) as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         finally:
@@ -176,57 +264,46 @@ class PCDANCE_OT_generate(bpy.types.Operator):
         return {"FINISHED"}
 
     def invoke(self, context, event):
-        from ..pcdance_addon.jobs import BackgroundJob
-
         try:
-            self._request = gather(context)
+            self._run = GenerationRun(gather(context))
         except UserError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
-        self._started = time.perf_counter()
-        self._job = BackgroundJob(run_core, self._request).start()
-        _running["job"] = self._job
-        context.scene.pcdance.running = True
-        wm = context.window_manager
-        wm.progress_begin(0, 100)
-        self._timer = wm.event_timer_add(0.2, window=context.window)
-        wm.modal_handler_add(self)
+        self._run.start(context)
+        context.window_manager.modal_handler_add(self)
         return {"RUNNING_MODAL"}
 
     def modal(self, context, event):
         if event.type == "ESC":
-            # Esc is this job's: the worker stops at its next progress report, and the key goes
-            # no further (it would cancel other tools too).
-            self._job.cancel()
+            # Esc is this job's: the worker stops within one music unit or one song chunk, and the
+            # key goes no further (it would cancel other tools too).
+            self._run.job.cancel()
             return {"RUNNING_MODAL"}
-        if event.type != "TIMER" or not self._job.done:
-            if event.type == "TIMER":
-                context.window_manager.progress_update(int(100 * self._job.fraction))
-                if context.area:
-                    context.area.header_text_set(f"PC-Dance: {self._job.stage} {100 * self._job.fraction:.0f}% (Esc)")
+        if event.type != "TIMER":
             return {"PASS_THROUGH"}
-        self._end(context)
-        level, message = finish_generation(context, self._request, self._job, self._started)
+        ended = self._run.tick(context)
+        if ended is None:
+            return {"PASS_THROUGH"}
+        level, message = ended
         self.report({level}, message)
         return {"FINISHED"} if level == "INFO" else {"CANCELLED"}
 
     def cancel(self, context):
         """Blender ends a modal operator this way, without its last modal event, when a file is
         loaded or the window closes: stop the worker, free the timer and the Generate button."""
-        if self._job is not None:
-            self._job.cancel()
-        self._end(context)
+        if self._run is not None:
+            self._run.cancel(context)
 
-    def _end(self, context):
-        wm = context.window_manager
-        if self._timer is not None:
-            wm.event_timer_remove(self._timer)
-            self._timer = None
-        wm.progress_end()
-        if context.area:
-            context.area.header_text_set(None)
+
+def stop_running_jobs() -> None:
+    """Cancel the generation and the song analysis running on workers (a file is being loaded)."""
+    from .song_ops import stop_song_analysis
+
+    job = _running["job"]
+    if job is not None:
+        job.cancel()
         _running["job"] = None
-        context.scene.pcdance.running = False
+    stop_song_analysis()
 
 
 class PCDANCE_OT_cancel_generation(bpy.types.Operator):

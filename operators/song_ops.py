@@ -1,5 +1,11 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The song: its analysis shown in the panel, and a sound strip in the sequencer for playback."""
+"""The song: its analysis shown in the panel, a sound strip in the sequencer, its beats as markers.
+
+Choosing a song in the UI analyses it on a worker thread (``pcdance_addon.jobs``): control comes
+back at once, the panel says "Analysing..." with its progress, and a ``bpy.app.timers`` poll fills
+the panel when the worker is done. In background mode (batch, scripts) there is no event loop to
+run the poll, so the song is analysed at once, as before.
+"""
 
 import bpy
 
@@ -7,15 +13,42 @@ from ..pcdance_addon.timing import SONG_START_FRAME
 from ..scene.timeline import scene_fps, song_end_frame
 
 STRIP_NAME = "PC-Dance Song"
+BEAT_MARKER_PREFIX = "PC-Dance beat"  # the beat markers' own names: anchor markers are never touched
+NO_AUDIO = "this Blender is built without audio (Audaspace), so the song cannot go in the sequencer"
+POLL_SECONDS = 0.1
+
+# The one song analysis running on a worker: the job, the song's absolute path and the scene
+# (by name: a scene may be freed by a file load while the worker runs).
+_analysis = {"job": None, "path": None, "scene": None}
+
+# Where a chosen song is analysed: None follows Blender (a worker in the UI, at once in background
+# mode, which runs no timers); True or False forces it (the tests drive the worker path this way).
+ANALYSE_ON_WORKER = None
+
+
+def analyse_on_worker() -> bool:
+    """True when a chosen song is analysed on a worker thread (the UI), False when at once (background)."""
+    return (not bpy.app.background) if ANALYSE_ON_WORKER is None else bool(ANALYSE_ON_WORKER)
+
+
+def _clear_song_info(settings) -> None:
+    settings.song_duration, settings.song_tempo, settings.song_beats = 0.0, 0.0, 0
+    settings.song_tracker, settings.song_error = "", ""
+
+
+def _fill_song_info(settings, analysis) -> None:
+    settings.song_duration = analysis.duration
+    settings.song_tempo = analysis.tempo_bpm
+    settings.song_beats = len(analysis.beats)
+    settings.song_tracker = analysis.tracker
 
 
 def refresh_song_info(settings) -> bool:
-    """Analyse ``settings.song`` and fill the song fields; a problem goes to ``song_error``. True on success."""
+    """Analyse ``settings.song`` now and fill the song fields; a problem goes to ``song_error``. True on success."""
     from ..pcdance_addon.errors import PCDanceError
     from ..pcdance_addon.music.analysis import analyze_cached
 
-    settings.song_duration, settings.song_tempo, settings.song_beats = 0.0, 0.0, 0
-    settings.song_tracker, settings.song_error = "", ""
+    _clear_song_info(settings)
     if not settings.song:
         return False
     try:
@@ -23,11 +56,107 @@ def refresh_song_info(settings) -> bool:
     except PCDanceError as exc:
         settings.song_error = str(exc)
         return False
-    settings.song_duration = analysis.duration
-    settings.song_tempo = analysis.tempo_bpm
-    settings.song_beats = len(analysis.beats)
-    settings.song_tracker = analysis.tracker
+    _fill_song_info(settings, analysis)
     return True
+
+
+def _analysis_job(path, progress=None, cancel=None):
+    """The worker's function: the core's cached analysis, stopping with Cancelled when asked."""
+    from ..pcdance_addon.errors import Cancelled
+    from ..pcdance_addon.music.analysis import analyze_cached
+
+    def report(stage, fraction):
+        if cancel():
+            raise Cancelled(stage)
+        progress(stage, fraction)
+
+    return analyze_cached(path, progress=report)
+
+
+def start_song_analysis(scene) -> None:
+    """Analyse the scene's song on a worker; the panel shows progress until :func:`poll_song_analysis` ends it.
+
+    A song chosen while another is analysed cancels the older job: only the newest choice is shown.
+    """
+    from ..pcdance_addon.jobs import BackgroundJob
+
+    settings = scene.pcdance
+    _clear_song_info(settings)
+    stop_song_analysis()
+    if not settings.song:
+        return
+    path = bpy.path.abspath(settings.song)
+    _analysis.update(job=BackgroundJob(_analysis_job, path).start(), path=path, scene=scene.name)
+    settings.song_analysing, settings.song_progress = True, 0.0
+    if not bpy.app.timers.is_registered(poll_song_analysis):
+        bpy.app.timers.register(poll_song_analysis, first_interval=POLL_SECONDS)
+
+
+def stop_song_analysis() -> None:
+    """Cancel a running analysis (a new song chosen, a file loaded); its result is never shown."""
+    job = _analysis["job"]
+    if job is not None:
+        job.cancel()
+    _analysis.update(job=None, path=None, scene=None)
+
+
+def song_analysis_running() -> bool:
+    return _analysis["job"] is not None
+
+
+def poll_song_analysis():
+    """The timer: progress into the panel and status bar while the worker runs, the result when it ends.
+
+    Returns the seconds to the next poll, or None when the analysis is over (Blender drops the timer).
+    """
+    from ..pcdance_addon.errors import Cancelled, PCDanceError
+
+    job = _analysis["job"]
+    scene = bpy.data.scenes.get(_analysis["scene"] or "")
+    if job is None or scene is None:
+        stop_song_analysis()
+        _status(None)
+        return None
+    settings = scene.pcdance
+    if not job.done:
+        settings.song_progress = 100.0 * job.fraction
+        _status(f"PC-Dance: analysing the song ({job.stage}) {settings.song_progress:.0f}%")
+        _redraw()
+        return POLL_SECONDS
+    _analysis.update(job=None, path=None, scene=None)
+    settings.song_analysing = False
+    if isinstance(job.error, PCDanceError):
+        settings.song_error = str(job.error)
+    elif job.error is not None and not isinstance(job.error, Cancelled):
+        settings.song_error = f"Song analysis failed: {type(job.error).__name__}: {job.error}"
+    elif job.result is not None:
+        _fill_song_info(settings, job.result)
+    _status(None)
+    _redraw()
+    return None
+
+
+def wait_for_song_analysis(timeout: float | None = None) -> bool:
+    """Block until a running analysis ends and fill the panel (scripts and tests); True when none is left."""
+    job = _analysis["job"]
+    if job is not None and not job.wait(timeout):
+        return False
+    poll_song_analysis()
+    return True
+
+
+def _status(text) -> None:
+    workspace = getattr(bpy.context, "workspace", None)
+    if workspace is not None:
+        workspace.status_text_set(text)
+
+
+def _redraw() -> None:
+    wm = getattr(bpy.context, "window_manager", None)
+    for window in wm.windows if wm else ():
+        for area in window.screen.areas:
+            if area.type == "VIEW_3D":
+                area.tag_redraw()
 
 
 class PCDANCE_OT_analyse_song(bpy.types.Operator):
@@ -36,6 +165,10 @@ class PCDANCE_OT_analyse_song(bpy.types.Operator):
     bl_idname = "pcdance.analyse_song"
     bl_label = "Analyse Song"
     bl_options = {"REGISTER"}
+
+    @classmethod
+    def poll(cls, context):
+        return not song_analysis_running()
 
     def execute(self, context):
         settings = context.scene.pcdance
@@ -68,18 +201,36 @@ class PCDANCE_OT_add_song_to_scene(bpy.types.Operator):
         if settings.song_duration <= 0 and not refresh_song_info(settings):
             self.report({"ERROR"}, settings.song_error)
             return {"CANCELLED"}
-        add_song_strip(scene, bpy.path.abspath(settings.song))
         scene.frame_start = SONG_START_FRAME
         scene.frame_end = song_end_frame(scene_fps(scene), settings.song_duration)
+        if add_song_strip(scene, bpy.path.abspath(settings.song)) is None:
+            self.report({"WARNING"}, f"Frames {scene.frame_start}-{scene.frame_end} set, but {NO_AUDIO}")
+            return {"FINISHED"}
         self.report({"INFO"}, f"Song on the timeline, frames {scene.frame_start}-{scene.frame_end}")
         return {"FINISHED"}
 
 
-def add_song_strip(scene, path: str):
-    """The song as the scene's one PC-Dance sound strip (an earlier one is replaced), audio-synced playback."""
-    editor = scene.sequence_editor or scene.sequence_editor_create()
+def _strips(editor):
     # Blender 4.4 added `strips`, 5.0 removed `sequences`.
-    strips = editor.strips if hasattr(editor, "strips") else editor.sequences
+    return editor.strips if hasattr(editor, "strips") else editor.sequences
+
+
+def has_song_strip(scene) -> bool:
+    """True when the scene's sequencer already has the PC-Dance song strip."""
+    editor = scene.sequence_editor
+    return editor is not None and _strips(editor).get(STRIP_NAME) is not None
+
+
+def add_song_strip(scene, path: str):
+    """The song as the scene's one PC-Dance sound strip (an earlier one is replaced), audio-synced playback.
+
+    Returns the strip, or None when this Blender has no audio support (the bpy module of 4.2 has
+    none): the caller says so, and nothing else changes.
+    """
+    if not bpy.app.build_options.audaspace:
+        return None
+    editor = scene.sequence_editor or scene.sequence_editor_create()
+    strips = _strips(editor)
     old = strips.get(STRIP_NAME)
     if old is not None:
         strips.remove(old)
@@ -88,6 +239,22 @@ def add_song_strip(scene, path: str):
     strip = strips.new_sound(STRIP_NAME, path, channel, SONG_START_FRAME)
     scene.sync_mode = "AUDIO_SYNC"
     return strip
+
+
+def set_beat_markers(scene, beats, fps: float) -> int:
+    """The song's beats (seconds) as timeline markers named ``PC-Dance beat N``; earlier beat markers replaced.
+
+    Only markers with that prefix are removed, so the anchor markers and the user's own stay. A beat
+    lands on the scene frame nearest to it. Returns the number of markers placed.
+    """
+    from ..pcdance_addon.timing import song_frame
+
+    markers = scene.timeline_markers
+    for marker in [m for m in markers if m.name.startswith(BEAT_MARKER_PREFIX)]:
+        markers.remove(marker)
+    for k, seconds in enumerate(beats):
+        markers.new(f"{BEAT_MARKER_PREFIX} {k + 1}", frame=song_frame(float(seconds), fps))
+    return len(beats)
 
 
 classes = (PCDANCE_OT_analyse_song, PCDANCE_OT_add_song_to_scene)

@@ -19,7 +19,7 @@ import json
 import sys
 
 from . import DEFAULT_DATABASE
-from .errors import PCDanceError
+from .errors import PCDanceError, SettingError
 
 
 def _print_summary(summary: dict, path) -> None:
@@ -120,12 +120,13 @@ def _analyze(args) -> None:
 
 def _generate(args) -> None:
     """generate: the whole pipeline, a dance for the song as BVH with its path summary beside it."""
-    from .files import summary_path, write_text_atomic
+    from .files import check_output, summary_path, write_text_atomic
     from .formats.bvh_export import write_bvh
     from .synthesis.generate import generate
     from .synthesis.presets import preset_settings
     from .synthesis.synthesize import SynthesisSettings
 
+    check_output(args.out, "--out")
     settings = SynthesisSettings(seed=args.seed, variation=args.variation, beat_sync=not args.no_beat_sync)
     dance, db = generate(args.audio, args.db, args.anchors, preset_settings(args.preset, settings), _progress_bar())
     out = write_bvh(dance.result.motion, args.out)
@@ -163,9 +164,13 @@ def _db_summary(args) -> None:
 
 def _build_db(args) -> None:
     """build-db: a database from motion files, embedded with the shipped encoders."""
+    from .files import check_output
     from .formats.database import build_database, embed_units, save_database
     from .formats.motion_files import load_clip
 
+    check_output(args.out, "output database")
+    if args.hop < 1:
+        raise SettingError("--hop", f"{args.hop} frames: must be at least 1 (60 gives units that do not overlap)")
     mapping = _read_mapping(args.mapping) if args.mapping else None
     motions = []
     for k, path in enumerate(args.files):

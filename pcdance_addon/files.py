@@ -62,6 +62,21 @@ def atomic_write(path, mode: str = "wb"):
         raise
 
 
+def check_output(path, setting: str) -> Path:
+    """Refuse an output place before any work is done: ``path`` must name a file in a folder that exists.
+
+    A missing folder is most often a typo, so it is named rather than made. Raises OutputFileError
+    naming ``setting`` (the option or field) and the place.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise OutputFileError(path, f"{setting} is a folder: give the name of the file to write")
+    if not path.parent.is_dir():
+        what = "is a file, not a folder" if path.parent.exists() else "does not exist"
+        raise OutputFileError(path, f"{setting}: folder {path.parent} {what}")
+    return path
+
+
 def write_text_atomic(path, text: str) -> Path:
     """``text`` written to ``path`` with :func:`atomic_write` (UTF-8)."""
     with atomic_write(path, "w") as handle:
@@ -84,5 +99,41 @@ def read_json(path, what: str):
         return json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise InputFileError(path, f"{what} not found") from None
+    except IsADirectoryError:
+        raise InputFileError(path, f"is a folder, not a {what}") from None
+    except OSError as exc:
+        raise InputFileError(path, f"{what} cannot be read ({exc.strerror or exc})") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise InputFileError(path, f"{what} is not valid JSON ({exc})") from None
+
+
+def user_cache_dir(kind: str) -> Path:
+    """``$XDG_CACHE_HOME/pcdance/<kind>`` (``~/.cache`` when unset), for the core outside Blender.
+
+    In Blender the add-on passes its extension user folder instead, so that Blender's own
+    "remove extension data" reaches it.
+    """
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "pcdance" / kind
+
+
+def prune_least_recent(folder, max_bytes: int, pattern: str = "*.npz") -> list[Path]:
+    """Delete the least recently used files (by modification time) in ``folder`` until they fit in ``max_bytes``.
+
+    A cache touches a file it reads (``os.utime``), so the time is the last use. Returns what was deleted.
+    """
+    files = []
+    for path in Path(folder).glob(pattern):
+        with contextlib.suppress(OSError):
+            files.append((path.stat().st_mtime_ns, path.stat().st_size, path))
+    files.sort()
+    total = sum(size for _, size, _ in files)
+    dropped = []
+    for _, size, path in files:
+        if total <= max_bytes:
+            break
+        with contextlib.suppress(OSError):
+            path.unlink()
+            dropped.append(path)
+            total -= size
+    return dropped

@@ -18,6 +18,11 @@ def song_seconds(scene_frame: float, fps: float) -> float:
     return (scene_frame - SONG_START_FRAME) / fps
 
 
+def song_frame(seconds: float, fps: float) -> int:
+    """The scene frame nearest to song time ``seconds`` in a scene at ``fps`` (inverse of :func:`song_seconds`)."""
+    return SONG_START_FRAME + int(round(seconds * fps))
+
+
 def dance_frame(seconds: float, n_frames: int | None = None) -> int:
     """The 30-fps dance frame nearest to ``seconds`` (clamped to ``n_frames`` when given)."""
     frame = int(round(seconds * TARGET_FPS))

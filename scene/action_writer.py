@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Canonical skeleton <-> Blender armature: create the dancer, write a motion into a new action, read poses.
 
-Keys are written the fast way that Blender 4.4+ and 5.0 share: a slotted action, one layer, one
-keyframe strip, its channelbag, F-curves filled with ``keyframe_points.add`` and ``foreach_set``.
+Keys are written the fast way: F-curves filled with ``keyframe_points.add`` and ``foreach_set``.
+On Blender 4.4+ they go in a slotted action (one layer, one keyframe strip, its channelbag); on
+4.2 LTS and 4.3, whose actions have no slots, straight into ``action.fcurves``.
 The retargeting maths (canonical motion -> this rig's pose bones) is the core's (``retarget``).
 """
 
@@ -86,23 +87,28 @@ def write_action(obj, motion, fps_scene: float, name: str, binding, frame_start:
 
 
 def keyed_action(obj, name: str, frames: np.ndarray, channels):
-    """A new slotted action on ``obj`` with one F-curve per (data path, index, group, values) channel."""
+    """A new action on ``obj`` with one F-curve per (data path, index, group, values) channel."""
     if obj.animation_data and obj.animation_data.action:
         obj.animation_data.action.use_fake_user = True
     action = bpy.data.actions.new(name)
-    slot = action.slots.new(id_type="OBJECT", name=obj.name)
-    strip = action.layers.new("Layer").strips.new(type="KEYFRAME")
-    bag = strip.channelbag(slot, ensure=True)
-    groups = {}
+    slot = None
+    if hasattr(action, "slots"):
+        slot = action.slots.new(id_type="OBJECT", name=obj.name)
+        strip = action.layers.new("Layer").strips.new(type="KEYFRAME")
+        bag = strip.channelbag(slot, ensure=True)
+        fcurves, groups = bag.fcurves, bag.groups
+    else:  # Blender 4.2 and 4.3: a legacy action holds its F-curves and groups itself
+        fcurves, groups = action.fcurves, action.groups
+    made = {}
     co = np.empty(2 * len(frames), dtype=np.float32)
     co[0::2] = frames
     linear = np.full(len(frames), 1, dtype=np.int32)  # LINEAR: every frame is keyed
     for path, index, group, values in channels:
         # Groups are set afterwards: 4.5's channelbag F-curves take no group name when created.
-        fc = bag.fcurves.new(path, index=index)
-        if group not in groups:
-            groups[group] = bag.groups.new(group)
-        fc.group = groups[group]
+        fc = fcurves.new(path, index=index)
+        if group not in made:
+            made[group] = groups.new(group)
+        fc.group = made[group]
         fc.keyframe_points.add(len(frames))
         co[1::2] = values
         fc.keyframe_points.foreach_set("co", co)
@@ -111,5 +117,32 @@ def keyed_action(obj, name: str, frames: np.ndarray, channels):
     if obj.animation_data is None:
         obj.animation_data_create()
     obj.animation_data.action = action
-    obj.animation_data.action_slot = slot
+    if slot is not None:
+        obj.animation_data.action_slot = slot
     return action
+
+
+def action_fcurves(action):
+    """The F-curves of ``action``: its first slot's channelbag on 4.4+, ``action.fcurves`` before."""
+    if not hasattr(action, "slots"):
+        return action.fcurves
+    if not action.slots or not action.layers or not action.layers[0].strips:
+        return []
+    bag = action.layers[0].strips[0].channelbag(action.slots[0])
+    return bag.fcurves if bag is not None else []
+
+
+def push_to_nla(obj, action, track_name: str, frame_start: int = 1):
+    """Move ``action`` from the armature's active slot into a new NLA track (``track_name``) at ``frame_start``.
+
+    The active action is then empty, so the animator can layer their own actions over the dance;
+    the dance plays from the track. Returns the track.
+    """
+    anim = obj.animation_data
+    track = anim.nla_tracks.new()
+    track.name = track_name
+    strip = track.strips.new(action.name, int(frame_start), action)
+    if hasattr(strip, "action_slot") and action.slots:
+        strip.action_slot = action.slots[0]
+    anim.action = None
+    return track

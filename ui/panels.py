@@ -26,7 +26,13 @@ class PCDANCE_PT_main(_PCDancePanel, bpy.types.Panel):
             row.operator("pcdance.cancel_generation", icon="CANCEL")
         else:
             layout.prop(settings, "beat_sync")
+            if settings.song_analysing:
+                layout.label(text="Generate waits for the song's analysis", icon="SORTTIME")
             layout.operator("pcdance.generate", icon="PLAY")
+            col = layout.column(heading="After Generate", align=True)
+            col.prop(settings, "song_to_sequencer")
+            col.prop(settings, "beat_markers")
+            col.prop(settings, "push_to_nla")
         if settings.last_report:
             layout.label(text=settings.last_report, icon="INFO")
 
@@ -39,7 +45,11 @@ class PCDANCE_PT_song(_PCDancePanel, bpy.types.Panel):
         layout = self.layout
         settings = context.scene.pcdance
         layout.prop(settings, "song", text="")
-        if settings.song_error:
+        if settings.song_analysing:
+            row = layout.row()
+            row.label(text="Analysing...", icon="SORTTIME")
+            row.prop(settings, "song_progress", text="", slider=True, emboss=False)
+        elif settings.song_error:
             layout.label(text=settings.song_error, icon="ERROR")
         elif settings.song_duration > 0:
             col = layout.column(align=True)

@@ -10,13 +10,18 @@ import bpy
 
 
 def _song_changed(self, context):
-    """Choosing a song analyses it at once, so its duration, tempo and beats show in the panel.
+    """Choosing a song analyses it, so its duration, tempo and beats show in the panel.
 
-    The analysis is remembered by the core, so Generate does not decode the song again.
+    In the UI the analysis runs on a worker and control returns at once; in background mode it
+    runs here. The core remembers it, so Generate does not decode the song again (and waits for a
+    running analysis rather than starting a second).
     """
-    from ..operators.song_ops import refresh_song_info
+    from ..operators import song_ops
 
-    refresh_song_info(self)
+    if song_ops.analyse_on_worker():
+        song_ops.start_song_analysis(context.scene)
+    else:
+        song_ops.refresh_song_info(self)
 
 
 def _anchors_changed(self, context):
@@ -75,6 +80,10 @@ class PCDanceSettings(bpy.types.PropertyGroup):
     song_beats: bpy.props.IntProperty(name="Beats", default=0)
     song_tracker: bpy.props.StringProperty(name="Beat tracker", default="")
     song_error: bpy.props.StringProperty(name="Song problem", default="")
+    song_analysing: bpy.props.BoolProperty(default=False, options={"SKIP_SAVE"})
+    song_progress: bpy.props.FloatProperty(
+        name="Analysis", subtype="PERCENTAGE", min=0.0, max=100.0, default=0.0, options={"SKIP_SAVE"}
+    )
     database: bpy.props.StringProperty(
         name="Database",
         description="Motion database (.npz); empty for the one that ships with the add-on",
@@ -249,6 +258,21 @@ class PCDanceSettings(bpy.types.PropertyGroup):
     database_mirror: bpy.props.BoolProperty(
         name="Add Mirrored",
         description="Build Database adds every clip's left-right mirror image too: twice the material to dance from",
+        default=False,
+    )
+    song_to_sequencer: bpy.props.BoolProperty(
+        name="Song in Sequencer",
+        description="Generate puts the song in the sequencer when the scene has no PC-Dance strip, so Play is heard",
+        default=True,
+    )
+    beat_markers: bpy.props.BoolProperty(
+        name="Beat Markers",
+        description="Generate puts the song's beats on the timeline as markers 'PC-Dance beat N' (anchor markers stay)",
+        default=False,
+    )
+    push_to_nla: bpy.props.BoolProperty(
+        name="Push to NLA",
+        description="Generate moves the new action into an NLA track named after the song, to layer with others",
         default=False,
     )
     # State for the panel: a generation running, what the last one did.

@@ -26,7 +26,7 @@ from pathlib import Path
 
 from ..errors import InputFileError
 from ..files import atomic_write, read_json
-from ..timing import SONG_START_FRAME, song_seconds
+from ..timing import song_frame, song_seconds
 
 VERSION = 2
 READABLE_VERSIONS = (1, 2)
@@ -47,7 +47,7 @@ class PoseAnchor:
 
     def scene_frame(self, fps: float) -> int:
         """The scene frame of the anchor at ``fps`` (a time is rounded to the nearest frame)."""
-        return self.frame if self.frame is not None else SONG_START_FRAME + int(round(self.time * fps))
+        return self.frame if self.frame is not None else song_frame(self.time, fps)
 
     def label(self) -> str:
         """How the user knows the anchor, for messages."""

@@ -7,6 +7,7 @@ wrong shape, naming the file and the array. :func:`save_database` writes to a te
 the target and renames it into place, so a failed build never leaves a partial database.
 """
 
+import hashlib
 import json
 import zipfile
 from dataclasses import dataclass, fields
@@ -86,6 +87,7 @@ class MotionDatabase:
     # them (empty when the database was built without encoders).
     style_embedding: np.ndarray | None = None
     rhythm_embedding: np.ndarray | None = None
+    content_sha256: str = ""  # SHA-256 of the unit arrays, written by save_database (the graph cache key)
     encoder_sha256: str = ""
 
     @property
@@ -149,9 +151,23 @@ def _jsonable(obj):
     return json.loads(json.dumps(obj, default=lambda o: o.tolist() if hasattr(o, "tolist") else str(o)))
 
 
+def content_hash(db: MotionDatabase) -> str:
+    """SHA-256 of the unit arrays (what the motion graph is built from): the graph cache's key.
+
+    Stored in the file at build time, so using a database never hashes it again.
+    """
+    digest = hashlib.sha256()
+    for name in UNIT_ARRAYS:
+        array = np.ascontiguousarray(getattr(db, name))
+        digest.update(f"{name}{array.dtype.str}{array.shape}".encode())
+        digest.update(array.tobytes())
+    return digest.hexdigest()
+
+
 def save_database(db: MotionDatabase, path) -> Path:
-    """Write ``db`` to ``path`` atomically (temporary file, then rename)."""
+    """Write ``db`` to ``path`` atomically (temporary file, then rename), with its content hash."""
     path = Path(path)
+    db.content_sha256 = content_hash(db)
     payload = {name: getattr(db, name) for name in UNIT_ARRAYS}
     payload.update(
         schema_version=np.array(SCHEMA_VERSION),
@@ -163,6 +179,7 @@ def save_database(db: MotionDatabase, path) -> Path:
         skeleton_offsets=np.asarray(db.skeleton.offsets),
         sources_json=np.array(json.dumps(db.sources)),
         encoder_sha256=np.array(db.encoder_sha256),
+        content_sha256=np.array(db.content_sha256),
     )
     if db.style_embedding is not None:
         payload.update(style_embedding=db.style_embedding, rhythm_embedding=db.rhythm_embedding)
@@ -221,7 +238,7 @@ def load_database(path) -> MotionDatabase:
             if content[name].shape != (n_units, 32) or not np.isfinite(content[name]).all():
                 raise InputFileError(path, f"array '{name}' has shape {content[name].shape} or non-finite values")
             embeddings[name] = content[name]
-    return MotionDatabase(
+    db = MotionDatabase(
         **{name: content[name] for name in UNIT_ARRAYS},
         sources=sources,
         skeleton=skeleton,
@@ -230,6 +247,9 @@ def load_database(path) -> MotionDatabase:
         encoder_sha256=str(content.get("encoder_sha256", "")),
         **embeddings,
     )
+    # A file written before the hash was stored gets it computed once, here.
+    db.content_sha256 = str(content["content_sha256"]) if "content_sha256" in content else content_hash(db)
+    return db
 
 
 def embed_units(db: MotionDatabase, models_dir=None) -> MotionDatabase:

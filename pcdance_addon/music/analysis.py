@@ -1,8 +1,10 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Music analysis, the first stage of the pipeline: any song in, the paper's features and beats out."""
 
+import threading
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -100,27 +102,47 @@ def analyze(path, use_madmom: bool = True, progress=None) -> MusicAnalysis:
 
 _CACHE: dict = {}
 _CACHE_SIZE = 4
+_LOCK = threading.Lock()
+_RUNNING: dict = {}  # key -> Event set when the thread analysing that song ends
+WAIT_POLL_SECONDS = 0.1
 
 
 def analyze_cached(path, progress=None) -> MusicAnalysis:
     """:func:`analyze`, remembered per file (path, size, modification time) for this process.
 
     Choosing a song in the UI analyses it to show its tempo; generating then reuses that analysis
-    instead of decoding the song again. A changed file is analysed anew.
+    instead of decoding the song again. A changed file is analysed anew. Safe across threads: a
+    caller that asks for a song another thread is analysing waits for that analysis (reporting
+    ``progress("waiting for the song analysis", 0)`` meanwhile, so it can still be cancelled)
+    instead of starting a second one.
     """
-    from pathlib import Path
-
     p = Path(path)
     try:
         stat = p.stat()
     except OSError:
         return analyze(path, progress=progress)  # analyze raises the clear error
     key = (str(p.resolve()), stat.st_size, stat.st_mtime_ns)
-    if key not in _CACHE:
+    while True:
+        with _LOCK:
+            if key in _CACHE:
+                if progress:
+                    progress("analysis", 1.0)
+                return _CACHE[key]
+            running = _RUNNING.get(key)
+            if running is None:
+                _RUNNING[key] = threading.Event()
+                break
+        while not running.wait(WAIT_POLL_SECONDS):
+            if progress:
+                progress("waiting for the song analysis", 0.0)
+        # That analysis ended: cached now, or it failed or was cancelled and this caller tries.
+    try:
         analysis = analyze(path, progress=progress)
-        if len(_CACHE) >= _CACHE_SIZE:
-            _CACHE.pop(next(iter(_CACHE)))
-        _CACHE[key] = analysis
-    elif progress:
-        progress("analysis", 1.0)
-    return _CACHE[key]
+        with _LOCK:
+            if len(_CACHE) >= _CACHE_SIZE:
+                _CACHE.pop(next(iter(_CACHE)))
+            _CACHE[key] = analysis
+        return analysis
+    finally:
+        with _LOCK:
+            _RUNNING.pop(key).set()

@@ -19,6 +19,9 @@ LIBROSA = "librosa beat_track on the SuperFlux onset curve (fallback: madmom not
 # from its output, so memory stays bounded and results match a whole-song pass away from the seams.
 CHUNK_SECONDS = 60
 CONTEXT_SECONDS = 5
+PRE_CHUNK_SECONDS = 10  # the spectrogram front end's pieces: about 0.1 s of work each
+PRE_CONTEXT_FRAMES = 20  # 0.2 s, more than half madmom's largest window (4096 samples) plus its difference
+FRONT_END_SHARE = 0.7  # of the beat stage's time, for progress
 DBN_WINDOW_SECONDS = 120
 DBN_OVERLAP_SECONDS = 20
 # Beat feature: autocorrelation of the activation at lags 0.1 .. 1.6 s in 50-ms steps, plus the
@@ -90,22 +93,37 @@ def _track_in_windows(dbn, act: np.ndarray) -> np.ndarray:
 
 
 def _madmom_activation(audio: np.ndarray, progress=None) -> np.ndarray:
+    """madmom's beat activation at 100 fps, in pieces short enough that a cancel (raised from
+    ``progress``) acts within a fraction of a second.
+
+    The spectrogram front end is frame-local, so short chunks with ``PRE_CONTEXT_FRAMES`` of audio
+    on each side give exactly the whole-song frames (tested). The recurrent networks need more
+    context: they run on ``CHUNK_SECONDS`` of those frames with ``CONTEXT_SECONDS`` on each side.
+    """
     from madmom.audio.signal import Signal
     from madmom.features.beats import RNNBeatProcessor
 
-    processor = RNNBeatProcessor()
-    hop = CHUNK_SECONDS * BEAT_SR
-    context = CONTEXT_SECONDS * BEAT_SR
+    front_end, networks = RNNBeatProcessor().processors
+    hop = BEAT_SR // FPS
     total_frames = int(np.ceil(len(audio) / BEAT_SR * FPS))
-    parts = []
-    for start in range(0, len(audio), hop):
-        lo, hi = max(0, start - context), min(len(audio), start + hop + context)
-        act = processor(Signal(audio[lo:hi], sample_rate=BEAT_SR))
-        skip = (start - lo) * FPS // BEAT_SR
-        keep = min(hop, len(audio) - start) * FPS // BEAT_SR
-        parts.append(act[skip : skip + keep])
+    features, first = [], 0
+    while first * hop < len(audio):
+        last = first + PRE_CHUNK_SECONDS * FPS
+        lo = max(first - PRE_CONTEXT_FRAMES, 0)  # no context before the song: madmom's own start
+        frames = front_end(Signal(audio[lo * hop : (last + PRE_CONTEXT_FRAMES) * hop], sample_rate=BEAT_SR))
+        features.append(frames[first - lo : last - lo])
+        first = last
         if progress:
-            progress(min(start + hop, len(audio)) / len(audio))
+            progress(FRONT_END_SHARE * min(first * hop, len(audio)) / len(audio))
+    features = np.concatenate(features)
+    chunk, context = CHUNK_SECONDS * FPS, CONTEXT_SECONDS * FPS
+    parts = []
+    for start in range(0, len(features), chunk):
+        lo, hi = max(0, start - context), min(len(features), start + chunk + context)
+        act = np.asarray(networks(features[lo:hi])).reshape(-1)
+        parts.append(act[start - lo : start - lo + min(chunk, len(features) - start)])
+        if progress:
+            progress(FRONT_END_SHARE + (1 - FRONT_END_SHARE) * min(start + chunk, len(features)) / len(features))
     return _fit_length(np.concatenate(parts), total_frames)
 
 

@@ -28,7 +28,7 @@ FRAME_RATE = FEATURE_SR / HOP  # 100 frames per second
 DB_RANGE = 80.0
 
 
-CHUNK_FRAMES = 6000  # 60 s: features are computed chunk by chunk so long songs stay in bounded memory
+CHUNK_FRAMES = 1500  # 15 s: features go chunk by chunk, so long songs stay in bounded memory and a cancel acts fast
 # Samples of context each side of a chunk: more than half the largest FFT (1024) plus the onset lag,
 # and a whole number of hops so the chunk's frames fall on the song's frame grid.
 CONTEXT_HOPS = 13
@@ -64,7 +64,7 @@ def _raw_frames(y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def song_frames(audio: np.ndarray, n_units: int, progress=None) -> dict[str, np.ndarray]:
     """Frame-level curves of the song zero-padded to ``n_units`` units: 'logmel' [96, F], 'onset' [F],
-    'rms' [F], F = 200 per unit. Computed in 60-s chunks with context, which gives the frames a
+    'rms' [F], F = 200 per unit. Computed in 15-s chunks with context, which gives the frames a
     whole-song pass would (the tests compare the two)."""
     n_frames = n_units * FRAMES_PER_UNIT
     mel = np.empty((N_MELS, n_frames), dtype=np.float32)

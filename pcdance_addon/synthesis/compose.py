@@ -32,14 +32,17 @@ def unit_rotations(db: MotionDatabase, unit: int) -> np.ndarray:
     return sixd_to_matrix(np.transpose(db.rot6d[unit], (2, 1, 0)))
 
 
-def compose(db: MotionDatabase, path, blend_frames: int = 4) -> ComposedMotion:
-    """One motion at 30 fps from the database units in ``path``."""
+def compose(db: MotionDatabase, path, blend_frames: int = 4, on_unit=None) -> ComposedMotion:
+    """One motion at 30 fps from the database units in ``path``; ``on_unit(fraction)`` is called per unit
+    (progress, or a cancel that raises)."""
     path = [int(u) for u in path]
     if not path:
         raise ValueError("an empty path composes no motion")
     rots, roots, cuts = [], [], []
     placement = None  # (turn about +y, shift) that put the previous unit in place
     for k, unit in enumerate(path):
+        if on_unit is not None:
+            on_unit(k / len(path))
         rot = unit_rotations(db, unit).copy()
         root = db.root_pos[unit].astype(np.float64)
         if k > 0 and _follows(db, path[k - 1], unit):

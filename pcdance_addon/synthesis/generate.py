@@ -69,10 +69,12 @@ def generate(
     progress=None,
     anchors=None,
     cancel=None,
+    cache_dir=None,
 ):
     """Analyse ``song``, embed it, search the database's motion graph and compose the dance.
 
-    ``anchors`` (a list of :class:`Anchor`) adds to those read from ``anchors_path``.
+    ``anchors`` (a list of :class:`Anchor`) adds to those read from ``anchors_path``. ``cache_dir``
+    is where the motion graph is kept (``graph.cached_graph``'s default when None).
     ``progress(stage, fraction)`` reports long work; ``cancel()`` returning True stops the job at
     the next report with :class:`Cancelled`, before anything is returned.
     """
@@ -99,13 +101,13 @@ def generate(
     music_style, music_rhythm = embed_music(analysis.logmel, analysis.rhythm)
     report("encode", 1.0)
     t2 = time.perf_counter()
-    graph = cached_graph(db_path, db, delta=settings.delta)
+    graph = cached_graph(db, delta=settings.delta, cache_dir=cache_dir)
     report("graph", 1.0)
     t3 = time.perf_counter()
     result = synthesize(
-        db, graph, music_style, music_rhythm, dance_style, dance_rhythm, all_anchors, settings, analysis.beats
+        db, graph, music_style, music_rhythm, dance_style, dance_rhythm, all_anchors, settings, analysis.beats, report
     )
-    report("search", 1.0)
+    report("compose", 1.0)
     t4 = time.perf_counter()
     timings.update(encode=t2 - t1, graph=t3 - t2, search_compose=t4 - t3)
     return GeneratedDance(result, str(song), str(db_path), analysis, timings), db

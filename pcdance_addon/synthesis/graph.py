@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..formats.database import MotionDatabase
+from ..formats.database import MotionDatabase, content_hash
 from ..timing import FRAME_SECONDS
 
 CM = 100.0
@@ -147,25 +147,36 @@ def adaptive_nodes(graph: MotionGraph, similarity: np.ndarray, theta: float, gen
     return out
 
 
-def cached_graph(db_path, db: MotionDatabase, delta: float = 20.0, max_out_degree: int = 64, cache_dir=None):
-    """The motion graph of the database file ``db_path``, built once and kept on disk.
+GRAPH_CACHE_BYTES = 64 * 1024 * 1024  # the default database's graph is about 1 MB
 
-    The cache key is the database file's SHA-256 and the two settings, so a rebuilt database or
-    another delta gets its own graph. ``cache_dir`` defaults to ~/.cache/pcdance/graphs.
+
+def cached_graph(db: MotionDatabase, delta: float = 20.0, max_out_degree: int = 64, cache_dir=None):
+    """The motion graph of ``db``, built once and kept on disk.
+
+    The cache key is the database's content hash (stored in it at build time, see
+    ``database.content_hash``) and the two settings, so a rebuilt database or another delta gets its
+    own graph, and nothing hashes the file on each use. ``cache_dir`` defaults to
+    ``files.user_cache_dir("graphs")``; in Blender it is the extension's user folder. The folder is
+    kept under ``GRAPH_CACHE_BYTES``, the least recently used graphs dropped first.
     """
-    import hashlib
+    import os
     from pathlib import Path
 
-    from ..files import atomic_write
+    from ..files import atomic_write, prune_least_recent, user_cache_dir
 
-    digest = hashlib.sha256(Path(db_path).read_bytes()).hexdigest()[:16]
-    folder = Path(cache_dir) if cache_dir else Path.home() / ".cache" / "pcdance" / "graphs"
-    path = folder / f"{digest}_d{delta:g}_k{max_out_degree}.npz"
-    if path.exists():
+    folder = Path(cache_dir) if cache_dir else user_cache_dir("graphs")
+    key = db.content_sha256 or content_hash(db)  # a database built in memory and never saved has none
+    path = folder / f"{key[:16]}_d{delta:g}_k{max_out_degree}.npz"
+    try:
         with np.load(path) as data:
             if int(data["n_nodes"]) == db.n_units:
-                return MotionGraph(int(data["n_nodes"]), data["src"], data["dst"], data["gap"], data["natural"])
+                graph = MotionGraph(int(data["n_nodes"]), data["src"], data["dst"], data["gap"], data["natural"])
+                os.utime(path)  # its last use, for the size bound
+                return graph
+    except (OSError, ValueError, KeyError, EOFError):
+        pass  # not cached yet, or a damaged file: built anew below and written over it
     graph = build_graph(db, delta, max_out_degree)
     with atomic_write(path) as handle:
         np.savez(handle, n_nodes=graph.n_nodes, src=graph.src, dst=graph.dst, gap=graph.gap, natural=graph.natural)
+    prune_least_recent(folder, GRAPH_CACHE_BYTES)
     return graph

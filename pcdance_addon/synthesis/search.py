@@ -157,11 +157,13 @@ def viterbi(
     turn: np.ndarray,
     weights: SearchWeights | None = None,
     prune: bool = True,
+    on_step=None,
 ) -> SearchResult:
     """Best path of ``len(node_cost)`` steps. ``node_cost`` is [steps, nodes]; ``displacement`` [nodes, 2]
     is each unit's root travel (m, floor plane, in its own start frame) and ``turn`` [nodes] its change
     of heading (rad), which the range term accumulates along the path. ``prune=False`` gives every
-    edge the full step cost (the same result, slower: for tests of the pruning)."""
+    edge the full step cost (the same result, slower: for tests of the pruning). ``on_step(fraction)``
+    is called once per music unit, so a caller can report progress or stop the search (by raising)."""
     w = weights or SearchWeights()
     n_steps, n_nodes = node_cost.shape
     if n_steps == 0:
@@ -213,6 +215,8 @@ def viterbi(
         return cost, edge_dst
 
     for t in range(1, n_steps):
+        if on_step is not None:
+            on_step(t / n_steps)
         rotated = (pos * head).astype(np.complex64)
         base = (w.lambda3 * acc).astype(f32)[src]
         base += edge_fixed

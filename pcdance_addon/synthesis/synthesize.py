@@ -119,14 +119,19 @@ def synthesize(
     anchors: list[Anchor] = (),
     settings: SynthesisSettings | None = None,
     music_beats: np.ndarray | None = None,
+    progress=None,
 ) -> SynthesisResult:
     """One dance as long as the song (one database unit per song unit).
+
+    ``progress(stage, fraction)`` is called per music unit in the search and per unit in the
+    composition ("search", "compose"); raising from it (a cancel) stops the work there.
 
     With ``settings.beat_sync`` the composed dance is time-warped onto ``music_beats`` (s) before
     the anchors are pulled in, so the anchors land exactly on their frames whatever the warp did.
     """
     s = settings or SynthesisSettings()
     s.check()
+    searching = (lambda f: progress("search", f)) if progress else None
     n_units = len(music_style)
     if n_units == 0:
         raise SettingError("song", "the song has no units")
@@ -156,13 +161,15 @@ def synthesize(
         # A small graph may have fewer distinct paths than asked for: take the last one found.
         result = found[min(s.alternative, len(found) - 1)]
     else:
-        result = viterbi(graph_searched, searched, travel, turn, s.search)
+        result = viterbi(graph_searched, searched, travel, turn, s.search, on_step=searching)
     variation = {}
     if searched is not node_cost or s.alternative:
         # What the variation costs: the path's cost under the true node costs against the best path's.
         result.cost, result.step_costs = path_cost(sub, result.path, node_cost, travel, turn, s.search)
-        best = viterbi(sub, node_cost, travel, turn, s.search).cost
+        best = viterbi(sub, node_cost, travel, turn, s.search, on_step=searching).cost
         variation = {"cost": result.cost, "best_cost": best, "percent_above_best": 100.0 * (result.cost - best) / best}
+    if progress:
+        progress("search", 1.0)
     node_path = result.path
     path = nodes[node_path]
     if s.beat_sync:
@@ -174,7 +181,7 @@ def synthesize(
         node_path = np.concatenate([node_path, tail.path])
         path = nodes[node_path]
         result.step_costs = {k: np.concatenate([v, tail.step_costs[k]]) for k, v in result.step_costs.items()}
-    composed = compose(db, path, s.blend_frames)
+    composed = compose(db, path, s.blend_frames, on_unit=(lambda f: progress("compose", f)) if progress else None)
     motion, cuts, sync = composed.motion, composed.cuts, {}
     starts = np.arange(len(path)) * float(UNIT_SECONDS)
     if s.beat_sync:

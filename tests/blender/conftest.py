@@ -20,7 +20,7 @@ os.environ["BLENDER_USER_RESOURCES"] = str(_RESOURCES)
 
 import bpy  # noqa: E402  (must follow the environment set-up above)
 
-ADDON_MODULE = "bl_ext.user_default.pc_dance"
+from tests.blender.keys import ADDON_MODULE  # noqa: E402
 
 
 def _zip_path() -> Path:
@@ -68,3 +68,18 @@ def fresh_scene(installed):
 
 def pytest_report_header(config):
     return f"Blender {bpy.app.version_string}, user resources in {_RESOURCES}"
+
+
+def pytest_unconfigure(config):
+    """The bpy module of 4.2 crashes as Python shuts down (any registered property callback does it,
+    see batch.exit_past_bpy_42_teardown); end with the tests' own exit status instead."""
+    if not bpy.app.binary_path and bpy.app.version < (4, 4, 0):
+        import os
+
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(int(getattr(config, "_pcdance_exit_status", 0)))
+
+
+def pytest_sessionfinish(session, exitstatus):
+    session.config._pcdance_exit_status = exitstatus

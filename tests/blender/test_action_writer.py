@@ -6,6 +6,8 @@ import importlib
 import bpy
 import numpy as np
 
+from tests.blender.keys import fcurves
+
 
 def _modules(installed):
     aw = importlib.import_module(f"{installed}.scene.action_writer")
@@ -47,8 +49,7 @@ def test_written_action_reproduces_the_motion(fresh_scene, installed):
 def test_other_scene_rates_get_the_motion_resampled_not_sped_up(fresh_scene, installed):
     aw, sk, obj, motion = _dancer_and_motion(installed)
     action = aw.write_action(obj, motion, 24.0, "dance24", _binding(installed, obj))[0]
-    bag = action.layers[0].strips[0].channelbag(action.slots[0])
-    keys = bag.fcurves[0].keyframe_points
+    keys = fcurves(action)[0].keyframe_points
     # 6 s of motion: 144 keys on whole frames 1..144 at 24 fps.
     assert len(keys) == 144 and keys[0].co[0] == 1.0 and keys[-1].co[0] == 144.0
     resampled = motion.resampled(24.0)

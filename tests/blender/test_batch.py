@@ -5,6 +5,7 @@ import importlib
 import json
 import math
 import os
+import stat
 import subprocess
 import sys
 from pathlib import Path
@@ -13,9 +14,11 @@ import bpy
 import numpy as np
 import pytest
 
+from tests.blender.keys import fcurves
 from tests.conftest import FIXTURES
 
 SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
+AUDIO = bpy.app.build_options.audaspace  # the bpy module of 4.2 is built without audio
 
 
 def _batch(installed, *args, timeout=600):
@@ -44,14 +47,21 @@ def test_batch_writes_a_blend_that_reopens_with_the_dance_and_hits_the_anchor(in
     assert run.returncode == 0, run.stderr[-2000:]
     assert "search   [####################] 100.0%" in run.stderr and "anchors hit" in run.stderr
     assert out.stat().st_size > 0 and bvh.stat().st_size > 0 and sheet.stat().st_size > 0
+    umask = os.umask(0o022)
+    os.umask(umask)
+    for path in (out, bvh, sheet, bvh.with_suffix(".txt")):  # what ls -l shows: the umask's mode
+        assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~umask, path
     bpy.ops.wm.open_mainfile(filepath=str(out))
     obj = bpy.data.objects["PC-Dance Dancer"]
     action = obj.animation_data.action
-    bag = action.layers[0].strips[0].channelbag(action.slots[0])
-    assert len(bag.fcurves) == 22 * 4 + 3 and len(bag.fcurves[0].keyframe_points) == 288  # 12 s at 24 fps
+    assert len(fcurves(action)) == 22 * 4 + 3 and len(fcurves(action)[0].keyframe_points) == 288  # 12 s at 24 fps
     editor = bpy.context.scene.sequence_editor
-    strips = editor.strips if hasattr(editor, "strips") else editor.sequences
-    assert [s.type for s in strips] == ["SOUND"]
+    if AUDIO:
+        strips = editor.strips if hasattr(editor, "strips") else editor.sequences
+        assert [s.type for s in strips] == ["SOUND"]
+    else:  # the bpy module of 4.2 has no audio: the dance is written, the song named as missing
+        assert "warning: this Blender is built without audio" in run.stderr
+        assert editor is None or len(editor.sequences) == 0
     bpy.context.scene.frame_set(121)
     got = np.array(obj.pose.bones["l_knee"].rotation_quaternion)
     assert min(np.abs(got - knee).max(), np.abs(got + knee).max()) < 1e-4
@@ -65,7 +75,8 @@ def test_batch_renders_a_video_with_the_song(installed, tmp_path):
     run = _batch(installed, "--audio", SONG, "--render", video, "--resolution", "64x36")
     assert run.returncode == 0, run.stderr[-2000:]
     data = video.read_bytes()
-    assert b"avc1" in data and b"mp4a" in data  # an H.264 video track and an AAC audio track
+    assert b"avc1" in data  # an H.264 video track
+    assert (b"mp4a" in data) == AUDIO  # and an AAC audio track where this Blender has audio
 
 
 @pytest.mark.parametrize(
@@ -74,12 +85,12 @@ def test_batch_renders_a_video_with_the_song(installed, tmp_path):
         (["--audio", "missing.ogg"], "--audio missing.ogg: file not found"),
         (["--audio", SONG, "--armature", "Nobody"], "--armature Nobody: the scene has no armature"),
         (["--audio", SONG, "--db", "nowhere.npz"], "nowhere.npz"),
-        (["--audio", SONG, "--out", "/no/such/folder/x.blend"], "--out /no/such/folder/x.blend: folder"),
+        (["--audio", SONG, "--out", "/no/such/folder/x.blend"], "x.blend: --out: folder /no/such/folder does not"),
     ],
 )
 def test_batch_failures_exit_non_zero_with_the_error_on_stderr(installed, tmp_path, args, message):
     run = _batch(installed, *args, "--bvh", tmp_path / "never.bvh")
-    assert run.returncode != 0
+    assert run.returncode == 2
     assert "error: " in run.stderr and message in run.stderr, run.stderr[-2000:]
     assert not (tmp_path / "never.bvh").exists()
 
@@ -133,4 +144,4 @@ def test_batch_py_run_as_blenders_python_script_reads_its_arguments_after_the_do
         f"runpy.run_path({str(folder / 'batch.py')!r}, run_name='__main__')"
     )
     run = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
-    assert run.returncode == 1 and "error: --audio missing.ogg: file not found" in run.stderr, run.stderr[-2000:]
+    assert run.returncode == 2 and "error: --audio missing.ogg: file not found" in run.stderr, run.stderr[-2000:]

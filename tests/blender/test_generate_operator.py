@@ -7,6 +7,7 @@ import bpy
 import numpy as np
 import pytest
 
+from tests.blender.keys import fcurves
 from tests.conftest import FIXTURES
 
 SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
@@ -25,10 +26,14 @@ def test_generate_writes_the_dance_and_sets_the_frame_range(fresh_scene):
     assert bpy.ops.pcdance.generate() == {"FINISHED"}
     action = obj.animation_data.action
     assert action.name.startswith("Dance xmoto_madeirastew_trim")
-    bag = action.layers[0].strips[0].channelbag(action.slots[0])
-    assert len(bag.fcurves) == 22 * 4 + 3
-    assert len(bag.fcurves[0].keyframe_points) == 288  # 12 s resampled to 24 fps: a key on every frame
+    assert len(fcurves(action)) == 22 * 4 + 3
+    assert len(fcurves(action)[0].keyframe_points) == 288  # 12 s resampled to 24 fps: a key on every frame
     assert scene.frame_end == 1 + round(359 * 24 / 30)
+    # The motion graph is cached in the extension's own user folder, where Blender can clean it up.
+    from pathlib import Path
+
+    graphs = Path(bpy.utils.extension_path_user("bl_ext.user_default.pc_dance", path="graphs"))
+    assert list(graphs.glob("*_d20_k64.npz"))
 
 
 def test_generate_refuses_bad_settings_and_adds_nothing(fresh_scene, tmp_path):
@@ -47,10 +52,6 @@ def test_generate_refuses_bad_settings_and_adds_nothing(fresh_scene, tmp_path):
     bpy.context.scene.pcdance.song = str(SONG)
     with pytest.raises(RuntimeError, match="'rig': no joint names this add-on knows"):
         bpy.ops.pcdance.generate()
-
-
-def _bag(action):
-    return action.layers[0].strips[0].channelbag(action.slots[0])
 
 
 def _rest(obj, names):
@@ -72,15 +73,15 @@ def test_the_keyframes_are_the_cores_motion(fresh_scene, installed):
     quats, loc = rig_pose.canonical_to_basis(
         motion.local_rot, motion.root_pos, _rest(obj, sk.JOINT_NAMES), np.array(obj.data.bones[0].head_local)
     )
-    bag = _bag(obj.animation_data.action)
+    action = obj.animation_data.action
     for j, name in enumerate(sk.JOINT_NAMES):
         for i in range(4):
-            fc = bag.fcurves.find(f'pose.bones["{name}"].rotation_quaternion', index=i)
+            fc = fcurves(action).find(f'pose.bones["{name}"].rotation_quaternion', index=i)
             values = np.empty(2 * len(fc.keyframe_points), dtype=np.float32)
             fc.keyframe_points.foreach_get("co", values)
             assert np.abs(values[1::2] - quats[:, j, i]).max() < 1e-6
         assert fc.group.name == name
-    fc = bag.fcurves.find('pose.bones["pelvis"].location', index=2)
+    fc = fcurves(action).find('pose.bones["pelvis"].location', index=2)
     values = np.empty(2 * len(fc.keyframe_points), dtype=np.float32)
     fc.keyframe_points.foreach_get("co", values)
     assert np.abs(values[1::2] - loc[:, 2]).max() < 1e-6
@@ -135,10 +136,10 @@ def test_advanced_settings_reach_the_search(fresh_scene):
     scene = bpy.context.scene
     scene.pcdance.song = str(SONG)
     assert bpy.ops.pcdance.generate() == {"FINISHED"}
-    best = np.array([fc.keyframe_points[30].co[1] for fc in _bag(obj.animation_data.action).fcurves])
+    best = np.array([fc.keyframe_points[30].co[1] for fc in fcurves(obj.animation_data.action)])
     scene.pcdance.alternative = 1
     assert bpy.ops.pcdance.generate() == {"FINISHED"}
-    other = np.array([fc.keyframe_points[30].co[1] for fc in _bag(obj.animation_data.action).fcurves])
+    other = np.array([fc.keyframe_points[30].co[1] for fc in fcurves(obj.animation_data.action)])
     assert np.abs(best - other).max() > 1e-3
 
 
@@ -149,12 +150,12 @@ def test_beat_sync_setting_changes_the_keys(fresh_scene):
     scene.pcdance.song = str(SONG)
     assert scene.pcdance.beat_sync is True
     assert bpy.ops.pcdance.generate() == {"FINISHED"}
-    bag = _bag(obj.animation_data.action)
-    synced = np.array([[k.co[1] for k in fc.keyframe_points] for fc in bag.fcurves])
+    action = obj.animation_data.action
+    synced = np.array([[k.co[1] for k in fc.keyframe_points] for fc in fcurves(action)])
     scene.pcdance.beat_sync = False
     assert bpy.ops.pcdance.generate() == {"FINISHED"}
-    bag = _bag(obj.animation_data.action)
-    plain = np.array([[k.co[1] for k in fc.keyframe_points] for fc in bag.fcurves])
+    action = obj.animation_data.action
+    plain = np.array([[k.co[1] for k in fc.keyframe_points] for fc in fcurves(action)])
     assert synced.shape == plain.shape
     assert np.abs(synced - plain).max() > 0.05
 
@@ -231,23 +232,17 @@ def test_a_preset_sets_the_weights_and_the_dance_follows(fresh_scene, installed)
 
 
 def test_blender_cancelling_the_modal_generate_frees_the_button_and_stops_the_worker(fresh_scene, installed):
-    """What Blender calls when it drops the modal handler (a file loaded, the window closed). Background
-    mode has no window for the modal path itself, so the operator's cancel is called as Blender would."""
+    """What Blender calls when it drops the modal handler (a file loaded, the window closed)."""
     import types
 
     ops = importlib.import_module(f"{installed}.operators.generate_ops")
-    jobs = importlib.import_module(f"{installed}.pcdance_addon.jobs")
     obj = _dancer()
     scene = bpy.context.scene
     scene.pcdance.song = str(SONG)
-    job = jobs.BackgroundJob(ops.run_core, ops.gather(bpy.context))
-    ops._running["job"] = job
-    scene.pcdance.running = True
-    op = types.SimpleNamespace(_job=job, _timer=None)
-    op._end = lambda context: ops.PCDANCE_OT_generate._end(op, context)
+    run = ops.GenerationRun(ops.gather(bpy.context))
+    run.start(bpy.context)
     assert not bpy.ops.pcdance.generate.poll()  # greyed out while the job runs
-    job.start()
-    ops.PCDANCE_OT_generate.cancel(op, bpy.context)
-    assert job.wait(60) and job.cancelled and job.result is None  # stopped at a progress report
+    ops.PCDANCE_OT_generate.cancel(types.SimpleNamespace(_run=run), bpy.context)
+    assert run.job.wait(60) and run.job.cancelled and run.job.result is None  # stopped at a progress report
     assert ops._running["job"] is None and not scene.pcdance.running
     assert bpy.ops.pcdance.generate.poll() and obj.animation_data is None

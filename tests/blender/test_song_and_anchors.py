@@ -46,16 +46,87 @@ def test_an_unreadable_song_is_named_in_the_panel_and_the_report(fresh_scene, tm
     assert editor is None or len(_strips(bpy.context.scene)) == 0
 
 
+AUDIO = bpy.app.build_options.audaspace  # the bpy module of 4.2 is built without audio
+
+
 def test_add_to_scene_puts_a_sound_strip_at_frame_1_and_sets_the_range(fresh_scene):
     scene = bpy.context.scene
     scene.render.fps = 24
     scene.pcdance.song = str(SONG)
     assert bpy.ops.pcdance.add_song_to_scene() == {"FINISHED"}
     assert bpy.ops.pcdance.add_song_to_scene() == {"FINISHED"}  # again: replaced, not doubled
+    assert scene.frame_start == 1 and scene.frame_end == 12 * 24
+    if not AUDIO:  # the range is set and nothing else changes; the report says why
+        assert scene.sequence_editor is None or len(_strips(scene)) == 0
+        return
     strips = [s for s in _strips(scene) if s.type == "SOUND"]
     assert len(strips) == 1 and strips[0].frame_start == 1
     assert abs(strips[0].frame_final_duration - 12 * 24) <= 1
-    assert scene.frame_start == 1 and scene.frame_end == 12 * 24 and scene.sync_mode == "AUDIO_SYNC"
+    assert scene.sync_mode == "AUDIO_SYNC"
+
+
+def test_generate_puts_the_song_in_the_sequencer_once_and_the_setting_turns_it_off(fresh_scene):
+    scene = bpy.context.scene
+    _dancer()
+    scene.pcdance.song = str(SONG)
+    assert scene.pcdance.song_to_sequencer is True  # on by default: Play is heard
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    if AUDIO:
+        assert [s.name for s in _strips(scene)] == ["PC-Dance Song"]
+        assert bpy.ops.pcdance.generate() == {"FINISHED"}
+        assert [s.name for s in _strips(scene)] == ["PC-Dance Song"]  # one strip, not one per Generate
+    else:
+        assert "without audio" in scene.pcdance.last_report
+        assert scene.sequence_editor is None or len(_strips(scene)) == 0
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    _dancer()
+    scene.pcdance.song, scene.pcdance.song_to_sequencer = str(SONG), False
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    assert scene.sequence_editor is None or len(_strips(scene)) == 0
+
+
+def test_beat_markers_mark_the_songs_beats_and_leave_the_anchor_markers(fresh_scene, installed):
+    analysis = importlib.import_module(f"{installed}.pcdance_addon.music.analysis")
+    scene = bpy.context.scene
+    scene.render.fps = 24
+    _dancer()
+    scene.pcdance.song = str(SONG)
+    scene.frame_set(100)
+    assert bpy.ops.pcdance.add_anchor() == {"FINISHED"}
+    scene.timeline_markers.new("mine", frame=7)
+    scene.pcdance.beat_markers = True
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}  # again: replaced, not doubled
+    beats = analysis.analyze_cached(str(SONG)).beats
+    marked = sorted(m.frame for m in scene.timeline_markers if m.name.startswith("PC-Dance beat"))
+    assert marked == sorted(1 + int(round(b * 24)) for b in beats) and len(marked) >= 12
+    others = sorted((m.name, m.frame) for m in scene.timeline_markers if not m.name.startswith("PC-Dance beat"))
+    assert others == [("PC-Dance anchor 1", 100), ("mine", 7)]
+
+
+def test_push_to_nla_plays_the_dance_from_a_track_named_after_the_song(fresh_scene):
+    scene = bpy.context.scene
+    obj = _dancer()
+    scene.pcdance.song = str(SONG)
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    action = obj.animation_data.action
+    scene.frame_set(40)
+    keyed = [np.array(b.rotation_quaternion) for b in obj.pose.bones]
+    obj.animation_data.action = None
+    scene.pcdance.push_to_nla = True
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    anim = obj.animation_data
+    assert anim.action is None  # free for the animator's own layer
+    (track,) = anim.nla_tracks
+    assert track.name == "PC-Dance xmoto_madeirastew_trim" and "NLA track" in scene.pcdance.last_report
+    (strip,) = track.strips
+    assert strip.action.name.startswith("Dance xmoto") and strip.action != action
+    assert strip.frame_start == 1
+    scene.frame_set(1)
+    scene.frame_set(40)
+    played = [np.array(b.rotation_quaternion) for b in obj.pose.bones]
+    assert max(np.abs(a - b).max() for a, b in zip(played, keyed, strict=True)) < 1e-4  # same dance, same pose
 
 
 def test_no_song_is_refused(fresh_scene):

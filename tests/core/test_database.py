@@ -9,6 +9,7 @@ from pcdance_addon.errors import InputFileError
 from pcdance_addon.formats.database import (
     UNIT_ARRAYS,
     build_database,
+    content_hash,
     load_database,
     save_database,
 )
@@ -77,6 +78,19 @@ def _rewrite(src, dst, **changes):
     for key in [k for k, v in changes.items() if v is None]:
         del content[key]
     np.savez(dst, **content)
+
+
+def test_the_content_hash_is_stored_at_build_time_and_follows_the_units(tmp_path, two_clips):
+    db = build_database(two_clips)
+    path = save_database(db, tmp_path / "db.npz")
+    with np.load(path) as data:
+        stored = str(data["content_sha256"])
+    assert stored == content_hash(db) and len(stored) == 64
+    assert load_database(path).content_sha256 == stored  # read, not recomputed
+    _rewrite(path, tmp_path / "older.npz", content_sha256=None)  # a file from before the hash
+    assert load_database(tmp_path / "older.npz").content_sha256 == stored
+    db.root_pos[0, 0, 0] += 0.01  # one unit moved: another graph, another key
+    assert content_hash(db) != stored
 
 
 def test_bad_database_files(tmp_path, two_clips):

@@ -163,6 +163,20 @@ def test_chunked_beat_tracking_matches_whole_song(monkeypatch):
     assert f > 0.95
 
 
+def test_the_front_end_in_short_chunks_gives_the_whole_songs_activation(monkeypatch):
+    """The spectrogram pieces are exact: with the networks over the whole clip in one pass, 1-s
+    front-end chunks give madmom's own whole-song activation."""
+    from madmom.audio.signal import Signal
+    from madmom.features.beats import RNNBeatProcessor
+
+    audio = decode(CLIP).beat_audio
+    monkeypatch.setattr(beats_module, "PRE_CHUNK_SECONDS", 1)
+    monkeypatch.setattr(beats_module, "CHUNK_SECONDS", 600)
+    chunked = beats_module._madmom_activation(audio)
+    whole = RNNBeatProcessor()(Signal(audio, sample_rate=beats_module.BEAT_SR))
+    assert np.abs(chunked[: len(whole)] - whole).max() < 1e-5
+
+
 def test_windowed_dbn_stitches_without_gaps_or_doubles(tmp_path, monkeypatch):
     truth = np.arange(0.5, 59.5, 60 / 132)
     path = tmp_path / "click.wav"

@@ -131,13 +131,43 @@ def test_graph_cache_round_trips(tmp_path):
     from pcdance_addon.synthesis.graph import cached_graph
 
     db = load_database(DEFAULT_DATABASE)
-    first = cached_graph(DEFAULT_DATABASE, db, cache_dir=tmp_path)
+    first = cached_graph(db, cache_dir=tmp_path)
     assert len(list(tmp_path.glob("*.npz"))) == 1
-    second = cached_graph(DEFAULT_DATABASE, db, cache_dir=tmp_path)
+    second = cached_graph(db, cache_dir=tmp_path)
     for name in ("src", "dst", "gap", "natural"):
         assert np.array_equal(getattr(first, name), getattr(second, name))
-    cached_graph(DEFAULT_DATABASE, db, delta=10.0, cache_dir=tmp_path)
+    cached_graph(db, delta=10.0, cache_dir=tmp_path)
     assert len(list(tmp_path.glob("*.npz"))) == 2
+
+
+def test_the_graph_cache_stays_in_its_bound_dropping_the_least_recently_used(tmp_path, monkeypatch):
+    import time
+
+    from pcdance_addon import DEFAULT_DATABASE
+    from pcdance_addon.formats.database import load_database
+    from pcdance_addon.synthesis import graph as graph_module
+
+    db = load_database(DEFAULT_DATABASE)
+    sizes = {}
+    for delta in (20.0, 15.0):  # the graphs' sizes, measured in a folder of their own
+        graph_module.cached_graph(db, delta=delta, cache_dir=tmp_path / "sizes")
+    for path in (tmp_path / "sizes").glob("*.npz"):
+        sizes[path.name.split("_")[1]] = path.stat().st_size
+    # Room for the delta-20 and delta-15 graphs, not for a third.
+    monkeypatch.setattr(graph_module, "GRAPH_CACHE_BYTES", sizes["d20"] + sizes["d15"] + 1)
+    graph_module.cached_graph(db, delta=20.0, cache_dir=tmp_path)
+    (first,) = tmp_path.glob("*.npz")
+    time.sleep(0.02)
+    graph_module.cached_graph(db, delta=10.0, cache_dir=tmp_path)
+    time.sleep(0.02)
+    graph_module.cached_graph(db, delta=20.0, cache_dir=tmp_path)  # used again: now the most recent
+    time.sleep(0.02)
+    graph_module.cached_graph(db, delta=15.0, cache_dir=tmp_path)
+    kept = sorted(p.name.split("_")[1] for p in tmp_path.glob("*.npz"))
+    assert kept == ["d15", "d20"]  # delta 10, the least recently used, went
+    (tmp_path / first.name).write_bytes(b"damaged")  # a damaged cache file is rebuilt, not an error
+    again = graph_module.cached_graph(db, delta=20.0, cache_dir=tmp_path)
+    assert again.n_nodes == db.n_units and (tmp_path / first.name).stat().st_size > 100
 
 
 def test_segment_argmin_with_negative_values_ties_and_infinity():
