@@ -7,7 +7,11 @@
 Options:
   --audio SONG        the music (required)
   --armature NAME     the armature to dance (default: the active one, else the only one; none: a
-                      PC-Dance dancer with a body is created)
+                      PC-Dance dancer with a body is created). With --crowd: repeat it, or give a
+                      name pattern such as "Dancer*"
+  --crowd N           a crowd: N armatures each with its own dance for the song (the matched ones,
+                      or N new dancers in formation when the scene has no armature)
+  --formation SHAPE   grid (default) or arc, for the dancers --crowd creates
   --bone-map FILE     the armature's bone map (JSON {canonical joint: bone name}), instead of the one
                       stored on it or detected from its bone names
   --anchors FILE      anchor poses (JSON: scene frames or song times, and pose-bone rotations by bone
@@ -49,7 +53,9 @@ def _arguments(argv):
         argv = argv[argv.index("--") + 1 :]
     parser = argparse.ArgumentParser(prog="batch.py", description="PC-Dance headless")
     parser.add_argument("--audio", required=True)
-    parser.add_argument("--armature")
+    parser.add_argument("--armature", action="append", default=[])
+    parser.add_argument("--crowd", type=int, default=0)
+    parser.add_argument("--formation", default="grid", choices=("grid", "arc"))
     parser.add_argument("--bone-map")
     parser.add_argument("--anchors")
     parser.add_argument("--db")
@@ -100,9 +106,12 @@ def load_addon():
     return package
 
 
-def _choose_armature(bpy, name):
+def _choose_armature(bpy, names):
     """The armature to dance, by name, active or only one; a new dancer when the scene has none."""
     context = bpy.context
+    if len(names) > 1:
+        raise ValueError(f"--armature given {len(names)} times: a crowd needs --crowd N")
+    name = names[0] if names else None
     if name:
         obj = bpy.data.objects.get(name)
         if obj is None or obj.type != "ARMATURE":
@@ -151,18 +160,26 @@ def run(argv) -> int:
         context = bpy.context
         if context.mode != "OBJECT":
             bpy.ops.object.mode_set(mode="OBJECT")
-        obj = _choose_armature(bpy, args.armature)
+        if args.crowd < 0 or args.crowd == 1:
+            raise ValueError(f"--crowd {args.crowd}: a crowd is 2 dancers or more")
+        created = False
+        if args.crowd:
+            rigs, created = _crowd_armatures(bpy, args.armature, args.crowd)
+        else:
+            rigs = [_choose_armature(bpy, args.armature)]
+        obj = rigs[0]
         context.view_layer.objects.active = obj
-        if args.bone_map:
-            rig_binding = importlib.import_module(f"{pkg}.scene.rig_binding")
-            try:
-                rig_binding.store_map(obj, rig_binding.load_map_file(Path(args.bone_map).resolve(), obj))
-            except rig_binding.RigError as exc:
-                raise ValueError(f"--bone-map {args.bone_map}: {exc}") from None
-        if args.anchors:
-            anchor_file = importlib.import_module(f"{pkg}.pcdance_addon.formats.anchor_file")
-            timeline = importlib.import_module(f"{pkg}.scene.timeline")
-            _load_anchors(anchor_file, args.anchors, obj, timeline.scene_fps(context.scene))
+        for rig in rigs:
+            if args.bone_map:
+                rig_binding = importlib.import_module(f"{pkg}.scene.rig_binding")
+                try:
+                    rig_binding.store_map(rig, rig_binding.load_map_file(Path(args.bone_map).resolve(), rig))
+                except rig_binding.RigError as exc:
+                    raise ValueError(f"--bone-map {args.bone_map}: {exc}") from None
+            if args.anchors:
+                anchor_file = importlib.import_module(f"{pkg}.pcdance_addon.formats.anchor_file")
+                timeline = importlib.import_module(f"{pkg}.scene.timeline")
+                _load_anchors(anchor_file, args.anchors, rig, timeline.scene_fps(context.scene))
         settings = context.scene.pcdance
         settings.song = str(song)
         if settings.song_error:
@@ -181,19 +198,69 @@ def run(argv) -> int:
         settings.beat_sync = not args.no_beat_sync
         settings.beat_markers, settings.push_to_nla = args.beat_markers, args.nla
         settings.song_to_sequencer = False  # placed below in any case, replacing an earlier song's strip
-        request = generate_ops.gather(context)
-        print(f"PC-Dance: {song.name} onto '{obj.name}'", file=sys.stderr)
-        dance, db = generate_ops.run_core(request, progress=cli._progress_bar())
-        report = generate_ops.apply_result(context, request, dance, time.perf_counter() - started)
+        if args.crowd:
+            dances, db, report = _crowd(bpy, pkg, rigs, created, args.formation, cli._progress_bar(), started)
+        else:
+            request = generate_ops.gather(context)
+            print(f"PC-Dance: {song.name} onto '{obj.name}'", file=sys.stderr)
+            dance, db = generate_ops.run_core(request, progress=cli._progress_bar())
+            report = generate_ops.apply_result(context, request, dance, time.perf_counter() - started)
+            dances = [dance]
         print(f"PC-Dance: {report}", file=sys.stderr)
         if song_ops.add_song_strip(context.scene, str(song)) is None:
             print(f"warning: {song_ops.NO_AUDIO}; the dance is written without it", file=sys.stderr)
-        _outputs(bpy, args, pkg, context.scene, obj, dance, db)
+        _outputs(bpy, args, pkg, context.scene, rigs, dances, db)
     except (errors.PCDanceError, ValueError, RuntimeError, OSError, generate_ops.UserError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_ERROR
     print(f"PC-Dance: done in {time.perf_counter() - started:.1f} s", file=sys.stderr)
     return 0
+
+
+def _crowd_armatures(bpy, patterns, count: int):
+    """(armatures, created): those the --armature names or patterns match, else all of the scene's;
+    ``count`` new PC-Dance dancers when the scene has none."""
+    import fnmatch
+
+    rigs = [o for o in bpy.context.scene.objects if o.type == "ARMATURE"]
+    if patterns:
+        rigs = [o for o in rigs if any(fnmatch.fnmatchcase(o.name, p) for p in patterns)]
+        if not rigs:
+            raise ValueError(f"--armature {' '.join(patterns)}: no armature of the scene matches")
+    if rigs:
+        if len(rigs) != count:
+            names = ", ".join(o.name for o in rigs)
+            raise ValueError(f"--crowd {count}: the scene has {len(rigs)} matching armatures ({names})")
+        return sorted(rigs, key=lambda o: o.name), False
+    made = []
+    for k in range(count):
+        if bpy.ops.pcdance.create_dancer() != {"FINISHED"}:
+            raise ValueError("could not create a dancer")
+        obj = bpy.context.active_object
+        obj.name = f"PC-Dance Dancer {k + 1}"
+        made.append(obj)
+    return made, True
+
+
+def _crowd(bpy, pkg, rigs, created: bool, shape: str, progress, started):
+    """Every armature's dance from one analysis; new dancers placed in formation. (dances, db, report)"""
+    generate_ops = importlib.import_module(f"{pkg}.operators.generate_ops")
+    crowd_ops = importlib.import_module(f"{pkg}.operators.crowd_ops")
+    crowd_core = importlib.import_module(f"{pkg}.pcdance_addon.synthesis.crowd")
+    context = bpy.context
+    crowd = crowd_ops.CrowdRequest([generate_ops.gather(context, rig) for rig in rigs])
+    print(f"PC-Dance: a crowd of {len(rigs)} for {Path(crowd.song).name}", file=sys.stderr)
+    result = crowd_ops.run_crowd(crowd, progress=progress)
+    report = crowd_ops.apply_crowd(context, crowd, result, time.perf_counter() - started)
+    if created:
+        tracks = [crowd_core.root_track(d) for d in result.dances]
+        slots = crowd_core.formation(tracks, shape)
+        for rig, slot, dance in zip(rigs, slots, result.dances, strict=True):
+            start = dance.result.motion.root_pos[0]
+            # Canonical (x, z) on the floor is Blender's (x, -y): the root starts on its slot.
+            rig.location = (float(slot[0] - start[0]), float(-(slot[1] - start[2])), 0.0)
+        report += f"; placed on a {shape}, no two roots closer than {crowd_core.closest_approach(tracks, slots):.2f} m"
+    return result.dances, result.db, report
 
 
 def _load_anchors(anchor_file, path, obj, fps):
@@ -212,16 +279,21 @@ def _load_anchors(anchor_file, path, obj, fps):
             bone.rotation = anchor.bones.get(pose_bone.name, (1.0, 0.0, 0.0, 0.0))
 
 
-def _outputs(bpy, args, pkg, scene, obj, dance, db):
+def _outputs(bpy, args, pkg, scene, rigs, dances, db):
     import numpy as np
 
+    obj = rigs[0]
     preview = importlib.import_module(f"{pkg}.scene.preview")
     if args.bvh:
         write_bvh = importlib.import_module(f"{pkg}.pcdance_addon.formats.bvh_export").write_bvh
         files = importlib.import_module(f"{pkg}.pcdance_addon.files")
-        out = write_bvh(dance.result.motion, Path(args.bvh).resolve())
-        summary = files.write_text_atomic(files.summary_path(out), dance.path_summary(db) + "\n")
-        print(f"PC-Dance: BVH -> {out}, its path -> {summary}", file=sys.stderr)
+        base = Path(args.bvh).resolve()
+        for k, dance in enumerate(dances):
+            # A crowd's dancers each get their own file: dance_1.bvh, dance_2.bvh, ...
+            path = base if len(dances) == 1 else base.with_name(f"{base.stem}_{k + 1}{base.suffix}")
+            out = write_bvh(dance.result.motion, path)
+            summary = files.write_text_atomic(files.summary_path(out), dance.path_summary(db) + "\n")
+            print(f"PC-Dance: BVH -> {out}, its path -> {summary}", file=sys.stderr)
     if args.render or args.preview:
         preview.ensure_camera(scene, obj, args.resolution)
         preview.use_workbench(scene)

@@ -51,15 +51,16 @@ class UserError(Exception):
     """A setting the user must fix; the message says which and how."""
 
 
-def gather(context) -> Request:
-    """Read and check the scene's settings, the armature and its anchors; raise UserError if unusable."""
+def gather(context, obj=None, anchors_from=None) -> Request:
+    """Read and check the scene's settings, the armature (the active one unless ``obj``) and the anchors
+    (of ``anchors_from``, by default the armature itself); raise UserError if unusable."""
     from ..pcdance_addon.errors import SettingError
     from ..pcdance_addon.synthesis.synthesize import Anchor
     from ..scene.rig_binding import RigError, anchor_to_canonical, binding_for
 
     scene = context.scene
     settings = scene.pcdance
-    obj = active_armature(context)
+    obj = obj or active_armature(context)
     if obj is None:
         raise UserError("Select an armature to dance (or use Create Dancer)")
     if not settings.song:
@@ -75,12 +76,14 @@ def gather(context) -> Request:
         raise UserError(str(exc)) from exc
     fps = scene_fps(scene)
     anchors = []
-    for anchor in obj.pcdance_anchors:
+    source = anchors_from or obj
+    source_binding = binding if source is obj else binding_for(source)
+    for anchor in source.pcdance_anchors:
         if not anchor.enabled:
             continue
         if anchor.frame < SONG_START_FRAME:
             raise UserError(f"Anchor at frame {anchor.frame} is before the song starts (frame {SONG_START_FRAME})")
-        pose = anchor_to_canonical(binding, anchor)
+        pose = anchor_to_canonical(source_binding, anchor)
         anchors.append(Anchor(song_seconds(anchor.frame, fps), pose, f"at frame {anchor.frame}"))
     return Request(
         armature=obj.name,
@@ -151,8 +154,8 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     return text
 
 
-def finish_generation(context, request: Request, job, started: float):
-    """End of a modal run: (report level, message). Writes only when the job finished cleanly."""
+def job_failure(job):
+    """(level, message) when the worker was cancelled or failed, else None."""
     from ..pcdance_addon.errors import Cancelled, PCDanceError
 
     if job.cancelled or isinstance(job.error, Cancelled):
@@ -161,6 +164,14 @@ def finish_generation(context, request: Request, job, started: float):
         return "ERROR", str(job.error)
     if job.error is not None:
         return "ERROR", f"Generation failed: {type(job.error).__name__}: {job.error}"
+    return None
+
+
+def finish_generation(context, request: Request, job, started: float):
+    """End of a modal run: (report level, message). Writes only when the job finished cleanly."""
+    failed = job_failure(job)
+    if failed:
+        return failed
     if request.armature not in bpy.data.objects:
         return "ERROR", f"Armature '{request.armature}' was deleted while generating: nothing was written"
     dance, _db = job.result
@@ -174,8 +185,10 @@ class GenerationRun:
     modal path in the bpy module (which has no window to run a modal handler in).
     """
 
-    def __init__(self, request: Request):
+    def __init__(self, request, work=None, finish=None):
         self.request = request
+        self.work = work or run_core  # the worker's function of the request
+        self.finish = finish or finish_generation  # (context, request, job, started) -> (level, message)
         self.job = None
         self.timer = None
         self.started = 0.0
@@ -185,7 +198,7 @@ class GenerationRun:
         from ..pcdance_addon.jobs import BackgroundJob
 
         self.started = time.perf_counter()
-        self.job = BackgroundJob(run_core, self.request).start()
+        self.job = BackgroundJob(self.work, self.request).start()
         _running["job"] = self.job
         context.scene.pcdance.running = True
         wm = context.window_manager
@@ -201,7 +214,7 @@ class GenerationRun:
                 context.area.header_text_set(f"PC-Dance: {self.job.stage} {100 * self.job.fraction:.0f}% (Esc)")
             return None
         self.end(context)
-        return finish_generation(context, self.request, self.job, self.started)
+        return self.finish(context, self.request, self.job, self.started)
 
     def cancel(self, context) -> None:
         """Stop the worker and end the run (Blender dropping the operator: a file load, the window closing)."""

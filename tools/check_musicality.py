@@ -92,6 +92,17 @@ def tracker_agreement(reference: np.ndarray, estimate: np.ndarray, window: float
 def measure(song: Path, beat_sync: bool, db=None, seed: int = 0) -> dict:
     """One dance for ``song`` and its figures."""
     dance, _ = generate(song, db, settings=SynthesisSettings(seed=seed, beat_sync=beat_sync))
+    return measure_dance(song, dance, beat_sync)
+
+
+def on_the_beat(row: dict) -> bool:
+    """This check's pass rule: BAS against librosa's beats at least 0.30 and at least twice the
+    score against the same beats shifted by half a beat."""
+    return row["bas"] >= 0.30 and row["bas"] >= 2 * row["bas_shifted"]
+
+
+def measure_dance(song: Path, dance, beat_sync: bool = True) -> dict:
+    """The figures of a dance already made for ``song`` (a GeneratedDance: one crowd dancer, say)."""
     motion = dance.result.motion
     positions = motion.positions()
     music = librosa_beats(song)
@@ -167,7 +178,7 @@ def main(argv=None) -> int:
             )
             sys.stdout.flush()
     on = [r for r in rows if r["beat_sync"]]
-    passed = [r["bas"] >= 0.30 and r["bas"] >= 2 * r["bas_shifted"] for r in on]
+    passed = [on_the_beat(r) for r in on]
     print(f"beat sync on: {sum(passed)} of {len(on)} songs reach BAS >= 0.30 and >= 2x their shifted score")
     if on and on[0]["bas_essentia"] is not None:
         third = [r["bas_essentia"] >= 0.30 and r["bas_essentia"] >= 2 * r["bas_essentia_shifted"] for r in on]

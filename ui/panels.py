@@ -29,6 +29,9 @@ class PCDANCE_PT_main(_PCDancePanel, bpy.types.Panel):
             if settings.song_analysing:
                 layout.label(text="Generate waits for the song's analysis", icon="SORTTIME")
             layout.operator("pcdance.generate", icon="PLAY")
+            row = layout.row(align=True)
+            row.operator("pcdance.generate_crowd", icon="COMMUNITY")
+            row.prop(settings, "crowd_anchors", text="")
             col = layout.column(heading="After Generate", align=True)
             col.prop(settings, "song_to_sequencer")
             col.prop(settings, "beat_markers")

@@ -275,6 +275,15 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         description="Generate moves the new action into an NLA track named after the song, to layer with others",
         default=False,
     )
+    crowd_anchors: bpy.props.EnumProperty(
+        name="Crowd Anchors",
+        description="Generate for Selected Armatures: whose anchor poses each dancer passes through",
+        items=(
+            ("OWN", "Each Its Own", "Every armature passes through its own anchors"),
+            ("SHARED", "Active's for All", "Every dancer passes through the active armature's anchors"),
+        ),
+        default="OWN",
+    )
     # State for the panel: a generation running, what the last one did.
     running: bpy.props.BoolProperty(default=False, options={"SKIP_SAVE"})
     last_report: bpy.props.StringProperty(name="Last Result", default="")

@@ -61,6 +61,69 @@ def canonical_anchors(path) -> list[Anchor]:
     return anchors
 
 
+def cancellable(progress=None, cancel=None):
+    """``report(stage, fraction)``: raises :class:`Cancelled` once ``cancel()`` is True, else passes to ``progress``."""
+
+    def report(stage, fraction):
+        if cancel is not None and cancel():
+            raise Cancelled(stage)
+        if progress:
+            progress(stage, fraction)
+
+    return report
+
+
+@dataclass
+class SongSetup:
+    """What every dance for one song and one database shares, made once: a crowd's dancers reuse it."""
+
+    db: object  # MotionDatabase
+    db_path: Path
+    analysis: MusicAnalysis
+    music_style: np.ndarray
+    music_rhythm: np.ndarray
+    dance_style: np.ndarray
+    dance_rhythm: np.ndarray
+    graph: object  # MotionGraph
+    timings: dict = field(default_factory=dict)
+
+
+def prepare(song, db_path=None, delta: float = 20.0, report=None, cache_dir=None) -> SongSetup:
+    """Load the database, analyse and embed ``song``, and get the motion graph (cached on disk)."""
+    report = report or cancellable()
+    timings = {}
+    t0 = time.perf_counter()
+    db_path = Path(db_path or DEFAULT_DATABASE)
+    db = load_database(db_path)
+    dance_style, dance_rhythm = checked_embeddings(db, db_path)
+    timings["load"] = time.perf_counter() - t0
+    report("load", 1.0)
+    analysis = analyze_cached(song, progress=report)
+    timings.update({f"analysis_{k}": v for k, v in analysis.timings.items()})
+    t1 = time.perf_counter()
+    music_style, music_rhythm = embed_music(analysis.logmel, analysis.rhythm)
+    report("encode", 1.0)
+    t2 = time.perf_counter()
+    graph = cached_graph(db, delta=delta, cache_dir=cache_dir)
+    report("graph", 1.0)
+    timings.update(encode=t2 - t1, graph=time.perf_counter() - t2)
+    return SongSetup(db, db_path, analysis, music_style, music_rhythm, dance_style, dance_rhythm, graph, timings)
+
+
+def dance_for(setup: SongSetup, song, settings: SynthesisSettings, anchors=(), report=None) -> GeneratedDance:
+    """One dance from a prepared song: the search and composition only."""
+    report = report or cancellable()
+    t0 = time.perf_counter()
+    s = setup
+    result = synthesize(
+        s.db, s.graph, s.music_style, s.music_rhythm, s.dance_style, s.dance_rhythm, list(anchors), settings,
+        s.analysis.beats, report,
+    )  # fmt: skip
+    report("compose", 1.0)
+    timings = dict(s.timings, search_compose=time.perf_counter() - t0)
+    return GeneratedDance(result, str(song), str(s.db_path), s.analysis, timings)
+
+
 def generate(
     song,
     db_path=None,
@@ -76,38 +139,11 @@ def generate(
     ``anchors`` (a list of :class:`Anchor`) adds to those read from ``anchors_path``. ``cache_dir``
     is where the motion graph is kept (``graph.cached_graph``'s default when None).
     ``progress(stage, fraction)`` reports long work; ``cancel()`` returning True stops the job at
-    the next report with :class:`Cancelled`, before anything is returned.
+    the next report with :class:`Cancelled`, before anything is returned. Returns (dance, database).
     """
     settings = settings or SynthesisSettings()
     settings.check()
-
-    def report(stage, fraction):
-        if cancel is not None and cancel():
-            raise Cancelled(stage)
-        if progress:
-            progress(stage, fraction)
-
-    timings = {}
-    t0 = time.perf_counter()
-    db_path = Path(db_path or DEFAULT_DATABASE)
-    db = load_database(db_path)
-    dance_style, dance_rhythm = checked_embeddings(db, db_path)
+    report = cancellable(progress, cancel)
     all_anchors = (canonical_anchors(anchors_path) if anchors_path else []) + list(anchors or [])
-    timings["load"] = time.perf_counter() - t0
-    report("load", 1.0)
-    analysis = analyze_cached(song, progress=report)
-    timings.update({f"analysis_{k}": v for k, v in analysis.timings.items()})
-    t1 = time.perf_counter()
-    music_style, music_rhythm = embed_music(analysis.logmel, analysis.rhythm)
-    report("encode", 1.0)
-    t2 = time.perf_counter()
-    graph = cached_graph(db, delta=settings.delta, cache_dir=cache_dir)
-    report("graph", 1.0)
-    t3 = time.perf_counter()
-    result = synthesize(
-        db, graph, music_style, music_rhythm, dance_style, dance_rhythm, all_anchors, settings, analysis.beats, report
-    )
-    report("compose", 1.0)
-    t4 = time.perf_counter()
-    timings.update(encode=t2 - t1, graph=t3 - t2, search_compose=t4 - t3)
-    return GeneratedDance(result, str(song), str(db_path), analysis, timings), db
+    setup = prepare(song, db_path, settings.delta, report, cache_dir)
+    return dance_for(setup, song, settings, all_anchors, report), setup.db

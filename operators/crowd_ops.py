@@ -1,0 +1,153 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Generate for Selected Armatures: a crowd, every selected armature its own dance for the song.
+
+The song's analysis and graph are shared (``synthesis.crowd``); each dancer gets its own seed and
+the dances differ pairwise by more than ``crowd.MIN_DISTANCE_CM``. Anchors are each armature's own,
+or the active armature's for everyone (*Crowd Anchors*). The work runs on the worker like Generate,
+progress per dancer, and the actions are written only once every dance is made, in one undo step:
+a cancel leaves every dancer as it was.
+"""
+
+import time
+from dataclasses import dataclass
+
+import bpy
+
+from .generate_ops import GenerationRun, UserError, _running, apply_result, gather, job_failure
+
+
+@dataclass
+class CrowdRequest:
+    """One Request per dancer (the first is the active armature's when it is selected)."""
+
+    requests: list
+
+    @property
+    def song(self) -> str:
+        return self.requests[0].song
+
+
+def selected_armatures(context) -> list:
+    """The selected armatures, the active one first when it is among them."""
+    rigs = [o for o in context.selected_objects if o.type == "ARMATURE"]
+    active = context.active_object
+    if active in rigs:
+        rigs.remove(active)
+        rigs.insert(0, active)
+    return rigs
+
+
+def gather_crowd(context) -> CrowdRequest:
+    """A Request for every selected armature; raises UserError naming what is wrong."""
+    rigs = selected_armatures(context)
+    if len(rigs) < 2:
+        raise UserError("Select two or more armatures for a crowd (Generate Dance makes one dance)")
+    shared = context.scene.pcdance.crowd_anchors == "SHARED"
+    active = context.active_object if context.active_object in rigs else rigs[0]
+    return CrowdRequest([gather(context, obj, anchors_from=active if shared else None) for obj in rigs])
+
+
+def run_crowd(crowd: CrowdRequest, progress=None, cancel=None):
+    """The core's crowd for the request (never touches bpy); returns a synthesis.crowd.Crowd."""
+    from ..pcdance_addon.synthesis.crowd import generate_crowd
+
+    first = crowd.requests[0]
+    return generate_crowd(
+        first.song,
+        len(crowd.requests),
+        first.database,
+        settings=first.settings,
+        anchors=[r.anchors for r in crowd.requests],
+        progress=progress,
+        cancel=cancel,
+        cache_dir=first.cache_dir,
+    )
+
+
+def apply_crowd(context, crowd: CrowdRequest, result, seconds: float) -> str:
+    """Write every dancer's action; returns the report."""
+    missing = [r.armature for r in crowd.requests if r.armature not in bpy.data.objects]
+    if missing:
+        return f"Armature(s) {', '.join(missing)} were deleted while generating: nothing was written"
+    for request, dance in zip(crowd.requests, result.dances, strict=True):
+        apply_result(context, request, dance, seconds)
+    text = (
+        f"{len(result.dances)} dancers (seeds {', '.join(map(str, result.seeds))}), the closest two "
+        f"{result.closest_cm:.0f} cm apart, {seconds:.1f} s"
+    )
+    if result.warnings:
+        text += "; " + "; ".join(result.warnings)
+    context.scene.pcdance.last_report = text
+    return text
+
+
+def finish_crowd(context, crowd: CrowdRequest, job, started: float):
+    failed = job_failure(job)
+    if failed:
+        return failed
+    text = apply_crowd(context, crowd, job.result, time.perf_counter() - started)
+    return ("ERROR" if text.startswith("Armature(s)") else "INFO"), text
+
+
+class PCDANCE_OT_generate_crowd(bpy.types.Operator):
+    """Give every selected armature its own dance for the song: one analysis, a different seed each,
+    all on the beat. One undo step; Esc cancels and leaves every dancer as it was"""
+
+    bl_idname = "pcdance.generate_crowd"
+    bl_label = "Generate for Selected Armatures"
+    bl_options = {"REGISTER", "UNDO"}
+
+    _run = None
+
+    @classmethod
+    def poll(cls, context):
+        if _running["job"] is not None:
+            cls.poll_message_set("A dance is being generated (Esc or Cancel stops it)")
+            return False
+        if len([o for o in context.selected_objects if o.type == "ARMATURE"]) < 2:
+            cls.poll_message_set("Select two or more armatures")
+            return False
+        return True
+
+    def execute(self, context):
+        from ..pcdance_addon.errors import PCDanceError
+
+        started = time.perf_counter()
+        try:
+            crowd = gather_crowd(context)
+        except UserError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        wm = context.window_manager
+        wm.progress_begin(0, 100)
+        try:
+            result = run_crowd(crowd, progress=lambda stage, f: wm.progress_update(int(100 * f)))
+        except (PCDanceError, ValueError, OSError) as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        finally:
+            wm.progress_end()
+        self.report({"INFO"}, apply_crowd(context, crowd, result, time.perf_counter() - started))
+        return {"FINISHED"}
+
+    def invoke(self, context, event):
+        try:
+            self._run = GenerationRun(gather_crowd(context), work=run_crowd, finish=finish_crowd)
+        except UserError as exc:
+            self.report({"ERROR"}, str(exc))
+            return {"CANCELLED"}
+        self._run.start(context)
+        context.window_manager.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        from .generate_ops import PCDANCE_OT_generate
+
+        return PCDANCE_OT_generate.modal(self, context, event)
+
+    def cancel(self, context):
+        if self._run is not None:
+            self._run.cancel(context)
+
+
+classes = (PCDANCE_OT_generate_crowd,)

@@ -1,0 +1,162 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""A crowd: one song, many dancers, each dancing something different, all from one analysis and graph.
+
+The song is analysed, embedded and its motion graph loaded once (``generate.prepare``); each dancer
+is one more search and composition with its own seed (PC-Dance's variation, see ``synthesize``).
+Dancer k takes the seed ``settings.seed + k``, so with seed 0 the first dancer dances the best dance.
+A dance that comes within ``MIN_DISTANCE_CM`` of an earlier dancer's, or lands on the song's beats
+less well than ``BEAT_KEEP`` of the first dancer's dance (the add-on's own beat alignment: its
+motion beats against its tracker's beats), is searched again with the next unused seed, up to
+``SEED_TRIES`` candidates; of those, the best aligned one far enough from the others is kept. The
+result says how far apart the closest two are.
+
+Formation (for dancers created here, as batch mode does): slots on a grid or an arc spaced so that no
+two root trajectories come within ``CLEARANCE_M``, checked on the trajectories themselves.
+"""
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from ..motion.beats import beat_alignment_score, motion_beats
+from .generate import GeneratedDance, cancellable, dance_for, prepare
+from .synthesize import SynthesisSettings
+
+MIN_DISTANCE_CM = 10.0  # the stated distance: any two dances of a crowd differ by more (mean joint distance)
+SEED_TRIES = 6
+BEAT_KEEP = 0.9  # a dancer keeps at least this share of the first dancer's beat alignment
+CLEARANCE_M = 0.6  # two dancers' roots never come closer than this (about a body's width plus a hand)
+
+
+@dataclass
+class Crowd:
+    dances: list  # GeneratedDance per dancer
+    seeds: list
+    closest_cm: float  # the smallest mean joint distance between two dancers (inf for one dancer)
+    db: object
+    warnings: list = field(default_factory=list)
+
+
+def mean_joint_distance_cm(a: np.ndarray, b: np.ndarray) -> float:
+    """Mean distance (cm) between the same joints of two dances' positions [T, J, 3], frame by frame.
+
+    Each dance is moved so that its root starts at the origin on the floor: two dancers doing the
+    same thing in different places are the same dance. The shorter length is compared.
+    """
+    n = min(len(a), len(b))
+    a = a[:n] - a[0, 0] * np.array([1.0, 0.0, 1.0])
+    b = b[:n] - b[0, 0] * np.array([1.0, 0.0, 1.0])
+    return 100.0 * float(np.linalg.norm(a - b, axis=-1).mean())
+
+
+def generate_crowd(
+    song,
+    n_dancers: int,
+    db_path=None,
+    settings: SynthesisSettings | None = None,
+    anchors=None,
+    progress=None,
+    cancel=None,
+    cache_dir=None,
+) -> Crowd:
+    """``n_dancers`` dances for ``song``. ``anchors``: one list for everyone, or a list of lists, one per dancer.
+
+    ``progress(stage, fraction)`` reports the shared preparation, then "dancer k/n"; ``cancel()``
+    stops it with Cancelled before anything is returned.
+    """
+    from ..errors import SettingError
+
+    if n_dancers < 1:
+        raise SettingError("dancers", f"{n_dancers}: a crowd needs at least one dancer")
+    settings = settings or SynthesisSettings()
+    settings.check()
+    per_dancer = anchors if anchors and isinstance(anchors[0], list | tuple) else [list(anchors or [])] * n_dancers
+    if len(per_dancer) != n_dancers:
+        raise SettingError("anchors", f"{len(per_dancer)} anchor lists for {n_dancers} dancers")
+    report = cancellable(progress, cancel)
+    setup = prepare(song, db_path, settings.delta, report, cache_dir)
+    dances, seeds, positions, warnings = [], [], [], []
+    next_spare = settings.seed + n_dancers
+    reference = None  # the first dancer's beat alignment
+    for k in range(n_dancers):
+        seed = settings.seed + k
+
+        def dancer_report(stage, fraction, k=k):
+            report(f"dancer {k + 1}/{n_dancers}", (k + fraction) / n_dancers)
+
+        candidates = []
+        for _ in range(SEED_TRIES):
+            dance = dance_for(setup, song, replace(settings, seed=seed), per_dancer[k], dancer_report)
+            pos = dance.result.motion.positions()
+            nearest = min((mean_joint_distance_cm(pos, p) for p in positions), default=np.inf)
+            aligned = beat_alignment(dance, pos)
+            candidates.append((nearest > MIN_DISTANCE_CM, aligned, nearest, seed, dance, pos))
+            if nearest > MIN_DISTANCE_CM and (reference is None or aligned >= BEAT_KEEP * reference):
+                break
+            seed, next_spare = next_spare, next_spare + 1
+        far, aligned, nearest, seed, dance, pos = max(candidates, key=lambda c: (c[0], c[1]))
+        if not far:
+            warnings.append(f"dancer {k + 1} stays within {nearest:.1f} cm of another: raise Variation")
+        elif reference is not None and aligned < BEAT_KEEP * reference:
+            warnings.append(f"dancer {k + 1} is on fewer beats than the first ({aligned:.2f} against {reference:.2f})")
+        reference = aligned if reference is None else reference
+        dances.append(dance)
+        seeds.append(seed)
+        positions.append(pos)
+    closest = min(
+        (mean_joint_distance_cm(positions[i], positions[j]) for i in range(n_dancers) for j in range(i)),
+        default=float("inf"),
+    )
+    return Crowd(dances, seeds, closest, setup.db, warnings)
+
+
+def beat_alignment(dance: GeneratedDance, positions: np.ndarray) -> float:
+    """The add-on's own measure of a dance on the beat: BAS of its tracker's beats against the dance's
+    motion beats (joint speed minima), over the dance's length."""
+    motion = dance.result.motion
+    beats = dance.analysis.beats[dance.analysis.beats < motion.duration]
+    return beat_alignment_score(beats, motion_beats(positions, motion.fps))
+
+
+def root_track(dance: GeneratedDance) -> np.ndarray:
+    """The dance's root over the floor [T, 2] (canonical x, z in m), starting at the origin."""
+    root = dance.result.motion.root_pos[:, [0, 2]]
+    return root - root[0]
+
+
+def closest_approach(tracks: list, slots: np.ndarray) -> float:
+    """The smallest distance (m) between any two dancers' roots at the same frame, each track placed at its slot."""
+    n = min(len(t) for t in tracks)
+    placed = np.stack([t[:n] + s for t, s in zip(tracks, slots, strict=True)])  # [D, T, 2]
+    best = np.inf
+    for i in range(len(placed)):
+        for j in range(i):
+            best = min(best, float(np.linalg.norm(placed[i] - placed[j], axis=-1).min()))
+    return best
+
+
+def formation(tracks: list, shape: str = "grid") -> np.ndarray:
+    """Slots [D, 2] (canonical x, z in m) for dancers with these root tracks, so that none collide.
+
+    The spacing is twice the farthest any dancer strays from its start plus ``CLEARANCE_M``, which
+    keeps any two roots at least the clearance apart whatever they do; ``closest_approach`` checks it.
+    A grid fills rows of ceil(sqrt(D)) facing the camera; an arc spreads them on a circle segment.
+    """
+    from ..errors import SettingError
+
+    n = len(tracks)
+    reach = max(float(np.linalg.norm(t, axis=-1).max()) for t in tracks)
+    spacing = 2.0 * reach + CLEARANCE_M
+    if shape == "grid":
+        cols = int(np.ceil(np.sqrt(n)))
+        k = np.arange(n)
+        slots = np.stack([(k % cols - (cols - 1) / 2) * spacing, (k // cols) * spacing], axis=1)
+    elif shape == "arc":
+        # Neighbours on the arc are one spacing apart along the chord; the arc spans at most 120 degrees.
+        span = np.radians(120.0)
+        radius = max(spacing / (2 * np.sin(span / (2 * max(n - 1, 1)))), spacing) if n > 1 else 0.0
+        angles = np.linspace(-span / 2, span / 2, n) if n > 1 else np.zeros(1)
+        slots = np.stack([radius * np.sin(angles), radius * (1 - np.cos(angles))], axis=1)
+    else:
+        raise SettingError("formation", f"'{shape}': choose grid or arc")
+    return slots

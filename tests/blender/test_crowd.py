@@ -1,0 +1,151 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Crowds in Blender: Generate for Selected Armatures, and batch mode's --crowd in formation.
+
+Distances and collisions are measured on what Blender evaluates (world bone heads frame by frame),
+not on the core's motions.
+"""
+
+import importlib
+import itertools
+import os
+import subprocess
+import sys
+import types
+from pathlib import Path
+
+import bpy
+import numpy as np
+
+from tests.conftest import FIXTURES
+
+SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
+MIN_DISTANCE_CM, CLEARANCE_M = 10.0, 0.6
+
+
+def _dancers(n, spacing=3.0):
+    made = []
+    for k in range(n):
+        assert bpy.ops.pcdance.create_dancer() == {"FINISHED"}
+        obj = bpy.context.active_object
+        obj.name, obj.location = f"Dancer {k + 1}", (k * spacing, 0.0, 0.0)
+        made.append(obj)
+    for obj in made:
+        obj.select_set(True)
+    bpy.context.view_layer.objects.active = made[0]
+    return made
+
+
+def _world_heads(objs, step=4):
+    """[dancer, frame, bone, 3]: every pose bone's head in world space, every ``step`` frames."""
+    scene = bpy.context.scene
+    frames = range(scene.frame_start, scene.frame_end + 1, step)
+    out = np.zeros((len(objs), len(frames), len(objs[0].pose.bones), 3))
+    for t, frame in enumerate(frames):
+        scene.frame_set(frame)
+        for d, obj in enumerate(objs):
+            out[d, t] = [np.array(obj.matrix_world @ pb.head) for pb in obj.pose.bones]
+    return out
+
+
+def _pairwise_cm(heads):
+    """Mean joint distance (cm) of every pair, each dance moved to start at the origin on the floor."""
+    start = heads[:, :1, :1] * np.array([1.0, 1.0, 0.0])  # Blender's floor is x, y
+    local = heads - start
+    pairs = itertools.combinations(range(len(heads)), 2)
+    return [100 * np.linalg.norm(local[i] - local[j], axis=-1).mean() for i, j in pairs]
+
+
+def _closest_roots_m(heads):
+    roots = heads[:, :, 0, :2]
+    pairs = itertools.combinations(range(len(roots)), 2)
+    return min(np.linalg.norm(roots[i] - roots[j], axis=-1).min() for i, j in pairs)
+
+
+def test_a_crowd_of_five_dances_five_different_dances_that_do_not_collide(fresh_scene):
+    dancers = _dancers(5)
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    assert bpy.ops.pcdance.generate_crowd() == {"FINISHED"}
+    assert all(o.animation_data and o.animation_data.action for o in dancers)
+    assert len({o.animation_data.action.name for o in dancers}) == 5
+    assert "5 dancers" in scene.pcdance.last_report
+    heads = _world_heads(dancers)
+    assert min(_pairwise_cm(heads)) > MIN_DISTANCE_CM
+    assert _closest_roots_m(heads) > CLEARANCE_M
+    # The active armature's dance is the one Generate gives it alone (seed 0, the best).
+    first = np.array([fc.keyframe_points[40].co[1] for fc in _fcurves(dancers[0])])
+    bpy.context.view_layer.objects.active = dancers[0]
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    alone = np.array([fc.keyframe_points[40].co[1] for fc in _fcurves(dancers[0])])
+    assert np.abs(first - alone).max() < 1e-6
+
+
+def _fcurves(obj):
+    from tests.blender.keys import fcurves
+
+    return fcurves(obj.animation_data.action)
+
+
+def test_shared_anchors_put_every_dancer_through_the_active_armatures_pose(fresh_scene):
+    from mathutils import Quaternion
+
+    dancers = _dancers(3)
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    scene.frame_set(181)
+    bpy.context.view_layer.objects.active = dancers[0]
+    bpy.ops.object.mode_set(mode="POSE")
+    dancers[0].pose.bones["l_knee"].rotation_quaternion = Quaternion((1, 0, 0), 1.2)
+    assert bpy.ops.pcdance.add_anchor() == {"FINISHED"}
+    bpy.ops.object.mode_set(mode="OBJECT")
+    for obj in dancers:
+        obj.select_set(True)
+    scene.pcdance.crowd_anchors = "SHARED"
+    assert bpy.ops.pcdance.generate_crowd() == {"FINISHED"}
+    scene.frame_set(181)
+    want = np.array(Quaternion((1, 0, 0), 1.2))
+    for obj in dancers:
+        got = np.array(obj.pose.bones["l_knee"].rotation_quaternion)
+        assert min(np.abs(got - want).max(), np.abs(got + want).max()) < 1e-3, obj.name
+
+
+def test_a_cancelled_crowd_leaves_every_dancer_as_it_was(fresh_scene, installed):
+    crowd_ops = importlib.import_module(f"{installed}.operators.crowd_ops")
+    ops = importlib.import_module(f"{installed}.operators.generate_ops")
+    dancers = _dancers(3)
+    bpy.context.scene.pcdance.song = str(SONG)
+    crowd = crowd_ops.gather_crowd(bpy.context)
+    run = ops.GenerationRun(crowd, work=crowd_ops.run_crowd, finish=crowd_ops.finish_crowd)
+    run.start(bpy.context)
+    run.job.cancel()
+    assert run.job.wait(60)
+    reports = []
+    op = types.SimpleNamespace(_run=run, report=lambda level, message: reports.append((level, message)))
+    assert ops.PCDANCE_OT_generate.modal(op, bpy.context, types.SimpleNamespace(type="TIMER")) == {"CANCELLED"}
+    assert "nothing was changed" in reports[-1][1]
+    assert all(o.animation_data is None for o in dancers) and len(bpy.data.actions) == 0
+
+
+def test_one_armature_is_not_a_crowd(fresh_scene):
+    _dancers(1)
+    assert not bpy.ops.pcdance.generate_crowd.poll()
+
+
+def test_batch_crowd_creates_dancers_in_formation_that_never_collide(installed, tmp_path):
+    folder = Path(sys.modules[installed].__file__).parent
+    out, bvh = tmp_path / "crowd.blend", tmp_path / "crowd.bvh"
+    run = subprocess.run(
+        [sys.executable, "-m", "batch", "--audio", str(SONG), "--crowd", "4", "--formation", "arc",
+         "--out", str(out), "--bvh", str(bvh)],
+        cwd=folder, env=dict(os.environ), capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "a crowd of 4" in run.stderr and "placed on a arc" in run.stderr
+    assert sorted(p.name for p in tmp_path.glob("crowd_*.bvh")) == [f"crowd_{k}.bvh" for k in range(1, 5)]
+    bpy.ops.wm.open_mainfile(filepath=str(out))
+    dancers = sorted((o for o in bpy.data.objects if o.type == "ARMATURE"), key=lambda o: o.name)
+    assert [o.name for o in dancers] == [f"PC-Dance Dancer {k}" for k in range(1, 5)]
+    heads = _world_heads(dancers)
+    assert min(_pairwise_cm(heads)) > MIN_DISTANCE_CM
+    assert _closest_roots_m(heads) > CLEARANCE_M
+    bpy.ops.wm.read_homefile(use_empty=True)

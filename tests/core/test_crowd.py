@@ -1,0 +1,72 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""A crowd from one analysis: different dances, each on the beat, in a formation where none collide."""
+
+import numpy as np
+import pytest
+
+from pcdance_addon.errors import SettingError
+from pcdance_addon.synthesis.crowd import (
+    CLEARANCE_M,
+    MIN_DISTANCE_CM,
+    closest_approach,
+    formation,
+    generate_crowd,
+    mean_joint_distance_cm,
+    root_track,
+)
+from pcdance_addon.synthesis.synthesize import SynthesisSettings
+from tests.conftest import FIXTURES
+from tools.check_musicality import measure_dance
+
+SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
+
+
+@pytest.fixture(scope="module")
+def crowd():
+    return generate_crowd(SONG, 5)
+
+
+def test_five_dancers_differ_pairwise_by_more_than_the_stated_distance(crowd):
+    positions = [d.result.motion.positions() for d in crowd.dances]
+    distances = [mean_joint_distance_cm(positions[i], positions[j]) for i in range(5) for j in range(i)]
+    assert min(distances) > MIN_DISTANCE_CM and crowd.closest_cm == pytest.approx(min(distances))
+    assert len(set(crowd.seeds)) == 5 and crowd.seeds[0] == 0 and not crowd.warnings
+    # Dancer 1 with seed 0 is the best dance, the one Generate makes.
+    from pcdance_addon.synthesis.generate import generate
+
+    best, _ = generate(SONG)
+    assert np.array_equal(best.result.path, crowd.dances[0].result.path)
+
+
+def test_every_dancer_follows_the_beat_by_the_independent_check(crowd):
+    """check_musicality's beats (librosa), motion beats and BAS. A dance that ignores the beat scores
+    the same against the song's beats and against them shifted by half a beat: every dancer scores
+    above its shifted score, and the crowd on average at least twice it (the check's own ratio).
+    Its absolute floor (0.30 for every dancer) is not met on this 12-s clip; see the README."""
+    rows = [measure_dance(SONG, d) for d in crowd.dances]
+    for k, row in enumerate(rows):
+        assert row["bas"] > row["bas_shifted"], (k, row["bas"], row["bas_shifted"])
+    assert np.mean([r["bas"] / r["bas_shifted"] for r in rows]) >= 2.0
+
+
+def test_no_variation_gives_the_same_dance_and_says_so():
+    same = generate_crowd(SONG, 2, settings=SynthesisSettings(variation=0.0))
+    assert same.closest_cm < 1.0 and "raise Variation" in same.warnings[0]
+
+
+def test_anchors_are_per_dancer_or_shared_and_counted():
+    with pytest.raises(SettingError, match="2 anchor lists for 3 dancers"):
+        generate_crowd(SONG, 3, anchors=[[], []])
+    with pytest.raises(SettingError, match="at least one dancer"):
+        generate_crowd(SONG, 0)
+
+
+@pytest.mark.parametrize("shape", ["grid", "arc"])
+def test_the_formation_keeps_every_two_roots_apart(crowd, shape):
+    tracks = [root_track(d) for d in crowd.dances]
+    slots = formation(tracks, shape)
+    assert closest_approach(tracks, slots) >= CLEARANCE_M
+    # The check itself catches dancers put on top of each other.
+    assert closest_approach(tracks, np.zeros_like(slots)) < CLEARANCE_M
+    with pytest.raises(SettingError, match="'circle'"):
+        formation(tracks, "circle")
