@@ -18,9 +18,10 @@ EXT_TEST_DIR := build/ext-test
 setup: $(VENV)/.installed $(VENV45)/.installed $(VENV42)/.installed
 
 # The main environment: bpy 5.0.1 (real Blender as a module) and every package the core uses.
-$(VENV)/.installed: requirements.txt requirements-dev.txt
+$(VENV)/.installed: requirements.txt requirements-dev.txt requirements-farm.txt
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt -r requirements-dev.txt bpy==$(BPY)
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements.txt -r requirements-dev.txt \
+		-r requirements-farm.txt bpy==$(BPY)
 	@touch $@
 
 # Blender 4.5 LTS with nothing else: the add-on must run there on the wheels its zip bundles.

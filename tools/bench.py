@@ -134,9 +134,12 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--hour", action="store_true", help="also analyse a one-hour song")
     parser.add_argument(
-        "--only", choices=["analysis", "database", "search", "beatsync", "keyframes", "encoders"], help="run one part"
+        "--only",
+        choices=["analysis", "database", "search", "beatsync", "keyframes", "encoders", "crowd"],
+        help="run one part",
     )
     parser.add_argument("--analyse-one", help=argparse.SUPPRESS)
+    parser.add_argument("--crowd-one", type=int, help=argparse.SUPPRESS)
     parser.add_argument("--search-one", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.analyse_one:
@@ -144,6 +147,9 @@ def main(argv=None):
         return
     if args.search_one:
         search_once(args.search_one)
+        return
+    if args.crowd_one:
+        crowd_once(args.crowd_one)
         return
     if args.only in (None, "encoders"):
         bench_encoders()
@@ -153,7 +159,9 @@ def main(argv=None):
         bench_search()
     if args.only in (None, "beatsync"):
         bench_beat_sync()
-    if args.only in ("search", "beatsync", "keyframes", "encoders"):
+    if args.only in (None, "crowd"):
+        bench_crowd()
+    if args.only in ("search", "beatsync", "keyframes", "encoders", "crowd"):
         return
     if shared_dir() is None:
         print("../shared/data is not beside the repository: nothing to benchmark on")
@@ -302,6 +310,49 @@ def bench_beat_sync(seconds: float = 300.0) -> None:
         f"tempo term {t_tempo:.3f} s, plan {t_plan:.3f} s, warp {t_warp:.3f} s; total {total:.3f} s = "
         f"{total / t_compose:.2f}x composing the path ({t_compose:.3f} s); {warp.matched} beats matched"
     )
+
+
+CROWD_SIZES = (1, 10, 50)
+
+
+def crowd_once(n: int) -> None:
+    """Child process: a crowd of ``n`` on the fixture song (analysis cached first, as in a session)."""
+    from pcdance_addon.music.analysis import analyze_cached
+    from pcdance_addon.synthesis.crowd import generate_crowd
+
+    song = REPO / "tests" / "fixtures" / "xmoto_madeirastew_trim.ogg"
+    analyze_cached(song)
+    t0 = time.perf_counter()
+    crowd = generate_crowd(song, n)
+    print(json.dumps({"time": time.perf_counter() - t0, "peak_mb": peak_mb(), "closest_cm": crowd.closest_cm}))
+
+
+def bench_crowd() -> None:
+    """Time and peak memory for crowds of 1, 10 and 50 on one song, each in a fresh process: the
+    analysis and graph are shared, so time grows with the dancers' searches only."""
+    rows = {}
+    for n in CROWD_SIZES:
+        out = subprocess.run(
+            [sys.executable, "-m", "tools.bench", "--crowd-one", str(n)], cwd=REPO, capture_output=True, text=True
+        )
+        if out.returncode:
+            print(f"crowd of {n}: failed\n{out.stderr[-1000:]}")
+            return
+        rows[n] = json.loads(out.stdout.strip().splitlines()[-1])
+        r = rows[n]
+        print(
+            f"crowd of {n:2d} on the 12-s fixture song: {r['time']:6.2f} s ({r['time'] / n:.3f} s per dancer), "
+            f"peak {r['peak_mb']:.0f} MB" + (f", closest two {r['closest_cm']:.0f} cm apart" if n > 1 else "")
+        )
+    per_one = rows[1]["time"]
+    for n in CROWD_SIZES[1:]:
+        ratio = rows[n]["time"] / (n * per_one)
+        verdict = "linear or better" if ratio <= 1.1 else "WORSE than linear"
+        extra = (rows[n]["time"] - per_one) / (n - 1)
+        print(f"  time for {n} / ({n} x time for 1): {ratio:.2f} ({verdict}); each dancer past the first {extra:.3f} s")
+    last = CROWD_SIZES[-1]
+    grow = rows[last]["peak_mb"] - rows[1]["peak_mb"]
+    print(f"  peak memory grows {grow:.0f} MB from 1 to {last} dancers ({grow / (last - 1):.1f} MB per dancer)")
 
 
 def search_once(spec: str) -> None:

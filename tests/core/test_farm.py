@@ -1,0 +1,66 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""tools.farm on a real Dask LocalCluster: 2 worker processes, 4 rows, one broken; a rerun does nothing new."""
+
+import io
+import shutil
+
+import pytest
+
+from tests.conftest import FIXTURES
+from tools import farm
+
+SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
+
+
+def _manifest(folder):
+    shutil.copy(SONG, folder / "song.ogg")
+    (folder / "out").mkdir()
+    text = "song,scene,seed,outputs\n"
+    text += "song.ogg,,0,out/best.bvh\n"
+    text += "song.ogg,,3,out/seed3.bvh;out/seed3.blend\n"
+    text += "missing.ogg,,0,out/never.bvh\n"
+    text += "song.ogg,,7,out/seed7.bvh\n"
+    path = folder / "manifest.csv"
+    path.write_text(text)
+    return path
+
+
+def test_a_farm_makes_the_good_rows_reports_the_broken_one_and_resumes(tmp_path):
+    rows = farm.read_manifest(_manifest(tmp_path))
+    logs = tmp_path / "logs"
+    printed = io.StringIO()
+    results = farm.run_farm(rows, logs, workers=2, out=printed)
+    status = {r["line"]: r["status"] for r in results}
+    assert status == {2: "done", 3: "done", 4: "failed", 5: "done"}, results
+    broken = results[2]
+    assert "missing.ogg: file not found" in broken["error"] and (logs / "line-4.log").exists()
+    made = ["best.bvh", "seed3.bvh", "seed3.blend", "seed7.bvh"]
+    assert sorted(p.name for p in (tmp_path / "out").glob("*.b*")) == sorted(made)
+    assert (tmp_path / "out" / "best.bvh").read_bytes() != (tmp_path / "out" / "seed7.bvh").read_bytes()
+    assert "0 left" in printed.getvalue()
+    times = {name: (tmp_path / "out" / name).stat().st_mtime_ns for name in made}
+    again = farm.run_farm(rows, logs, workers=2, out=io.StringIO())
+    assert [r["status"] for r in again] == ["skipped", "skipped", "failed", "skipped"]
+    assert {name: (tmp_path / "out" / name).stat().st_mtime_ns for name in made} == times  # nothing rewritten
+    (tmp_path / "song.ogg").touch()  # a newer song: its rows are made again
+    newer = farm.run_farm(rows[:1], logs, workers=1, out=io.StringIO())
+    assert newer[0]["status"] == "done"
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("song,seed,outputs\nsong.ogg,0,a.bvh\n", "lacks the column(s) scene"),
+        ("song,scene,seed,outputs\n,,0,a.bvh\n", "line 2: 'song' is empty"),
+        ("song,scene,seed,outputs\nsong.ogg,,0,\n", "'outputs' is empty"),
+        ("song,scene,seed,outputs\nsong.ogg,,0,a.fbx\n", "output a.fbx is not one of"),
+        ("song,scene,seed,outputs\nsong.ogg,,-2,a.bvh\n", "'seed' '-2' is not a whole number"),
+    ],
+)
+def test_a_bad_manifest_is_named_with_its_line(tmp_path, text, message, capsys):
+    path = tmp_path / "m.csv"
+    path.write_text(text)
+    assert farm.main([str(path)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and str(path) in err and "Traceback" not in err
+    assert farm.main([str(tmp_path / "none.csv")]) == 2

@@ -1,0 +1,179 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Many songs on many machines: one batch-mode task per manifest row, on a Dask cluster.
+
+    python -m tools.farm MANIFEST.csv [--scheduler ADDRESS] [--workers N] [--logs DIR]
+
+The manifest is CSV with a header row and the columns
+- ``song``: the music;
+- ``scene``: a .blend to open (its armature dances), or empty for a new PC-Dance dancer;
+- ``seed``: 0 or empty for the best dance, another number for a variation;
+- ``outputs``: the files to make, separated by ``;``, each by its suffix: ``.blend`` (the scene),
+  ``.bvh``, ``.mp4`` (a render with the song) and ``.png`` (a contact sheet).
+Relative paths are relative to the manifest's folder: on several machines, put the manifest, songs
+and outputs on storage they all see.
+
+Each row runs the same code as batch mode, ``python -m batch``, in a fresh process with bpy (the
+interpreter the Dask worker runs), and writes its outputs atomically. A row whose outputs all exist
+and are newer than its song and scene is skipped, so an interrupted farm resumes where it stopped.
+A failed row does not stop the others; each row's output goes to its own log file (``--logs``,
+default ``farm-logs`` beside the manifest), and the end report lists every failure with its error.
+
+The scheduler is ``--scheduler``, else ``DASK_SCHEDULER_ADDRESS``; with neither, a ``LocalCluster``
+of ``--workers`` processes (one thread each) starts on this machine. The exit code is 0 when every
+row is done or skipped, 2 when a row failed or the manifest cannot be used.
+"""
+
+import argparse
+import csv
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+COLUMNS = ("song", "scene", "seed", "outputs")
+OUTPUT_FLAGS = {".blend": "--out", ".bvh": "--bvh", ".mp4": "--render", ".png": "--preview"}
+ROW_TIMEOUT_SECONDS = 3 * 3600
+
+
+class ManifestError(Exception):
+    """The manifest cannot be used; the message names the file, the row and the column."""
+
+
+def read_manifest(path) -> list[dict]:
+    """The rows of the manifest at ``path`` with absolute paths; raises ManifestError naming what is wrong."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ManifestError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    reader = csv.DictReader(text.splitlines())
+    missing = [c for c in COLUMNS if c not in (reader.fieldnames or [])]
+    if missing:
+        raise ManifestError(f"{path}: lacks the column(s) {', '.join(missing)} (needs {', '.join(COLUMNS)})")
+    base = path.resolve().parent
+    rows = []
+    for k, raw in enumerate(reader, start=2):  # line 1 is the header
+        where = f"{path}, line {k}"
+        song, scene, seed = (raw["song"] or "").strip(), (raw["scene"] or "").strip(), (raw["seed"] or "").strip()
+        outputs = [o.strip() for o in (raw["outputs"] or "").split(";") if o.strip()]
+        if not song:
+            raise ManifestError(f"{where}: 'song' is empty")
+        if not outputs:
+            raise ManifestError(f"{where}: 'outputs' is empty (files ending in {', '.join(OUTPUT_FLAGS)})")
+        bad = [o for o in outputs if Path(o).suffix.lower() not in OUTPUT_FLAGS]
+        if bad:
+            raise ManifestError(f"{where}: output {bad[0]} is not one of {', '.join(OUTPUT_FLAGS)}")
+        if seed and not (seed.isdigit()):
+            raise ManifestError(f"{where}: 'seed' {seed!r} is not a whole number, 0 or more")
+        rows.append(
+            {
+                "line": k,
+                "song": str(base / song),
+                "scene": str(base / scene) if scene else "",
+                "seed": int(seed or 0),
+                "outputs": [str(base / o) for o in outputs],
+            }
+        )
+    return rows
+
+
+def up_to_date(row: dict) -> bool:
+    """True when every output exists and is newer than the row's song and scene."""
+    try:
+        inputs = [Path(p).stat().st_mtime_ns for p in (row["song"], row["scene"]) if p]
+        oldest_output = min(Path(o).stat().st_mtime_ns for o in row["outputs"])
+    except OSError:
+        return False
+    return oldest_output >= max(inputs)
+
+
+def batch_command(row: dict) -> list[str]:
+    """The batch-mode command line of a row."""
+    cmd = [sys.executable, "-m", "batch", "--audio", row["song"], "--seed", str(row["seed"])]
+    if row["scene"]:
+        cmd += ["--blend", row["scene"]]
+    for out in row["outputs"]:
+        cmd += [OUTPUT_FLAGS[Path(out).suffix.lower()], out]
+    return cmd
+
+
+def run_row(row: dict, log_dir: str) -> dict:
+    """One row, on a worker: skipped when up to date, else batch mode in a fresh process. Never raises."""
+    log = Path(log_dir) / f"line-{row['line']}.log"
+    if up_to_date(row):
+        return {"line": row["line"], "status": "skipped", "log": "", "error": ""}
+    started = time.perf_counter()
+    try:
+        log.parent.mkdir(parents=True, exist_ok=True)
+        with open(log, "w", encoding="utf-8") as handle:
+            handle.write(" ".join(batch_command(row)) + "\n")
+            handle.flush()
+            done = subprocess.run(
+                batch_command(row), cwd=REPO, stdout=handle, stderr=subprocess.STDOUT, timeout=ROW_TIMEOUT_SECONDS
+            )
+        code = done.returncode
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return {"line": row["line"], "status": "failed", "log": str(log), "error": str(exc)}
+    if code == 0:
+        return {"line": row["line"], "status": "done", "log": str(log), "seconds": time.perf_counter() - started}
+    errors = [line for line in log.read_text(encoding="utf-8", errors="replace").splitlines() if "error:" in line]
+    return {"line": row["line"], "status": "failed", "log": str(log), "error": errors[-1] if errors else f"exit {code}"}
+
+
+def run_farm(rows: list[dict], log_dir, scheduler: str | None = None, workers: int = 2, out=sys.stdout) -> list[dict]:
+    """Submit every row to Dask and wait; prints progress and returns the rows' results in manifest order."""
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    address = scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
+    cluster = None if address else LocalCluster(n_workers=workers, threads_per_worker=1, processes=True)
+    client = Client(address or cluster)
+    try:
+        # pure=False: a rerun is a new task, its row decides itself whether there is work left.
+        futures = [client.submit(run_row, row, str(log_dir), pure=False, key=f"row-{row['line']}") for row in rows]
+        results, counts = {}, {"done": 0, "skipped": 0, "failed": 0}
+        for future in as_completed(futures):
+            result = future.result()
+            results[result["line"]] = result
+            counts[result["status"]] += 1
+            running = len(rows) - len(results)
+            print(
+                f"farm: line {result['line']} {result['status']}; {counts['done']} done, {counts['skipped']} "
+                f"skipped, {counts['failed']} failed, {running} left",
+                file=out,
+                flush=True,
+            )
+        return [results[row["line"]] for row in rows]
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("manifest", type=Path)
+    parser.add_argument("--scheduler", help="a Dask scheduler's address (default: DASK_SCHEDULER_ADDRESS, else local)")
+    parser.add_argument("--workers", type=int, default=2, help="processes of the local cluster (default 2)")
+    parser.add_argument("--logs", type=Path, help="folder of the per-row logs (default: farm-logs beside the manifest)")
+    args = parser.parse_args(argv)
+    if args.workers < 1:
+        print(f"error: --workers {args.workers}: needs at least 1", file=sys.stderr)
+        return 2
+    try:
+        rows = read_manifest(args.manifest)
+    except ManifestError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    log_dir = args.logs or args.manifest.resolve().parent / "farm-logs"
+    results = run_farm(rows, log_dir, args.scheduler, args.workers)
+    failed = [r for r in results if r["status"] == "failed"]
+    print(f"farm: {len(results) - len(failed)} of {len(results)} rows done or up to date")
+    for r in failed:
+        print(f"  line {r['line']} failed: {r['error']} (log {r['log']})")
+    return 2 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
