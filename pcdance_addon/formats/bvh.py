@@ -1,5 +1,11 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""BVH reader: any hierarchy, any channel order, End Sites kept as joints named '<parent>_end'."""
+"""BVH reader: any hierarchy, any channel order per joint, End Sites kept as joints named '<parent>_end'.
+
+Position channels on a joint other than the root (some exporters write six channels on every
+joint) give that joint's offset from its parent frame by frame, as Blender's BVH importer reads
+them: the channel values replace the OFFSET line. Dummy joints above the hips and joints with
+zero-length offsets are read as they are; mapping them is the joint matcher's job.
+"""
 
 from pathlib import Path
 
@@ -71,8 +77,8 @@ def load_bvh(path) -> SourceMotion:
         tok, line = tokens.items[tokens.pos]
         raise InputFileError(path, f"line {line + 1}: unexpected '{tok}' after the hierarchy")
 
-    n_frames, frame_time, data = _read_motion(path, lines, motion_line, sum(len(c) for c in channels))
-    local_rot, root_pos = _channels_to_motion(path, names, offsets, channels, data)
+    n_frames, (frame_time, decimals), data = _read_motion(path, lines, motion_line, sum(len(c) for c in channels))
+    local_rot, root_pos, frame_offsets = _channels_to_motion(path, names, offsets, channels, data)
     motion = SourceMotion(
         path=str(path),
         names=names,
@@ -80,7 +86,8 @@ def load_bvh(path) -> SourceMotion:
         offsets=np.array(offsets, dtype=np.float64),
         local_rot=local_rot,
         root_pos=root_pos,
-        fps=_round_fps(1.0 / frame_time),
+        fps=frame_rate(frame_time, decimals),
+        frame_offsets=frame_offsets,
     )
     motion.unit_to_metres = guess_unit(motion)
     motion.check_finite()
@@ -131,16 +138,18 @@ def _read_joint(tokens, names, parents, offsets, channels, parent):
 
 def _read_motion(path, lines, motion_line, n_channels):
     def header(offset, key):
+        """The header value and the number of decimals it was written with."""
         idx = motion_line + offset
         if idx >= len(lines) or not lines[idx].strip().startswith(key):
             raise InputFileError(path, f"line {idx + 1}: expected '{key}' in the MOTION header")
         try:
-            return float(lines[idx].split(":", 1)[1])
+            text = lines[idx].split(":", 1)[1].strip()
+            return float(text), len(text.split(".", 1)[1]) if "." in text and "e" not in text.lower() else None
         except (IndexError, ValueError):
             raise InputFileError(path, f"line {idx + 1}: '{key}' has no number") from None
 
-    n_frames = int(header(1, "Frames"))
-    frame_time = header(2, "Frame Time")
+    n_frames = int(header(1, "Frames")[0])
+    frame_time, decimals = header(2, "Frame Time")
     if n_frames <= 0:
         raise InputFileError(path, "the MOTION section has no frames")
     if not (frame_time > 0 and np.isfinite(frame_time)):
@@ -162,13 +171,14 @@ def _read_motion(path, lines, motion_line, n_channels):
             raise InputFileError(
                 path, f"line {motion_line + 4 + i}: frame {i} holds a value that is not a number"
             ) from None
-    return n_frames, frame_time, data
+    return n_frames, (frame_time, decimals), data
 
 
 def _channels_to_motion(path, names, offsets, channels, data):
     n_frames, n_joints = data.shape[0], len(names)
     local_rot = np.broadcast_to(np.eye(3), (n_frames, n_joints, 3, 3)).copy()
     root_pos = np.zeros((n_frames, 3))
+    frame_offsets = None  # [T, J, 3] once a joint other than the root moves
     col = 0
     for j, chans in enumerate(channels):
         cols = {ch: col + k for k, ch in enumerate(chans)}
@@ -182,9 +192,14 @@ def _channels_to_motion(path, names, offsets, channels, data):
             if j == 0:
                 root_pos = trans
             else:
-                # Moving joints other than the root would need per-frame offsets, which no
-                # canonical bone has: refuse them rather than silently drop the motion.
-                raise InputFileError(path, f"joint '{names[j]}' has position channels; only the root may have them")
+                if not np.isfinite(trans).all():
+                    frame = int(np.nonzero(~np.isfinite(trans).all(axis=1))[0][0])
+                    raise InputFileError(path, f"non-finite position at frame {frame}, joint '{names[j]}'")
+                if frame_offsets is None:
+                    frame_offsets = np.broadcast_to(np.array(offsets, dtype=np.float64), (n_frames, n_joints, 3)).copy()
+                # A channel left out keeps that axis of the OFFSET line.
+                for ch in pos_chans:
+                    frame_offsets[:, j, _POS_AXES[ch]] = trans[:, _POS_AXES[ch]]
         if rot_chans:
             order = "".join(_ROT_AXES[ch] for ch in rot_chans)
             angles = np.stack([data[:, cols[ch]] for ch in rot_chans], axis=1)
@@ -198,13 +213,22 @@ def _channels_to_motion(path, names, offsets, channels, data):
     if not np.isfinite(root_pos).all():
         frame = int(np.nonzero(~np.isfinite(root_pos).all(axis=1))[0][0])
         raise InputFileError(path, f"non-finite root position (NaN or infinity) at frame {frame}")
-    return local_rot, root_pos
+    return local_rot, root_pos, frame_offsets
 
 
-def _round_fps(fps: float) -> float:
-    # Frame times are written with 6 decimals (0.008333 for 120 fps): snap to the whole rate they mean.
+def frame_rate(frame_time: float, decimals: int | None = None) -> float:
+    """The frame rate a written ``Frame Time`` means: the whole rate whose frame time rounds to it.
+
+    Exporters round the frame time (0.008333 for 120 fps, 0.0333 or 0.033 for 30): a whole rate
+    whose exact frame time is within half a unit of the last written decimal is taken; otherwise
+    the rate is 1 / frame time as it stands.
+    """
+    fps = 1.0 / frame_time
     nearest = round(fps)
-    return float(nearest) if nearest > 0 and abs(fps - nearest) < 1e-3 * fps else fps
+    if nearest <= 0:
+        return fps
+    tolerance = 0.5 * 10.0 ** -decimals if decimals else 1e-3 * frame_time
+    return float(nearest) if abs(1.0 / nearest - frame_time) <= tolerance + 1e-12 else fps
 
 
 def guess_unit(motion: SourceMotion) -> float:

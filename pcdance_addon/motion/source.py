@@ -18,7 +18,7 @@ from .skeleton import forward_kinematics, joint_positions, world_rotations
 class SourceMotion:
     """One clip on its source skeleton.
 
-    ``local_rot`` is [T, J, 3, 3]; ``root_pos`` [T, 3]; ``offsets`` [J, 3]; ``unit_to_metres``
+    ``local_rot`` is [T, J, 3, 3]; ``root_pos`` [T, 3]; ``offsets`` [J, 3] (the rest); ``unit_to_metres``
     converts the file's length unit to metres. The up axis is y, as in BVH and ASF files.
     """
 
@@ -31,6 +31,9 @@ class SourceMotion:
     fps: float
     unit_to_metres: float = 1.0
     meta: dict = field(default_factory=dict)
+    # [T, J, 3] per-frame offsets when joints other than the root translate (BVH position channels
+    # on every joint); None when every offset is the rest one.
+    frame_offsets: np.ndarray | None = None
 
     @property
     def n_frames(self) -> int:
@@ -42,7 +45,8 @@ class SourceMotion:
     def world(self) -> tuple[np.ndarray, np.ndarray]:
         """World positions [T, J, 3] (file units) and world rotations [T, J, 3, 3]."""
         world_rot = world_rotations(self.local_rot, self.parents)
-        return joint_positions(world_rot, self.root_pos, self.offsets, self.parents), world_rot
+        offsets = self.offsets if self.frame_offsets is None else self.frame_offsets
+        return joint_positions(world_rot, self.root_pos, offsets, self.parents), world_rot
 
     def rest_positions(self) -> np.ndarray:
         """Joint positions [J, 3] in the rest pose, root at the origin."""
