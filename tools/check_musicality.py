@@ -138,11 +138,38 @@ def measure_dance(song: Path, dance, beat_sync: bool = True) -> dict:
     }
 
 
+def check_crowds(songs, n: int, db=None) -> int:
+    """A crowd of ``n`` per song (``synthesis.crowd``), every dancer measured as a single dance is."""
+    from pcdance_addon.synthesis.crowd import generate_crowd
+
+    passed = total = 0
+    for song in songs:
+        try:
+            crowd = generate_crowd(song, n, db)
+        except PCDanceError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        rows = [measure_dance(song, d) for d in crowd.dances]
+        ok = [on_the_beat(r) for r in rows]
+        passed, total = passed + sum(ok), total + len(ok)
+        essentia = " ".join(f"{r['bas_essentia']:.3f}" for r in rows if r["bas_essentia"] is not None)
+        print(
+            f"{song.stem:13s} seeds {crowd.seeds}, closest two {crowd.closest_cm:.0f} cm; BAS "
+            + " ".join(f"{r['bas']:.3f}/{r['bas_shifted']:.3f}" for r in rows)
+            + f" (against shifted); {sum(ok)} of {len(ok)} pass"
+            + (f"; essentia BAS {essentia}" if essentia else "")
+        )
+        sys.stdout.flush()
+    print(f"crowds of {n}: {passed} of {total} dancers reach BAS >= 0.30 and >= 2x their shifted score")
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--songs", nargs="*", type=Path, help="songs (default: the get-music.sh tracks)")
     parser.add_argument("--db", default=None, help="motion database (default: the one that ships)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--crowd", type=int, default=0, help="instead: a crowd of N per song, every dancer checked")
     args = parser.parse_args(argv)
     if args.songs:
         songs = args.songs
@@ -150,6 +177,8 @@ def main(argv=None) -> int:
         from tools.check_music import xmoto_tracks
 
         songs = xmoto_tracks()
+    if args.crowd:
+        return check_crowds(songs, args.crowd, args.db)
     header = (
         "song          beat sync   BAS   shifted  ratio  cuts/min  skating cm/s  jerk at cuts  beats matched"
         "  | BAS own beats  trackers F  librosa later by | essentia: BAS  shifted  F with librosa"

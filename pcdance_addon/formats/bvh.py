@@ -227,7 +227,7 @@ def frame_rate(frame_time: float, decimals: int | None = None) -> float:
     nearest = round(fps)
     if nearest <= 0:
         return fps
-    tolerance = 0.5 * 10.0 ** -decimals if decimals else 1e-3 * frame_time
+    tolerance = 0.5 * 10.0**-decimals if decimals else 1e-3 * frame_time
     return float(nearest) if abs(1.0 / nearest - frame_time) <= tolerance + 1e-12 else fps
 
 

@@ -60,7 +60,7 @@ class CanonicalClip:
 def canonicalize(source: SourceMotion, mapping: dict[str, str] | None = None, source_info: dict | None = None):
     """Map ``source`` onto the canonical skeleton; ``mapping`` {canonical: source name} overrides detection."""
     if mapping is None:
-        rig, mapping = detect_mapping(source.names, source.path)
+        rig, mapping = detect_mapping(source.names, source.path, source.parents)
     else:
         rig, mapping = "explicit", check_mapping(mapping, source.names, source.path)
     if "pelvis" not in mapping:

@@ -206,11 +206,13 @@ def normalise_name(name: str) -> str:
     return re.sub(r"[\s_.\-]", "", name).lower()
 
 
-def detect_mapping(source_names: list[str], path: str = "") -> tuple[str, dict[str, str]]:
+def detect_mapping(source_names: list[str], path: str = "", parents=None) -> tuple[str, dict[str, str]]:
     """Pick the table that maps most essential joints onto ``source_names``.
 
-    Returns (table name, {canonical joint: source joint name as spelled in the source}).
-    Raises InputFileError when no table maps every essential joint.
+    Returns (table name, {canonical joint: source joint name as spelled in the source}). When no
+    table maps every essential joint and the hierarchy (``parents``) is given, the joints are
+    matched by spelling and checked by shape (``joint_matcher``), reported as that. Raises
+    InputFileError when neither works, naming what is missing or the candidates in doubt.
     """
     by_norm = {}
     for name in source_names:
@@ -225,6 +227,12 @@ def detect_mapping(source_names: list[str], path: str = "") -> tuple[str, dict[s
             best = (score, rig, mapping)
     (n_essential, _, _), rig, mapping = best
     missing = [c for c in ESSENTIAL_JOINTS if c not in mapping]
+    if missing and parents is not None:
+        from .joint_matcher import MATCHED, match_joints
+
+        matched = match_joints(list(source_names), list(parents), path)
+        if matched is not None:
+            return MATCHED, matched
     if missing:
         if n_essential == 0:
             raise InputFileError(

@@ -91,7 +91,7 @@ def detect_bone_map(rig: TargetRig) -> tuple[str, dict[str, str]]:
     from ..errors import InputFileError
 
     try:
-        return detect_mapping(rig.bone_names, rig.name)
+        return detect_mapping(rig.bone_names, rig.name, rig.parents)
     except InputFileError as exc:
         raise SettingError("bone map", f"armature '{rig.name}': {exc.reason}") from None
 

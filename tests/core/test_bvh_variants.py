@@ -119,3 +119,60 @@ def test_zero_length_offsets_are_read(tmp_path):
 def test_a_rounded_frame_time_means_the_whole_rate_it_was_rounded_from(written, fps):
     decimals = len(written.split(".")[1])
     assert frame_rate(float(written), decimals) == pytest.approx(fps)
+
+
+def _dataset_bvh(path):
+    """The public dance dataset's layout: a dummy root, six channels on every joint, its own names."""
+    chain = {
+        "Hips": ("joint_Root", (0, 0.95, 0)), "Spine": ("Hips", (0, 0.12, 0)), "Chest": ("Spine", (0, 0.15, 0)),
+        "Neck": ("Chest", (0, 0.2, 0)), "Head": ("Neck", (0, 0.1, 0)),
+    }  # fmt: skip
+    for s, x in (("L", 1), ("R", -1)):
+        chain.update({
+            f"Shoulder_{s}": ("Chest", (0.05 * x, 0.15, 0)), f"UpperArm_{s}": (f"Shoulder_{s}", (0.12 * x, 0, 0)),
+            f"LowerArm_{s}": (f"UpperArm_{s}", (0.28 * x, 0, 0)), f"Hand_{s}": (f"LowerArm_{s}", (0.25 * x, 0, 0)),
+            f"UpperLeg_{s}": ("Hips", (0.09 * x, -0.05, 0)), f"LowerLeg_{s}": (f"UpperLeg_{s}", (0, -0.42, 0)),
+            f"Foot_{s}": (f"LowerLeg_{s}", (0, -0.42, 0)), f"Toes_{s}": (f"Foot_{s}", (0, -0.05, 0.12)),
+        })  # fmt: skip
+    children = {}
+    for name, (parent, _) in chain.items():
+        children.setdefault(parent, []).append(name)
+
+    def block(name, offset, depth):
+        pad = "  " * depth
+        head = "ROOT" if depth == 0 else "JOINT"
+        text = f"{pad}{head} {name}\n{pad}{{\n{pad}  OFFSET {offset[0]} {offset[1]} {offset[2]}\n{pad}  {SIX}\n"
+        kids = children.get(name, [])
+        for kid in kids:
+            text += block(kid, chain[kid][1], depth + 1)
+        if not kids:
+            text += f"{pad}  End Site\n{pad}  {{\n{pad}    OFFSET 0 0.05 0\n{pad}  }}\n"
+        return text + f"{pad}}}\n"
+
+    order = ["joint_Root"]
+    for name in order:
+        order += children.get(name, [])
+    offsets = {"joint_Root": (0, 0, 0), **{n: o for n, (_, o) in chain.items()}}
+    frames = []
+    for t in range(70):
+        row = []
+        for name in order:
+            x, y, z = offsets[name]
+            swing = 20 * np.sin(t / 5) if name.startswith(("UpperLeg", "UpperArm")) else 0.0
+            row += [x, y, z, 0, swing, 0]
+        frames.append(" ".join(f"{v:.5f}" for v in row))
+    path.write_text(
+        f"HIERARCHY\n{block('joint_Root', (0, 0, 0), 0)}MOTION\nFrames: 70\nFrame Time: 0.0333\n"
+        + "\n".join(frames)
+        + "\n"
+    )
+    return path
+
+
+def test_the_public_dance_datasets_bvh_is_read_and_mapped_by_its_shape(tmp_path):
+    from pcdance_addon.rig.canonicalize import canonicalize
+    from pcdance_addon.rig.joint_matcher import MATCHED
+
+    clip = canonicalize(load_bvh(_dataset_bvh(tmp_path / "dataset.bvh")))
+    assert clip.rig == MATCHED and clip.mapping["pelvis"] == "Hips" and clip.mapping["l_knee"] == "LowerLeg_L"
+    assert clip.motion.fps == 30.0 and clip.motion.n_frames == 70
