@@ -3,9 +3,13 @@
 
     blender -b scene.blend -P <extension folder>/batch.py -- --audio SONG [options]
     python -m batch --audio SONG [--blend scene.blend] [options]     (bpy module, from the add-on folder)
+    python -m batch --build-db OUT.npz FILE... [--mirror]            (a database from motion files)
 
 Options:
-  --audio SONG        the music (required)
+  --audio SONG        the music (required, except with --build-db)
+  --build-db OUT.npz  instead of a dance: a motion database from the FILES that follow (BVH, FBX, glTF,
+                      COLLADA where Blender has it), each read by Blender's own importer; files that
+                      fail are listed at the end and the rest still builds. --mirror adds mirror images
   --armature NAME     the armature to dance (default: the active one, else the only one; none: a
                       PC-Dance dancer with a body is created). With --crowd: repeat it, or give a
                       name pattern such as "Dancer*"
@@ -52,7 +56,10 @@ def _arguments(argv):
     if "--" in argv:
         argv = argv[argv.index("--") + 1 :]
     parser = argparse.ArgumentParser(prog="batch.py", description="PC-Dance headless")
-    parser.add_argument("--audio", required=True)
+    parser.add_argument("--audio")
+    parser.add_argument("--build-db", metavar="OUT.npz")
+    parser.add_argument("--mirror", action="store_true")
+    parser.add_argument("files", nargs="*", help=argparse.SUPPRESS)
     parser.add_argument("--armature", action="append", default=[])
     parser.add_argument("--crowd", type=int, default=0)
     parser.add_argument("--formation", default="grid", choices=("grid", "arc"))
@@ -141,6 +148,14 @@ def run(argv) -> int:
     cli = importlib.import_module(f"{pkg}.pcdance_addon.__main__")
     generate_ops = importlib.import_module(f"{pkg}.operators.generate_ops")
     song_ops = importlib.import_module(f"{pkg}.operators.song_ops")
+    if args.build_db:
+        return build_database(bpy, pkg, args, started)
+    if not args.audio:
+        print("error: --audio SONG is required (or --build-db OUT.npz FILES...)", file=sys.stderr)
+        return EXIT_ERROR
+    if args.files:
+        print(f"error: {args.files[0]}: files are only for --build-db", file=sys.stderr)
+        return EXIT_ERROR
     try:
         files = importlib.import_module(f"{pkg}.pcdance_addon.files")
         for flag in ("out", "bvh", "render", "preview"):
@@ -214,6 +229,61 @@ def run(argv) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_ERROR
     print(f"PC-Dance: done in {time.perf_counter() - started:.1f} s", file=sys.stderr)
+    return 0
+
+
+def build_database(bpy, pkg, args, started) -> int:
+    """--build-db: every file through Blender's importer, sampled, mapped and built into one database.
+
+    A file that fails to import or map is listed at the end and the rest still builds; with none
+    left, nothing is written and the exit code is 2.
+    """
+    errors = importlib.import_module(f"{pkg}.pcdance_addon.errors")
+    files = importlib.import_module(f"{pkg}.pcdance_addon.files")
+    sampling = importlib.import_module(f"{pkg}.scene.armature_sampling")
+    database_ops = importlib.import_module(f"{pkg}.operators.database_ops")
+    canonicalize = importlib.import_module(f"{pkg}.pcdance_addon.rig.canonicalize").canonicalize
+    progress = importlib.import_module(f"{pkg}.pcdance_addon.__main__")._progress_bar()
+    try:
+        out = files.check_output(Path(args.build_db).resolve(), "--build-db")
+        if out.suffix != ".npz":
+            raise ValueError(f"--build-db {args.build_db}: the database file must end in .npz")
+        if not args.files:
+            raise ValueError("--build-db: give the motion files to build from")
+    except (errors.PCDanceError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_ERROR
+    if not bpy.data.filepath:
+        bpy.ops.wm.read_homefile(use_empty=True)
+    scene, sources, failed = bpy.context.scene, [], []
+    for k, name in enumerate(args.files):
+        path = str(Path(name).resolve())
+        try:
+            if not Path(path).is_file():
+                raise ValueError(f"{name}: file not found")
+            with sampling.imported_motion(path) as (obj, action, fps):
+                source = sampling.sample_action(scene, obj, action, fps)
+            source.path = path
+            clip = canonicalize(source)  # maps, or says why not, before the build
+            if clip.motion.duration < 2.0:
+                raise ValueError(f"{name}: {clip.motion.duration:.1f} s of motion, shorter than one 2-s unit")
+            sources.append(source)
+        except (errors.PCDanceError, ValueError, RuntimeError, OSError) as exc:
+            failed.append(str(exc))
+        progress("import", (k + 1) / len(args.files))
+    if not sources:
+        print("error: no file could be read:\n  " + "\n  ".join(failed), file=sys.stderr)
+        return EXIT_ERROR
+    try:
+        text = database_ops.build_and_save(
+            bpy.context, sources, str(out), lambda f: progress("build", f), mirror=args.mirror
+        )
+    except (errors.PCDanceError, ValueError, RuntimeError, OSError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_ERROR
+    print(f"PC-Dance: {out}: {text}, in {time.perf_counter() - started:.1f} s", file=sys.stderr)
+    if failed:
+        print(f"PC-Dance: {len(failed)} file(s) left out:\n  " + "\n  ".join(failed), file=sys.stderr)
     return 0
 
 

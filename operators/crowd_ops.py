@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import bpy
 
-from .generate_ops import GenerationRun, UserError, _running, apply_result, gather, job_failure
+from .generate_ops import UserError, WorkerOperator, _running, apply_result, gather, job_failure
 
 
 @dataclass
@@ -89,7 +89,7 @@ def finish_crowd(context, crowd: CrowdRequest, job, started: float):
     return ("ERROR" if text.startswith("Armature(s)") else "INFO"), text
 
 
-class PCDANCE_OT_generate_crowd(bpy.types.Operator):
+class PCDANCE_OT_generate_crowd(WorkerOperator, bpy.types.Operator):
     """Give every selected armature its own dance for the song: one analysis, a different seed each,
     all on the beat. One undo step; Esc cancels and leaves every dancer as it was"""
 
@@ -97,7 +97,9 @@ class PCDANCE_OT_generate_crowd(bpy.types.Operator):
     bl_label = "Generate for Selected Armatures"
     bl_options = {"REGISTER", "UNDO"}
 
-    _run = None
+    gather_request = staticmethod(gather_crowd)
+    work = staticmethod(run_crowd)
+    finish = staticmethod(finish_crowd)
 
     @classmethod
     def poll(cls, context):
@@ -108,46 +110,6 @@ class PCDANCE_OT_generate_crowd(bpy.types.Operator):
             cls.poll_message_set("Select two or more armatures")
             return False
         return True
-
-    def execute(self, context):
-        from ..pcdance_addon.errors import PCDanceError
-
-        started = time.perf_counter()
-        try:
-            crowd = gather_crowd(context)
-        except UserError as exc:
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
-        wm = context.window_manager
-        wm.progress_begin(0, 100)
-        try:
-            result = run_crowd(crowd, progress=lambda stage, f: wm.progress_update(int(100 * f)))
-        except (PCDanceError, ValueError, OSError) as exc:
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
-        finally:
-            wm.progress_end()
-        self.report({"INFO"}, apply_crowd(context, crowd, result, time.perf_counter() - started))
-        return {"FINISHED"}
-
-    def invoke(self, context, event):
-        try:
-            self._run = GenerationRun(gather_crowd(context), work=run_crowd, finish=finish_crowd)
-        except UserError as exc:
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
-        self._run.start(context)
-        context.window_manager.modal_handler_add(self)
-        return {"RUNNING_MODAL"}
-
-    def modal(self, context, event):
-        from .generate_ops import PCDANCE_OT_generate
-
-        return PCDANCE_OT_generate.modal(self, context, event)
-
-    def cancel(self, context):
-        if self._run is not None:
-            self._run.cancel(context)
 
 
 classes = (PCDANCE_OT_generate_crowd,)

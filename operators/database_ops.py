@@ -158,7 +158,7 @@ class PCDANCE_OT_build_database_from_bvh(_BuildDatabase):
         return {"RUNNING_MODAL"}
 
     def execute(self, context):
-        from ..scene.armature_sampling import bvh_fps, imported_bvh, sample_action
+        from ..scene.armature_sampling import imported_motion, sample_action
 
         paths = [str(Path(self.directory) / f.name) for f in self.files if f.name]
         if not paths:
@@ -174,9 +174,8 @@ class PCDANCE_OT_build_database_from_bvh(_BuildDatabase):
         def collect(progress):
             sources = []
             for k, path in enumerate(paths):
-                fps = bvh_fps(path)
-                with imported_bvh(path) as obj:
-                    source = sample_action(context.scene, obj, obj.animation_data.action, fps)
+                with imported_motion(path) as (obj, action, fps):
+                    source = sample_action(context.scene, obj, action, fps)
                 source.path = path
                 sources.append(source)
                 progress((k + 1) / len(paths))

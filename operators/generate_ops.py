@@ -235,50 +235,37 @@ class GenerationRun:
             context.scene.pcdance.running = False
 
 
-class PCDANCE_OT_generate(bpy.types.Operator):
-    """Analyse the song, search the motion database and write the dance into a new action on the active armature.
-    The previous action is kept. Esc cancels"""
-
-    bl_idname = "pcdance.generate"
-    bl_label = "Generate Dance"
-    bl_options = {"REGISTER", "UNDO"}
+class WorkerOperator:
+    """Execute (synchronous, for scripts and batch) and invoke, modal and cancel (on the worker, for the
+    UI) of a job made of three steps, which the operator class names: ``gather_request(context)``
+    reads the scene or raises UserError, ``work(request, progress, cancel)`` is the core's part and
+    never touches bpy, ``finish(context, request, job, started)`` writes the result and gives
+    (level, message). Both paths end in ``finish``, so they write and report the same."""
 
     _run = None
 
-    @classmethod
-    def poll(cls, context):
-        if _running["job"] is not None:
-            cls.poll_message_set("A dance is being generated (Esc or Cancel stops it)")
-            return False
-        if active_armature(context) is None:
-            cls.poll_message_set("Select an armature to dance (or use Create Dancer)")
-            return False
-        return True
-
     def execute(self, context):
-        from ..pcdance_addon.errors import PCDanceError
+        from ..pcdance_addon.jobs import BackgroundJob
 
         started = time.perf_counter()
         try:
-            request = gather(context)
+            request = self.gather_request(context)
         except UserError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
         wm = context.window_manager
         wm.progress_begin(0, 100)
         try:
-            dance, _db = run_core(request, progress=lambda stage, f: wm.progress_update(int(100 * f)))
-        except (PCDanceError, ValueError, OSError) as exc:
-            self.report({"ERROR"}, str(exc))
-            return {"CANCELLED"}
+            job = BackgroundJob(self.work, request).run_here(lambda stage, f: wm.progress_update(int(100 * f)))
         finally:
             wm.progress_end()
-        self.report({"INFO"}, apply_result(context, request, dance, time.perf_counter() - started))
-        return {"FINISHED"}
+        level, message = self.finish(context, request, job, started)
+        self.report({level}, message)
+        return {"FINISHED"} if level == "INFO" else {"CANCELLED"}
 
     def invoke(self, context, event):
         try:
-            self._run = GenerationRun(gather(context))
+            self._run = GenerationRun(self.gather_request(context), work=self.work, finish=self.finish)
         except UserError as exc:
             self.report({"ERROR"}, str(exc))
             return {"CANCELLED"}
@@ -306,6 +293,29 @@ class PCDANCE_OT_generate(bpy.types.Operator):
         loaded or the window closes: stop the worker, free the timer and the Generate button."""
         if self._run is not None:
             self._run.cancel(context)
+
+
+class PCDANCE_OT_generate(WorkerOperator, bpy.types.Operator):
+    """Analyse the song, search the motion database and write the dance into a new action on the active armature.
+    The previous action is kept. Esc cancels"""
+
+    bl_idname = "pcdance.generate"
+    bl_label = "Generate Dance"
+    bl_options = {"REGISTER", "UNDO"}
+
+    gather_request = staticmethod(gather)
+    work = staticmethod(run_core)
+    finish = staticmethod(finish_generation)
+
+    @classmethod
+    def poll(cls, context):
+        if _running["job"] is not None:
+            cls.poll_message_set("A dance is being generated (Esc or Cancel stops it)")
+            return False
+        if active_armature(context) is None:
+            cls.poll_message_set("Select an armature to dance (or use Create Dancer)")
+            return False
+        return True
 
 
 def stop_running_jobs() -> None:

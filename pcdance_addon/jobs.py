@@ -19,7 +19,8 @@ class BackgroundJob:
         self.error: BaseException | None = None
         self._cancel = threading.Event()
         self._done = threading.Event()
-        self._thread = threading.Thread(target=self._run, args=(fn, args, kwargs), daemon=True)
+        self._call = (fn, args, kwargs)
+        self._thread = threading.Thread(target=self._run, args=self._call, daemon=True)
 
     def start(self) -> "BackgroundJob":
         self._thread.start()
@@ -35,6 +36,21 @@ class BackgroundJob:
             self.error = exc
         finally:
             self._done.set()
+
+    def run_here(self, on_progress=None) -> "BackgroundJob":
+        """Run the job in this thread instead (scripts, batch mode): the same result and error
+        handling, ``on_progress(stage, fraction)`` told of every report. Returns the ended job."""
+        fn, args, kwargs = self._call
+        if on_progress is not None:
+            own = self._progress
+
+            def both(stage, fraction):
+                own(stage, fraction)
+                on_progress(stage, fraction)
+
+            self._progress = both
+        self._run(fn, args, kwargs)
+        return self
 
     def cancel(self) -> None:
         """Ask the job to stop at its next progress report."""

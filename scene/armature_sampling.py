@@ -72,29 +72,83 @@ def bvh_fps(path: str) -> float:
     raise ValueError(f"{path}: not a BVH file with a positive 'Frame Time'")
 
 
-@contextlib.contextmanager
-def imported_bvh(path: str):
-    """The armature Blender's BVH importer makes of ``path`` (one BVH frame per scene frame); removed
-    again, with its armature data and action, on exit."""
-    before = set(bpy.data.objects)
-    actions_before = set(bpy.data.actions)
+GLTF_SAMPLE_FPS = 60  # glTF keys are in seconds, with no rate of their own: sampled at this rate
+IMPORTERS = {  # suffix -> (what, Blender's importer operator, its keyword arguments)
+    ".bvh": ("BVH", "import_anim.bvh", {"update_scene_fps": False, "update_scene_duration": False}),
+    ".fbx": ("FBX", "import_scene.fbx", {}),
+    ".glb": ("glTF", "import_scene.gltf", {}),
+    ".gltf": ("glTF", "import_scene.gltf", {}),
+    ".dae": ("COLLADA", "wm.collada_import", {}),
+}
+
+
+def _operator(dotted: str):
+    """The bpy.ops operator ``dotted`` names, or None when this Blender has none (COLLADA left in 5.0)."""
+    group, name = dotted.split(".")
+    op = getattr(getattr(bpy.ops, group), name)
     try:
-        result = bpy.ops.import_anim.bvh(filepath=path, update_scene_fps=False, update_scene_duration=False)
+        op.get_rna_type()
+    except KeyError:
+        return None
+    return op
+
+
+def _motion_of(obj):
+    """The action an imported armature plays: its active one, else the first on its NLA tracks."""
+    anim = obj.animation_data
+    if anim is None:
+        return None
+    if anim.action is not None:
+        return anim.action
+    strips = [s for t in anim.nla_tracks for s in t.strips if s.action is not None]
+    return strips[0].action if strips else None
+
+
+@contextlib.contextmanager
+def imported_motion(path: str):
+    """(armature, action, fps) that Blender's own importer makes of the motion file ``path`` (BVH, FBX,
+    glTF, or COLLADA where Blender still has it). Everything the import added is removed again on exit.
+
+    A BVH plays at its own Frame Time. The FBX importer sets the scene's rate to the file's and keys
+    its frames at it; glTF keys are in seconds, put on the frames of ``GLTF_SAMPLE_FPS`` here. Either
+    way the motion plays at the scene's rate after the import; the rate is then put back as it was.
+    Raises ValueError naming the file for a file the importer refuses, one without an armature, or
+    one without motion.
+    """
+    from pathlib import Path
+
+    suffix = Path(path).suffix.lower()
+    if suffix not in IMPORTERS:
+        raise ValueError(f"{path}: not a motion file this add-on imports (BVH, FBX, glTF, COLLADA)")
+    what, dotted, options = IMPORTERS[suffix]
+    importer = _operator(dotted)
+    if importer is None:
+        raise ValueError(f"{path}: Blender {bpy.app.version_string} has no {what} importer")
+    render = bpy.context.scene.render
+    rate = (render.fps, render.fps_base)
+    if what == "glTF":
+        render.fps, render.fps_base = GLTF_SAMPLE_FPS, 1.0
+    kinds = ("objects", "armatures", "actions", "meshes", "materials", "images", "collections")
+    before = {kind: set(getattr(bpy.data, kind)) for kind in kinds}
+    try:
+        result = importer(filepath=str(path), **options)
     except RuntimeError as exc:
         result = {"CANCELLED", str(exc).strip()}
-    new = [o for o in bpy.data.objects if o not in before]
+    new = [o for o in bpy.data.objects if o not in before["objects"]]
     try:
-        obj = new[0] if new else None
-        if result != {"FINISHED"} or obj is None or obj.type != "ARMATURE" or len(obj.data.bones) == 0:
-            raise ValueError(f"{path}: Blender's BVH importer could not read it")
-        if not (obj.animation_data and obj.animation_data.action):
-            raise ValueError(f"{path}: the BVH file holds no motion")
-        yield obj
+        rigs = [o for o in new if o.type == "ARMATURE" and len(o.data.bones) > 0]
+        if result != {"FINISHED"}:
+            raise ValueError(f"{path}: Blender's {what} importer could not read it")
+        if not rigs:
+            raise ValueError(f"{path}: the {what} file holds no armature")
+        moving = [(o, _motion_of(o)) for o in rigs if _motion_of(o) is not None]
+        if not moving:
+            raise ValueError(f"{path}: the {what} file holds no motion")
+        obj, action = moving[0]
+        yield obj, action, bvh_fps(path) if suffix == ".bvh" else scene_fps(bpy.context.scene)
     finally:
-        for obj in new:
-            data = obj.data
-            bpy.data.objects.remove(obj)
-            if isinstance(data, bpy.types.Armature) and data.users == 0:
-                bpy.data.armatures.remove(data)
-        for action in [a for a in bpy.data.actions if a not in actions_before]:
-            bpy.data.actions.remove(action)
+        render.fps, render.fps_base = rate
+        for kind in kinds:
+            collection = getattr(bpy.data, kind)
+            for block in [b for b in collection if b not in before[kind]]:
+                collection.remove(block)

@@ -42,3 +42,19 @@ def test_generate_cancelled_after_loading_stops_before_the_analysis():
     with pytest.raises(Cancelled, match="cancelled during"):
         generate(song, progress=lambda stage, fraction: stages.append(stage), cancel=lambda: "load" in stages)
     assert stages == ["load"]
+
+
+def test_run_here_gives_the_same_result_error_and_progress_in_this_thread():
+    seen = []
+
+    def work(x, progress=None, cancel=None):
+        progress("half", 0.5)
+        if x < 0:
+            raise ValueError("negative")
+        return x * 2, threading.current_thread()
+
+    job = BackgroundJob(work, 21).run_here(lambda stage, f: seen.append((stage, f)))
+    assert job.done and job.result == (42, threading.current_thread()) and seen == [("half", 0.5)]
+    assert job.stage == "half" and job.fraction == 0.5
+    failed = BackgroundJob(work, -1).run_here()
+    assert isinstance(failed.error, ValueError) and failed.result is None
