@@ -14,12 +14,18 @@ MARKER_PREFIX = "PC-Dance anchor"
 
 
 def store_pose(anchor, obj) -> None:
-    """Copy the armature's current pose (every bone's rotation, as a quaternion) into ``anchor``."""
+    """Copy the armature's pose as it is seen (every bone's rotation, as a quaternion) into ``anchor``.
+
+    The evaluated (visual) pose, not the bones' own channels: on a constrained rig (an IK leg, a
+    copy-rotation) the anchor stores where the bone is drawn, which is what the animator posed.
+    """
+    bpy.context.view_layer.update()  # constraints evaluated for the pose as it stands now
     anchor.bones.clear()
     for pose_bone in obj.pose.bones:
         item = anchor.bones.add()
         item.name = pose_bone.name
-        item.rotation = pose_bone.matrix_basis.to_quaternion()
+        visual = obj.convert_space(pose_bone=pose_bone, matrix=pose_bone.matrix, from_space="POSE", to_space="LOCAL")
+        item.rotation = visual.to_quaternion()
 
 
 def sync_markers(scene, obj) -> None:

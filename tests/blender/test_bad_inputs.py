@@ -57,6 +57,16 @@ BATCH_ROWS = [
     (["--audio", "{song}", "--resolution", "5x5"], "--resolution"),
     (["--audio", "{song}", "--blend", "{d}/missing.blend"], "missing.blend: file not found"),
     (["--audio", "{song}", "--blend", "{d}/text.blend"], "text.blend"),
+    (["--audio", "{song}", "--crowd", "1"], "--crowd 1: a crowd is 2 dancers or more"),
+    (["--audio", "{song}", "--crowd", "3", "--armature", "Nobody*"], "--armature Nobody*: no armature"),
+    (["--audio", "{song}", "--armature", "A", "--armature", "B"], "a crowd needs --crowd N"),
+    (["--audio", "{song}", "--formation", "circle"], "--formation"),
+    (["--seed", "3"], "--audio SONG is required"),
+    (["--audio", "{song}", "{d}/stray.bvh"], "stray.bvh: files are only for --build-db"),
+    (["--build-db", "{d}/db.txt", "{d}/a.bvh"], "must end in .npz"),
+    (["--build-db", "{d}/db.npz"], "give the motion files"),
+    (["--build-db", "{d}/folder", "{d}/a.bvh"], "--build-db is a folder"),
+    (["--build-db", "{d}/db.npz", "{d}/missing.bvh"], "missing.bvh: file not found"),
 ]
 
 

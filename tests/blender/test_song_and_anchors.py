@@ -7,7 +7,7 @@ import math
 import bpy
 import numpy as np
 import pytest
-from mathutils import Quaternion
+from mathutils import Quaternion, Vector
 
 from tests.conftest import FIXTURES
 
@@ -209,3 +209,28 @@ def test_an_anchor_beyond_the_song_is_refused_and_nothing_is_written(fresh_scene
     with pytest.raises(RuntimeError, match="at frame 900.*outside the song"):
         bpy.ops.pcdance.generate()
     assert obj.animation_data is None and len(bpy.data.actions) == 0
+
+
+def test_an_anchor_on_an_ik_leg_stores_the_pose_as_it_is_seen(fresh_scene):
+    """The knee's own channel stays at rest; the IK constraint bends it. The anchor holds the bend."""
+    obj = _dancer()
+    target = bpy.data.objects.new("foot target", None)
+    bpy.context.collection.objects.link(target)
+    ankle = obj.matrix_world @ obj.pose.bones["l_ankle"].head
+    target.location = ankle + Vector((0.0, -0.25, 0.3))  # forward and up: the knee must bend
+    ik = obj.pose.bones["l_knee"].constraints.new("IK")
+    ik.target, ik.chain_count = target, 2
+    bpy.context.view_layer.objects.active = obj
+    bpy.context.scene.frame_set(30)
+    assert bpy.ops.pcdance.add_anchor() == {"FINISHED"}
+    bpy.context.view_layer.update()
+    seen_ankle = np.array(obj.matrix_world @ obj.pose.bones["l_ankle"].head)
+    stored = obj.pcdance_anchors[0].bones
+    assert np.abs(np.array(obj.pose.bones["l_knee"].rotation_quaternion) - (1, 0, 0, 0)).max() < 1e-9
+    assert abs(stored["l_knee"].rotation[0]) < 0.999  # a real bend was stored, not the rest channel
+    # Without the constraint, the stored rotations put the ankle where the IK had it.
+    obj.pose.bones["l_knee"].constraints.remove(ik)
+    for name in ("l_hip", "l_knee"):
+        obj.pose.bones[name].rotation_quaternion = stored[name].rotation
+    bpy.context.view_layer.update()
+    assert np.linalg.norm(np.array(obj.matrix_world @ obj.pose.bones["l_ankle"].head) - seen_ankle) < 1e-4
