@@ -119,7 +119,7 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     scene has no PC-Dance strip yet, so Play is heard. Beat Markers and Push to NLA are opt-in.
     """
     from ..scene.action_writer import push_to_nla, write_action
-    from ..scene.rig_binding import constrained_bones
+    from ..scene.rig_binding import constrained_bones, switch_rigify_limbs_to_fk
     from .song_ops import NO_AUDIO, add_song_strip, has_song_strip, set_beat_markers
 
     scene = context.scene
@@ -139,6 +139,8 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     text += f", {seconds:.1f} s"
     if request.binding.family != "pcdance":
         text += f"; retargeted ({request.binding.family}), feet lifted up to {moved.foot_lift_cm:.1f} cm"
+    if request.binding.family == "rigify_fk" and switch_rigify_limbs_to_fk(obj):
+        text += "; Rigify arms and legs switched to FK"
     if settings.push_to_nla:
         track = push_to_nla(obj, action, f"PC-Dance {Path(request.song).stem}", SONG_START_FRAME)
         text += f"; in NLA track '{track.name}'"

@@ -197,6 +197,29 @@ RIG_TABLES: dict[str, dict[str, str]] = {
         "R",
     ),
 }
+# A generated Rigify rig animates through its FK controls: its DEF- bones follow them by constraints,
+# so keys on DEF- bones would do nothing. The torso control carries the pelvis; the FK spine's hip
+# bones hang the other way (spine_fk below spine_fk.001) and stay unkeyed; the shoulder controls
+# move the arms by constraint, not by parenting, so the collars are left to their rest.
+RIG_TABLES["rigify_fk"] = _sided(
+    {
+        "pelvis": "torso",
+        "spine1": "spine_fk.002",
+        "spine2": "spine_fk.003",
+        "neck": "neck",
+        "head": "head",
+        "{s}_shoulder": "upper_arm_fk.{s}",
+        "{s}_elbow": "forearm_fk.{s}",
+        "{s}_wrist": "hand_fk.{s}",
+        "{s}_hip": "thigh_fk.{s}",
+        "{s}_knee": "shin_fk.{s}",
+        "{s}_ankle": "foot_fk.{s}",
+        "{s}_foot": "toe_fk.{s}",
+    },
+    "L",
+    "R",
+)
+RIGIFY_FK_SWITCHES = ("upper_arm_parent.L", "upper_arm_parent.R", "thigh_parent.L", "thigh_parent.R")
 RIG_TABLES["pcdance"] = {name: name for name in JOINT_NAMES}
 
 
@@ -226,6 +249,11 @@ def detect_mapping(source_names: list[str], path: str = "", parents=None) -> tup
         if best is None or score > best[0]:
             best = (score, rig, mapping)
     (n_essential, _, _), rig, mapping = best
+    fk = RIG_TABLES["rigify_fk"]
+    controls = {c: by_norm[normalise_name(s)] for c, s in fk.items() if normalise_name(s) in by_norm}
+    if rig == "rigify" and all(c in controls for c in ESSENTIAL_JOINTS):
+        # A generated Rigify rig has both: its controls move it, its DEF- bones only follow.
+        rig, mapping = "rigify_fk", controls
     missing = [c for c in ESSENTIAL_JOINTS if c not in mapping]
     if missing and parents is not None:
         from .joint_matcher import MATCHED, match_joints

@@ -172,3 +172,62 @@ def _segment(k):
     from mathutils import Vector
 
     return Vector((k, 0, 0)), Vector((k, 0, 1))
+
+
+def test_a_rig_that_rigify_generates_dances_through_its_fk_controls(fresh_scene, installed):
+    """Rigify, the add-on that ships with Blender, generates the rig here. The dance is keyed on its FK
+    controls with the limbs switched to FK; what deforms (its DEF- bones) points as the canonical bones do."""
+    import addon_utils
+
+    sk, generate, rig_binding = _core(installed)
+    addon_utils.enable("rigify", default_set=True)
+    try:
+        _rigify_dance(sk, generate, rig_binding)
+    finally:
+        # The generated rig's UI script registered panels and operators of its own; left registered,
+        # they hang the bpy module of 4.5 at exit. The script's own unregister takes them out (it
+        # registers again when run, so it is run, then unregistered).
+        for obj in [o for o in bpy.data.objects if o.get("rig_ui") is not None]:
+            namespace = {}
+            exec(obj["rig_ui"].as_string(), namespace)
+            namespace["unregister"]()
+        addon_utils.disable("rigify", default_set=True)
+
+
+def _rigify_dance(sk, generate, rig_binding):
+    scene = bpy.context.scene
+    scene.render.fps = 30
+    assert bpy.ops.object.armature_human_metarig_add() == {"FINISHED"}
+    metarig = bpy.context.active_object
+    assert bpy.ops.pose.rigify_generate() == {"FINISHED"}
+    rig = next(o for o in bpy.data.objects if o.type == "ARMATURE" and o is not metarig)
+    bpy.context.view_layer.objects.active = rig
+    scene.pcdance.song = str(SONG)
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    report = scene.pcdance.last_report
+    assert "retargeted (rigify_fk)" in report and "switched to FK" in report, report
+    assert rig.pose.bones["thigh_parent.L"]["IK_FK"] == 1.0
+    binding = rig_binding.binding_for(rig)
+    assert binding.mapping["l_elbow"] == "forearm_fk.L" and binding.mapping["pelvis"] == "torso"
+    motion = generate.generate(SONG, settings=scene.pcdance.synthesis_settings())[0].result.motion
+    canonical = motion.positions()
+    frames = np.arange(0, motion.n_frames, 9)
+    heads = _world_heads(rig, frames + 1)
+    index = {pb.name: k for k, pb in enumerate(rig.pose.bones)}
+    deform = {  # canonical bone (joint -> child joint) and the DEF- bones whose heads sit on those joints
+        ("l_shoulder", "l_elbow"): ("DEF-upper_arm.L", "DEF-forearm.L"),
+        ("l_elbow", "l_wrist"): ("DEF-forearm.L", "DEF-hand.L"),
+        ("r_shoulder", "r_elbow"): ("DEF-upper_arm.R", "DEF-forearm.R"),
+        ("r_elbow", "r_wrist"): ("DEF-forearm.R", "DEF-hand.R"),
+        ("l_hip", "l_knee"): ("DEF-thigh.L", "DEF-shin.L"),
+        ("l_knee", "l_ankle"): ("DEF-shin.L", "DEF-foot.L"),
+        ("r_hip", "r_knee"): ("DEF-thigh.R", "DEF-shin.R"),
+        ("r_knee", "r_ankle"): ("DEF-shin.R", "DEF-foot.R"),
+    }
+    rot = np.array(rig.matrix_world.to_3x3().normalized())
+    j = sk.JOINT_INDEX
+    got = np.stack([heads[:, index[b]] - heads[:, index[a]] for a, b in deform.values()], axis=1)
+    want = np.stack([canonical[frames, j[k]] - canonical[frames, j[i]] for i, k in deform], axis=1)
+    angle = _angles(got, want @ (rot @ BLENDER_AXES).T)
+    print(f"\nrigify: limb directions max {angle.max():.2g} deg, mean {angle.mean():.2g}")
+    assert angle.max() <= 5.0
