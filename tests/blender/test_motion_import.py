@@ -10,6 +10,7 @@ from pathlib import Path
 
 import bpy
 import numpy as np
+import pytest
 
 from tests.conftest import FIXTURES
 
@@ -73,3 +74,29 @@ def test_build_db_with_nothing_readable_writes_nothing(installed, tmp_path):
     assert run.returncode == 2 and "no file could be read" in run.stderr, run.stderr[-2000:]
     assert "b.bvh: file not found" in run.stderr and "c.txt: not a motion file" in run.stderr
     assert not out.exists() and "Traceback" not in run.stderr
+
+
+def _has_operator(group: str, name: str) -> bool:
+    try:
+        getattr(getattr(bpy.ops, group), name).get_rna_type()
+    except KeyError:
+        return False
+    return True
+
+
+def test_collada_builds_where_blender_has_it_and_is_named_where_it_does_not(fresh_scene, installed, tmp_path):
+    """Blender 5.0 dropped COLLADA; 4.2 and 4.5 still read and write it."""
+    sampling = importlib.import_module(f"{installed}.scene.armature_sampling")
+    obj, motion = _dancer_with_salsa(installed)
+    dae = tmp_path / "salsa.dae"
+    if not _has_operator("wm", "collada_export"):
+        dae.write_text("<COLLADA/>")
+        refused = pytest.raises(ValueError, match=r"salsa\.dae: Blender .* has no COLLADA importer")
+        with refused, sampling.imported_motion(str(dae)):
+            pass
+        return
+    assert bpy.ops.wm.collada_export(filepath=str(dae), selected=True, include_animations=True) == {"FINISHED"}
+    before = len(bpy.data.objects)
+    with sampling.imported_motion(str(dae)) as (rig, action, fps):
+        assert rig.type == "ARMATURE" and action.frame_range[1] - action.frame_range[0] >= motion.n_frames - 2
+    assert len(bpy.data.objects) == before  # what the import added is gone again
