@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import bpy
 
-from .generate_ops import UserError, WorkerOperator, _running, apply_result, gather, job_failure
+from .generate_ops import UserError, WorkerOperator, apply_result, gather, job_failure
 
 
 @dataclass
@@ -101,15 +101,10 @@ class PCDANCE_OT_generate_crowd(WorkerOperator, bpy.types.Operator):
     work = staticmethod(run_crowd)
     finish = staticmethod(finish_crowd)
 
-    @classmethod
-    def poll(cls, context):
-        if _running["job"] is not None:
-            cls.poll_message_set("A dance is being generated (Esc or Cancel stops it)")
-            return False
-        if len([o for o in context.selected_objects if o.type == "ARMATURE"]) < 2:
-            cls.poll_message_set("Select two or more armatures")
-            return False
-        return True
+    @staticmethod
+    def not_ready(context):
+        """Why the button is greyed out, or None."""
+        return "Select two or more armatures" if len(selected_armatures(context)) < 2 else None
 
 
 classes = (PCDANCE_OT_generate_crowd,)

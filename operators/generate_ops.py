@@ -239,12 +239,24 @@ class GenerationRun:
 
 class WorkerOperator:
     """Execute (synchronous, for scripts and batch) and invoke, modal and cancel (on the worker, for the
-    UI) of a job made of three steps, which the operator class names: ``gather_request(context)``
+    UI) of a job made of three steps, which the operator class names (with ``not_ready(context)``, why
+    its button is greyed out or None): ``gather_request(context)``
     reads the scene or raises UserError, ``work(request, progress, cancel)`` is the core's part and
     never touches bpy, ``finish(context, request, job, started)`` writes the result and gives
     (level, message). Both paths end in ``finish``, so they write and report the same."""
 
     _run = None
+
+    @classmethod
+    def poll(cls, context):
+        if _running["job"] is not None:
+            cls.poll_message_set("A dance is being generated (Esc or Cancel stops it)")
+            return False
+        problem = cls.not_ready(context)
+        if problem:
+            cls.poll_message_set(problem)
+            return False
+        return True
 
     def execute(self, context):
         from ..pcdance_addon.jobs import BackgroundJob
@@ -309,15 +321,10 @@ class PCDANCE_OT_generate(WorkerOperator, bpy.types.Operator):
     work = staticmethod(run_core)
     finish = staticmethod(finish_generation)
 
-    @classmethod
-    def poll(cls, context):
-        if _running["job"] is not None:
-            cls.poll_message_set("A dance is being generated (Esc or Cancel stops it)")
-            return False
-        if active_armature(context) is None:
-            cls.poll_message_set("Select an armature to dance (or use Create Dancer)")
-            return False
-        return True
+    @staticmethod
+    def not_ready(context):
+        """Why the button is greyed out, or None."""
+        return "Select an armature to dance (or use Create Dancer)" if active_armature(context) is None else None
 
 
 def stop_running_jobs() -> None:
