@@ -136,15 +136,6 @@ def poll_song_analysis():
     return None
 
 
-def wait_for_song_analysis(timeout: float | None = None) -> bool:
-    """Block until a running analysis ends and fill the panel (scripts and tests); True when none is left."""
-    job = _analysis["job"]
-    if job is not None and not job.wait(timeout):
-        return False
-    poll_song_analysis()
-    return True
-
-
 def _status(text) -> None:
     workspace = getattr(bpy.context, "workspace", None)
     if workspace is not None:
