@@ -259,6 +259,8 @@ def build_database(bpy, pkg, args, started) -> int:
     for k, name in enumerate(args.files):
         path = str(Path(name).resolve())
         try:
+            if Path(path).is_dir():
+                raise ValueError(f"{name}: is a folder, not a motion file")
             if not Path(path).is_file():
                 raise ValueError(f"{name}: file not found")
             with sampling.imported_motion(path) as (obj, action, fps):
