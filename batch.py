@@ -25,6 +25,8 @@ Options:
   --variation V       how far a seed's dance may stray from the best, 0 to 2 (default 0.25)
   --preset NAME       weight preset: default (the paper's weights) or on-the-beat (see README)
   --no-beat-sync      the paper's plain 2-s units instead of the dance warped onto the song's beats
+  --beat-tracker NAME beatnet (default: licence-clean, CC BY 4.0 weights), madmom (non-commercial
+                      models, Linux zips only) or librosa; default: the add-on preferences' choice
   --beat-markers      put the song's beats on the timeline as markers "PC-Dance beat N"
   --nla               push the dance into an NLA track named after the song
   --out OUT.blend     save the scene, the dance and the song strip
@@ -72,6 +74,7 @@ def _arguments(argv):
     parser.add_argument(
         "--no-beat-sync", action="store_true", help="the paper's plain 2-s units, not warped onto the beat"
     )
+    parser.add_argument("--beat-tracker", choices=("beatnet", "madmom", "librosa"))
     parser.add_argument("--beat-markers", action="store_true")
     parser.add_argument("--nla", action="store_true")
     parser.add_argument("--out")
@@ -195,6 +198,10 @@ def run(argv) -> int:
                 anchor_file = importlib.import_module(f"{pkg}.pcdance_addon.formats.anchor_file")
                 timeline = importlib.import_module(f"{pkg}.scene.timeline")
                 _load_anchors(anchor_file, args.anchors, rig, timeline.scene_fps(context.scene))
+        if args.beat_tracker:
+            beats = importlib.import_module(f"{pkg}.pcdance_addon.music.beats")
+            beats.check_tracker(args.beat_tracker)
+            importlib.import_module(f"{pkg}.ui.preferences").use_tracker_for_session(args.beat_tracker)
         settings = context.scene.pcdance
         settings.song = str(song)
         if settings.song_error:

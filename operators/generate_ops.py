@@ -15,6 +15,7 @@ import bpy
 
 from ..pcdance_addon.timing import SONG_START_FRAME, TARGET_FPS, song_seconds
 from ..scene.timeline import scene_fps, song_end_frame
+from ..ui.preferences import beat_tracker
 from .active_armature import active_armature
 
 _running = {"job": None}  # the one generation in progress, for the Cancel button
@@ -71,6 +72,7 @@ def gather(context, obj=None, anchors_from=None) -> Request:
         raise UserError(f"{exc} (edit the Bone Map, or use Create Dancer)") from None
     try:
         synthesis = settings.synthesis_settings()
+        synthesis.beat_tracker = beat_tracker(context)
         synthesis.check()
     except SettingError as exc:
         raise UserError(str(exc)) from exc

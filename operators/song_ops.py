@@ -11,6 +11,7 @@ import bpy
 
 from ..pcdance_addon.timing import SONG_START_FRAME
 from ..scene.timeline import scene_fps, song_end_frame
+from ..ui.preferences import beat_tracker
 
 STRIP_NAME = "PC-Dance Song"
 BEAT_MARKER_PREFIX = "PC-Dance beat"  # the beat markers' own names: anchor markers are never touched
@@ -52,7 +53,7 @@ def refresh_song_info(settings) -> bool:
     if not settings.song:
         return False
     try:
-        analysis = analyze_cached(bpy.path.abspath(settings.song))
+        analysis = analyze_cached(bpy.path.abspath(settings.song), beat_tracker())
     except PCDanceError as exc:
         settings.song_error = str(exc)
         return False
@@ -60,7 +61,7 @@ def refresh_song_info(settings) -> bool:
     return True
 
 
-def _analysis_job(path, progress=None, cancel=None):
+def _analysis_job(path, tracker, progress=None, cancel=None):
     """The worker's function: the core's cached analysis, stopping with Cancelled when asked."""
     from ..pcdance_addon.errors import Cancelled
     from ..pcdance_addon.music.analysis import analyze_cached
@@ -70,7 +71,7 @@ def _analysis_job(path, progress=None, cancel=None):
             raise Cancelled(stage)
         progress(stage, fraction)
 
-    return analyze_cached(path, progress=report)
+    return analyze_cached(path, tracker, progress=report)
 
 
 def start_song_analysis(scene) -> None:
@@ -86,7 +87,7 @@ def start_song_analysis(scene) -> None:
     if not settings.song:
         return
     path = bpy.path.abspath(settings.song)
-    _analysis.update(job=BackgroundJob(_analysis_job, path).start(), path=path, scene=scene.name)
+    _analysis.update(job=BackgroundJob(_analysis_job, path, beat_tracker()).start(), path=path, scene=scene.name)
     settings.song_analysing, settings.song_progress = True, 0.0
     if not bpy.app.timers.is_registered(poll_song_analysis):
         bpy.app.timers.register(poll_song_analysis, first_interval=POLL_SECONDS)

@@ -2,16 +2,19 @@
 """Command line of the core: ``python -m pcdance_addon <command>``.
 
 Commands:
-  analyze SONG [--json] [--no-madmom]
+  analyze SONG [--json] [--beat-tracker NAME]
                                  duration, units, tempo, beat count and the beat tracker used
   generate --audio SONG [--db DB] [--anchors FILE] [--seed N] [--variation V] [--preset NAME]
-           [--no-beat-sync] --out OUT.bvh
+           [--no-beat-sync] [--beat-tracker NAME] --out OUT.bvh
                                  the whole pipeline: a dance for the song, as BVH, and its path
   db-summary [DB] [--json]       unit count, minutes and sources of a motion database
   build-db OUT FILE... [--hop N] [--mapping MAP.json] [--mirror]
                                  build a database from BVH files (and AMC files beside their ASF);
                                  MAP.json maps canonical joints to the files' joint names; --mirror
                                  adds every clip's left-right mirror image
+
+--beat-tracker: beatnet (the default; BeatNet's weights are CC BY 4.0), madmom (its trained models
+are CC BY-NC-SA 4.0, non-commercial; Linux only) or librosa.
 """
 
 import argparse
@@ -64,13 +67,24 @@ def _progress_bar():
     return show
 
 
+def _tracker_argument(parser) -> None:
+    from .music.beats import DEFAULT_TRACKER, TRACKERS
+
+    parser.add_argument(
+        "--beat-tracker",
+        choices=list(TRACKERS),
+        default=DEFAULT_TRACKER,
+        help="beatnet (default, weights CC BY 4.0), madmom (non-commercial models) or librosa",
+    )
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m pcdance_addon", description="PC-Dance core")
     sub = parser.add_subparsers(dest="command", required=True)
     p_an = sub.add_parser("analyze", help="analyse a song: units, tempo, beats")
     p_an.add_argument("song")
     p_an.add_argument("--json", action="store_true", help="machine-readable output")
-    p_an.add_argument("--no-madmom", action="store_true", help="use librosa's beat tracker")
+    _tracker_argument(p_an)
     p_gen = sub.add_parser("generate", help="generate a dance for a song and write it as BVH")
     p_gen.add_argument("--audio", required=True)
     p_gen.add_argument("--db", default=None, help="motion database (default: the one that ships)")
@@ -83,6 +97,7 @@ def _parser() -> argparse.ArgumentParser:
     p_gen.add_argument(
         "--no-beat-sync", action="store_true", help="the paper's plain 2-s units, not warped onto the song's beats"
     )
+    _tracker_argument(p_gen)
     p_gen.add_argument("--out", required=True, help="output BVH; the path summary goes beside it as .txt")
     p_sum = sub.add_parser("db-summary", help="print a motion database's summary")
     p_sum.add_argument("db", nargs="?", default=str(DEFAULT_DATABASE))
@@ -102,7 +117,7 @@ def _analyze(args) -> None:
     """analyze: a song's duration, units, tempo, beats and tracker."""
     from .music.analysis import analyze
 
-    result = analyze(args.song, use_madmom=not args.no_madmom, progress=_progress_bar())
+    result = analyze(args.song, args.beat_tracker, progress=_progress_bar())
     summary = result.summary()
     if args.json:
         print(json.dumps(summary, indent=2))
@@ -127,7 +142,9 @@ def _generate(args) -> None:
     from .synthesis.synthesize import SynthesisSettings
 
     check_output(args.out, "--out")
-    settings = SynthesisSettings(seed=args.seed, variation=args.variation, beat_sync=not args.no_beat_sync)
+    settings = SynthesisSettings(
+        seed=args.seed, variation=args.variation, beat_sync=not args.no_beat_sync, beat_tracker=args.beat_tracker
+    )
     dance, db = generate(args.audio, args.db, args.anchors, preset_settings(args.preset, settings), _progress_bar())
     out = write_bvh(dance.result.motion, args.out)
     summary = write_text_atomic(summary_path(out), dance.path_summary(db) + "\n")

@@ -16,7 +16,7 @@ import numpy as np
 
 from pcdance_addon.formats.database import SCHEMA_VERSION, MotionDatabase, build_database, load_database, save_database
 from pcdance_addon.motion.canonical import CanonicalMotion
-from pcdance_addon.music.beats import track
+from pcdance_addon.music.beats import BEAT_RATES, DEFAULT_TRACKER, track
 from pcdance_addon.music.decode import decode
 from pcdance_addon.music.features import FRAME_RATE, FRAMES_PER_UNIT, song_frames, unit_count, unit_features
 from pcdance_addon.timing import TARGET_FPS
@@ -88,10 +88,11 @@ def test_song(name: str, max_units: int | None = None) -> TestSong:
         skip = int(np.ceil(-t0 * TARGET_FPS))
         real = CanonicalMotion(real.local_rot[skip:], real.root_pos[skip:], TARGET_FPS, real.source)
         t0 += skip / TARGET_FPS
-    song = decode(folder / "audio.mp3")
+    # The product's default tracker: the evaluation scores the beats a user gets.
+    song = decode(folder / "audio.mp3", beat_rate=BEAT_RATES[DEFAULT_TRACKER])
     n_song, _ = unit_count(len(song.audio))
     frames = song_frames(song.audio, n_song)
-    beats = track(song.beat_audio, frames["onset"], n_song * FRAMES_PER_UNIT).beats
+    beats = track(song.beat_audio, frames["onset"], n_song * FRAMES_PER_UNIT, DEFAULT_TRACKER).beats
     first = int(round(t0 * FRAME_RATE))
     n = min(real.n_frames // 60, (frames["onset"].shape[-1] - first) // FRAMES_PER_UNIT)
     if max_units:

@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from pcdance_addon.motion.units import cut_units
-from pcdance_addon.music.beats import beat_features, track
+from pcdance_addon.music.beats import BEAT_RATES, beat_features, track
 from pcdance_addon.music.decode import decode
 from pcdance_addon.music.features import FRAME_RATE, FRAMES_PER_UNIT, song_frames, unit_count, unit_features
 from tools.dance_with_melody import FPS as DANCE_FPS
@@ -40,10 +40,12 @@ def dance_pairs(folder: Path) -> dict[str, np.ndarray]:
     """The paired units of one ``DANCE_<S>_<n>`` folder that has an ``audio.mp3``."""
     dance = load_dance(folder)
     units = cut_units(dance.motion)
-    song = decode(folder / "audio.mp3")
+    # The shipped encoders' rhythm pseudo-labels were fitted on madmom's activation: training keeps
+    # it so that `make train` reproduces them (training only; nothing shipped runs madmom by default).
+    song = decode(folder / "audio.mp3", beat_rate=BEAT_RATES["madmom"])
     n_song_units, _ = unit_count(len(song.audio))
     frames = song_frames(song.audio, n_song_units)
-    bt = track(song.beat_audio, frames["onset"], n_song_units * FRAMES_PER_UNIT)
+    bt = track(song.beat_audio, frames["onset"], n_song_units * FRAMES_PER_UNIT, "madmom")
     offset = int(round((dance.start_position or 0) / DANCE_FPS * FRAME_RATE))
     available = (frames["onset"].shape[0] - offset) // FRAMES_PER_UNIT
     n = max(0, min(len(units.liveness), available))

@@ -29,7 +29,9 @@ def _cached(path: Path) -> dict:
         data = json.loads(cache.read_text())
         if "beat_feature" in data:
             return data
-    a = analyze(path)
+    # madmom's beats and activation, which the rhythm centroids and the dances' alignment were
+    # measured on (tools only: the add-on's default is BeatNet).
+    a = analyze(path, "madmom")
     data = {"beats": a.beats.tolist(), "tempo": a.tempo_bpm, "tracker": a.tracker}
     data["beat_feature"] = a.beat_feature.tolist()
     cache.parent.mkdir(parents=True, exist_ok=True)

@@ -3,9 +3,9 @@
 
 import bpy
 
-from . import panels, properties
+from . import panels, preferences, properties
 
-classes = (*panels.classes,)
+classes = (*preferences.classes, *panels.classes)
 
 
 def register():

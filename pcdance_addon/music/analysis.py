@@ -10,11 +10,12 @@ import numpy as np
 
 from ..errors import InputFileError
 from ..timing import UNIT_SECONDS
-from .beats import beat_features, track
+from .beats import BEAT_RATES, DEFAULT_TRACKER, beat_features, check_tracker, track
 from .decode import decode
 from .features import FRAMES_PER_UNIT, song_frames, unit_count, unit_features
 
 SILENT_LEVEL = -0.5
+BEAT_SOUND_FRAMES = 5  # 50 ms either side at 100 fps
 
 
 @dataclass
@@ -52,18 +53,20 @@ class MusicAnalysis:
         }
 
 
-def analyze(path, use_madmom: bool = True, progress=None) -> MusicAnalysis:
-    """Analyse the song at ``path``. ``progress(stage, fraction)`` reports long work.
+def analyze(path, tracker: str = DEFAULT_TRACKER, progress=None) -> MusicAnalysis:
+    """Analyse the song at ``path``, its beats by ``tracker`` (see ``beats.TRACKERS``).
+    ``progress(stage, fraction)`` reports long work.
 
     Raises InputFileError for a file that is missing, empty, not audio, truncated, silent or shorter
-    than one 2-s unit.
+    than one 2-s unit, and SettingError for a tracker that is unknown or not installed.
     """
+    check_tracker(tracker)
 
     def report(stage):
         return (lambda done, total=1.0: progress(stage, done / total if total else 0.0)) if progress else None
 
     t0 = time.perf_counter()
-    song = decode(path, with_beat_audio=use_madmom, progress=report("decode"))
+    song = decode(path, beat_rate=BEAT_RATES[tracker], progress=report("decode"))
     if song.duration < UNIT_SECONDS:
         raise InputFileError(path, f"{song.duration:.2f} s long, shorter than one {UNIT_SECONDS:.0f}-s unit")
     t1 = time.perf_counter()
@@ -74,12 +77,19 @@ def analyze(path, use_madmom: bool = True, progress=None) -> MusicAnalysis:
     # Both rates start at t = 0, so activation frame k is feature frame k; the activation is
     # zero-filled to the padded length.
     n_frames = n_units * FRAMES_PER_UNIT
-    bt = track(song.beat_audio, frames["onset"], n_frames, progress=report("beats"))
+    bt = track(song.beat_audio, frames["onset"], n_frames, tracker, progress=report("beats"))
     beats = bt.beats[bt.beats < song.duration]
     # The DBN keeps a steady pulse going through silence; a beat where nothing sounds is not one to
     # dance on. RMS levels map -80..0 dB to -1..1, so -0.5 is 60 dB below the song's loudest frame.
-    level = frames["rms"][np.clip(np.round(beats * 100).astype(int), 0, len(frames["rms"]) - 1)]
-    beats = beats[level > SILENT_LEVEL]
+    # The loudest frame within BEAT_SOUND_FRAMES of the beat counts: a tracker on 20-ms frames may
+    # put a click's beat a frame before its first sample.
+    rms = frames["rms"]
+    near = np.clip(
+        np.round(beats * 100).astype(int)[:, None] + np.arange(-BEAT_SOUND_FRAMES, BEAT_SOUND_FRAMES + 1),
+        0,
+        len(rms) - 1,
+    )
+    beats = beats[rms[near].max(axis=1) > SILENT_LEVEL]
     t3 = time.perf_counter()
     warnings = list(song.warnings)
     if len(beats) < 2:
@@ -107,8 +117,8 @@ _RUNNING: dict = {}  # key -> Event set when the thread analysing that song ends
 WAIT_POLL_SECONDS = 0.1
 
 
-def analyze_cached(path, progress=None) -> MusicAnalysis:
-    """:func:`analyze`, remembered per file (path, size, modification time) for this process.
+def analyze_cached(path, tracker: str = DEFAULT_TRACKER, progress=None) -> MusicAnalysis:
+    """:func:`analyze`, remembered per file (path, size, modification time) and tracker for this process.
 
     Choosing a song in the UI analyses it to show its tempo; generating then reuses that analysis
     instead of decoding the song again. A changed file is analysed anew. Safe across threads: a
@@ -120,8 +130,8 @@ def analyze_cached(path, progress=None) -> MusicAnalysis:
     try:
         stat = p.stat()
     except OSError:
-        return analyze(path, progress=progress)  # analyze raises the clear error
-    key = (str(p.resolve()), stat.st_size, stat.st_mtime_ns)
+        return analyze(path, tracker, progress=progress)  # analyze raises the clear error
+    key = (str(p.resolve()), stat.st_size, stat.st_mtime_ns, tracker)
     while True:
         with _LOCK:
             if key in _CACHE:
@@ -137,7 +147,7 @@ def analyze_cached(path, progress=None) -> MusicAnalysis:
                 progress("waiting for the song analysis", 0.0)
         # That analysis ended: cached now, or it failed or was cancelled and this caller tries.
     try:
-        analysis = analyze(path, progress=progress)
+        analysis = analyze(path, tracker, progress=progress)
         with _LOCK:
             if len(_CACHE) >= _CACHE_SIZE:
                 _CACHE.pop(next(iter(_CACHE)))

@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Decode a song once, in blocks, into the two rates the analysis needs: 16 kHz mono for the
-paper's features and 44.1 kHz mono for madmom's beat networks (trained at that rate).
+paper's features and the beat tracker's own rate (22.05 kHz for BeatNet, 44.1 kHz for madmom's
+networks: each was trained at its rate).
 
 Streaming keeps memory proportional to the output, not to the decoded file: a one-hour 44.1 kHz
 stereo song would be 1.3 GB as float32 at once; here it passes through in 10-s blocks.
@@ -16,7 +17,7 @@ import numpy as np
 from ..errors import InputFileError
 
 FEATURE_SR = 16000
-BEAT_SR = 44100
+BEAT_SR = 44100  # madmom's networks
 BLOCK_SECONDS = 10.0
 SILENCE_PEAK = 10 ** (-80 / 20)  # -80 dBFS: quieter than this is taken as no sound at all
 READABLE = "WAV, FLAC, Ogg Vorbis or MP3"
@@ -24,19 +25,21 @@ READABLE = "WAV, FLAC, Ogg Vorbis or MP3"
 
 @dataclass
 class DecodedSong:
-    """Mono float32 samples at 16 kHz (``audio``) and 44.1 kHz (``beat_audio``, None if not asked)."""
+    """Mono float32 samples at 16 kHz (``audio``) and at ``beat_rate`` (``beat_audio``, None if not asked)."""
 
     path: str
     audio: np.ndarray
     beat_audio: np.ndarray | None
+    beat_rate: int | None
     source_rate: int
     channels: int
     duration: float
     warnings: list[str] = field(default_factory=list)
 
 
-def decode(path, with_beat_audio: bool = True, progress=None) -> DecodedSong:
-    """Decode ``path`` to mono 16 kHz (and 44.1 kHz); ``progress(seconds_done, seconds_total)`` per block."""
+def decode(path, beat_rate: int | None = None, progress=None) -> DecodedSong:
+    """Decode ``path`` to mono 16 kHz and, unless ``beat_rate`` is None, mono at ``beat_rate`` for
+    the beat tracker; ``progress(seconds_done, seconds_total)`` per block."""
     path = Path(path)
     if not path.exists():
         raise InputFileError(path, "audio file not found")
@@ -49,19 +52,19 @@ def decode(path, with_beat_audio: bool = True, progress=None) -> DecodedSong:
     try:
         handle = soundfile.SoundFile(str(path))
     except (soundfile.LibsndfileError, RuntimeError, TypeError):
-        return _decode_with_audioread(path, with_beat_audio)
+        return _decode_with_audioread(path, beat_rate)
     with handle:
-        return _decode_blocks(path, handle, with_beat_audio, progress)
+        return _decode_blocks(path, handle, beat_rate, progress)
 
 
-def _decode_blocks(path, handle, with_beat_audio, progress) -> DecodedSong:
+def _decode_blocks(path, handle, beat_rate, progress) -> DecodedSong:
     import soxr
 
     rate, channels, declared = int(handle.samplerate), int(handle.channels), int(handle.frames)
     to_feature = soxr.ResampleStream(rate, FEATURE_SR, 1, dtype="float32")
-    to_beat = soxr.ResampleStream(rate, BEAT_SR, 1, dtype="float32") if with_beat_audio else None
+    to_beat = soxr.ResampleStream(rate, beat_rate, 1, dtype="float32") if beat_rate else None
     feature_out = _Growing(declared * FEATURE_SR / rate)
-    beat_out = _Growing(declared * BEAT_SR / rate) if with_beat_audio else None
+    beat_out = _Growing(declared * beat_rate / rate) if beat_rate else None
     block = max(1, int(BLOCK_SECONDS * rate))
     done = 0
     total_seconds = declared / rate if declared > 0 else float("nan")
@@ -76,7 +79,7 @@ def _decode_blocks(path, handle, with_beat_audio, progress) -> DecodedSong:
             raise InputFileError(path, f"holds NaN or infinite samples near {done / rate:.1f} s")
         feature_out.append(to_feature.resample_chunk(mono, last=last))
         if beat_out is not None:
-            beat_out.append(mono if rate == BEAT_SR else to_beat.resample_chunk(mono, last=last))
+            beat_out.append(mono if rate == beat_rate else to_beat.resample_chunk(mono, last=last))
         done += len(data)
         if progress:
             progress(done / rate, total_seconds)
@@ -88,7 +91,7 @@ def _decode_blocks(path, handle, with_beat_audio, progress) -> DecodedSong:
         )
     audio = feature_out.result()
     beat_audio = beat_out.result() if beat_out is not None else None
-    return _checked(DecodedSong(str(path), audio, beat_audio, rate, channels, done / rate))
+    return _checked(DecodedSong(str(path), audio, beat_audio, beat_rate, rate, channels, done / rate))
 
 
 class _Growing:
@@ -110,7 +113,7 @@ class _Growing:
         return self.data[: self.size]
 
 
-def _decode_with_audioread(path, with_beat_audio) -> DecodedSong:
+def _decode_with_audioread(path, beat_rate) -> DecodedSong:
     """Fallback for containers libsndfile does not read (needs an audioread backend such as FFmpeg)."""
     import warnings
 
@@ -123,10 +126,10 @@ def _decode_with_audioread(path, with_beat_audio) -> DecodedSong:
             # audioread path is deprecated; neither is news to the user.
             warnings.simplefilter("ignore", (UserWarning, FutureWarning, DeprecationWarning))
             audio, _ = librosa.load(str(path), sr=FEATURE_SR, mono=True)
-            beat = librosa.load(str(path), sr=BEAT_SR, mono=True)[0] if with_beat_audio else None
+            beat = librosa.load(str(path), sr=beat_rate, mono=True)[0] if beat_rate else None
     except (audioread.exceptions.NoBackendError, audioread.exceptions.DecodeError, EOFError, RuntimeError):
         raise InputFileError(path, f"not an audio file this add-on can read ({READABLE})") from None
-    song = DecodedSong(str(path), audio.astype(np.float32), beat, FEATURE_SR, 1, len(audio) / FEATURE_SR)
+    song = DecodedSong(str(path), audio.astype(np.float32), beat, beat_rate, FEATURE_SR, 1, len(audio) / FEATURE_SR)
     return _checked(song)
 
 

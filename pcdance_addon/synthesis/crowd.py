@@ -74,7 +74,7 @@ def generate_crowd(
     if len(per_dancer) != n_dancers:
         raise SettingError("anchors", f"{len(per_dancer)} anchor lists for {n_dancers} dancers")
     report = cancellable(progress, cancel)
-    setup = prepare(song, db_path, settings.delta, report, cache_dir)
+    setup = prepare(song, db_path, settings.delta, report, cache_dir, settings.beat_tracker)
     dances, seeds, positions, warnings = [], [], [], []
     next_spare = settings.seed + n_dancers
     reference = None  # the first dancer's beat alignment

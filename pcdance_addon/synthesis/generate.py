@@ -88,7 +88,9 @@ class SongSetup:
     timings: dict = field(default_factory=dict)
 
 
-def prepare(song, db_path=None, delta: float = 20.0, report=None, cache_dir=None) -> SongSetup:
+def prepare(
+    song, db_path=None, delta: float = 20.0, report=None, cache_dir=None, tracker: str = "beatnet"
+) -> SongSetup:
     """Load the database, analyse and embed ``song``, and get the motion graph (cached on disk)."""
     report = report or cancellable()
     timings = {}
@@ -98,7 +100,7 @@ def prepare(song, db_path=None, delta: float = 20.0, report=None, cache_dir=None
     dance_style, dance_rhythm = checked_embeddings(db, db_path)
     timings["load"] = time.perf_counter() - t0
     report("load", 1.0)
-    analysis = analyze_cached(song, progress=report)
+    analysis = analyze_cached(song, tracker, progress=report)
     timings.update({f"analysis_{k}": v for k, v in analysis.timings.items()})
     t1 = time.perf_counter()
     music_style, music_rhythm = embed_music(analysis.logmel, analysis.rhythm)
@@ -145,5 +147,5 @@ def generate(
     settings.check()
     report = cancellable(progress, cancel)
     all_anchors = (canonical_anchors(anchors_path) if anchors_path else []) + list(anchors or [])
-    setup = prepare(song, db_path, settings.delta, report, cache_dir)
+    setup = prepare(song, db_path, settings.delta, report, cache_dir, settings.beat_tracker)
     return dance_for(setup, song, settings, all_anchors, report), setup.db

@@ -17,6 +17,7 @@ from ..motion.canonical import CanonicalMotion
 from ..motion.features import foot_skating
 from ..motion.rotation import blend_offsets, sixd_to_matrix, yaw_matrix, yaw_of
 from ..motion.skeleton import forward_kinematics
+from ..music.beats import check_tracker
 from ..timing import TARGET_FPS, UNIT_FRAMES, UNIT_SECONDS, dance_frame
 from .beat_sync import EXTRA_DANCE, music_intervals, path_beats, plan_warp, tempo_cost, usable_beats, warp_motion
 from .compose import compose
@@ -63,6 +64,8 @@ class SynthesisSettings:
     # the song's beats (beat_sync.py). Off gives the paper's plain 2-s units.
     beat_sync: bool = True
     alternative: int = 0  # 0: the best path; n: the n-th distinct alternative to it
+    # Which beat tracker times the dance (music/beats.py TRACKERS); BeatNet's is licence-clean.
+    beat_tracker: str = "beatnet"
 
     def check(self) -> None:
         """Raise SettingError naming the first setting that cannot work."""
@@ -72,6 +75,7 @@ class SynthesisSettings:
             raise SettingError("delta", f"{self.delta} cm: the transition threshold must be a positive number")
         if not 0.0 <= self.variation <= 2.0:
             raise SettingError("variation", f"{self.variation} is not between 0 and 2")
+        check_tracker(self.beat_tracker)
         for name in ("blend_frames", "anchor_blend_frames", "seed", "alternative"):
             if getattr(self, name) < 0:
                 raise SettingError(name, f"{getattr(self, name)} is negative")

@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 import soundfile as sf
 
-from pcdance_addon.errors import InputFileError
+from pcdance_addon.errors import InputFileError, SettingError
+from pcdance_addon.music import beatnet
 from pcdance_addon.music import beats as beats_module
 from pcdance_addon.music.analysis import analyze
-from pcdance_addon.music.beats import BEAT_FEATURE_DIM, LIBROSA, MADMOM
+from pcdance_addon.music.beats import BEAT_FEATURE_DIM, BEATNET, LIBROSA
 from pcdance_addon.music.decode import decode
 from tests.conftest import FIXTURES
 from tools.rhythm_labels import assign_labels, fit_centroids, load_centroids, save_centroids
@@ -53,19 +54,20 @@ def test_fixture_analysis_shapes_and_ranges():
     assert a.logmel.min() >= -1.0 and a.logmel.max() == pytest.approx(1.0)
     assert a.rhythm[:, 0].min() >= 0.0 and a.rhythm[:, 0].max() <= 2.0
     assert a.rhythm[:, 1].max() == pytest.approx(1.0)
-    assert a.tracker == MADMOM
+    assert a.tracker == BEATNET and "CC BY 4.0" in a.tracker
     assert 60 < a.tempo_bpm < 200 and 15 < len(a.beats) < 45
     assert (a.beats >= 0).all() and (a.beats < a.duration).all()
     assert set(a.timings) == {"decode", "features", "beats"}
 
 
+@pytest.mark.parametrize("tracker", ["beatnet", "madmom"])
 @pytest.mark.parametrize("bpm", [60, 90, 120, 150, 180])
-def test_click_tracks_at_known_tempi(tmp_path, bpm):
+def test_click_tracks_at_known_tempi(tmp_path, bpm, tracker):
     period = 60.0 / bpm
     truth = np.arange(0.5, 20.0, period)
     path = tmp_path / f"click{bpm}.wav"
     sf.write(path, click_track(truth, 20.5), 44100)
-    a = analyze(path)
+    a = analyze(path, tracker)
     f, err = f_measure(a.beats, truth)
     assert f >= 0.95, (bpm, f)
     assert err.mean() < 0.020
@@ -87,7 +89,7 @@ def test_librosa_fallback_says_so(tmp_path):
     truth = np.arange(0.5, 15.0, 0.5)
     path = tmp_path / "click.wav"
     sf.write(path, click_track(truth, 15.5), 44100)
-    a = analyze(path, use_madmom=False)
+    a = analyze(path, "librosa")
     assert a.tracker == LIBROSA
     assert a.tempo_bpm == pytest.approx(120, rel=0.03)
     assert f_measure(a.beats, truth)[0] > 0.8
@@ -154,10 +156,10 @@ def test_last_partial_unit_is_padded_and_flagged(tmp_path):
 
 
 def test_chunked_beat_tracking_matches_whole_song(monkeypatch):
-    whole = analyze(CLIP)
+    whole = analyze(CLIP, "madmom")
     monkeypatch.setattr(beats_module, "CHUNK_SECONDS", 4)
     monkeypatch.setattr(beats_module, "CONTEXT_SECONDS", 2)
-    chunked = analyze(CLIP)
+    chunked = analyze(CLIP, "madmom")
     assert np.abs(whole.beat_activation - chunked.beat_activation).mean() < 0.02
     f, _ = f_measure(chunked.beats, whole.beats)
     assert f > 0.95
@@ -169,7 +171,7 @@ def test_the_front_end_in_short_chunks_gives_the_whole_songs_activation(monkeypa
     from madmom.audio.signal import Signal
     from madmom.features.beats import RNNBeatProcessor
 
-    audio = decode(CLIP).beat_audio
+    audio = decode(CLIP, beat_rate=beats_module.BEAT_SR).beat_audio
     monkeypatch.setattr(beats_module, "PRE_CHUNK_SECONDS", 1)
     monkeypatch.setattr(beats_module, "CHUNK_SECONDS", 600)
     chunked = beats_module._madmom_activation(audio)
@@ -177,14 +179,15 @@ def test_the_front_end_in_short_chunks_gives_the_whole_songs_activation(monkeypa
     assert np.abs(chunked[: len(whole)] - whole).max() < 1e-5
 
 
-def test_windowed_dbn_stitches_without_gaps_or_doubles(tmp_path, monkeypatch):
+@pytest.mark.parametrize("tracker", ["beatnet", "madmom"])
+def test_windowed_dbn_stitches_without_gaps_or_doubles(tmp_path, monkeypatch, tracker):
     truth = np.arange(0.5, 59.5, 60 / 132)
     path = tmp_path / "click.wav"
     sf.write(path, click_track(truth, 60.0), 44100)
-    whole = analyze(path)
+    whole = analyze(path, tracker)
     monkeypatch.setattr(beats_module, "DBN_WINDOW_SECONDS", 20)
     monkeypatch.setattr(beats_module, "DBN_OVERLAP_SECONDS", 6)
-    windowed = analyze(path)
+    windowed = analyze(path, tracker)
     assert f_measure(windowed.beats, whole.beats, window=0.02)[0] > 0.99
     assert np.diff(windowed.beats).min() > 0.8 * 60 / 132  # no beat twice at a seam
     assert np.diff(windowed.beats).max() < 1.2 * 60 / 132  # and none lost
@@ -199,7 +202,7 @@ def test_decode_memory_stays_near_the_output_size(tmp_path):
     del noise
     calls = []
     tracemalloc.start()
-    song = decode(path, progress=lambda done, total: calls.append(done / total))
+    song = decode(path, beat_rate=beats_module.BEAT_SR, progress=lambda done, total: calls.append(done / total))
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     output = song.audio.nbytes + song.beat_audio.nbytes
@@ -239,7 +242,7 @@ def test_rhythm_labels_seeded_and_stored(tmp_path):
 def test_chunked_features_equal_a_whole_song_pass(monkeypatch):
     from pcdance_addon.music import features as music_features
 
-    song = decode(CLIP, with_beat_audio=False)
+    song = decode(CLIP, beat_rate=None)
     whole = music_features.song_frames(song.audio, 6)
     monkeypatch.setattr(music_features, "CHUNK_FRAMES", 170)  # not a divisor of the unit or the song
     chunked = music_features.song_frames(song.audio, 6)
@@ -253,3 +256,80 @@ def test_leading_digital_silence_still_tracks(tmp_path):
     sf.write(tmp_path / "late.wav", y, 44100)
     a = analyze(tmp_path / "late.wav")
     assert f_measure(a.beats, truth)[0] >= 0.95
+
+
+def test_beatnet_pieces_equal_the_whole_song(monkeypatch):
+    """BeatNet's front end in 1-s pieces gives its whole-clip frames, and the network in 0.5-s
+    pieces (its LSTM state carried) its whole-clip output."""
+    audio = decode(CLIP, beat_rate=beatnet.SAMPLE_RATE).beat_audio
+    whole = beatnet.front_end(audio)
+    monkeypatch.setattr(beatnet, "FRONT_END_SECONDS", 1)
+    pieces = beatnet.front_end_in_pieces(audio)
+    assert whole.shape == pieces.shape == (int(np.ceil(len(audio) / beatnet.HOP)), beatnet.FEATURES)
+    assert np.abs(whole - pieces).max() < 1e-5
+    session = beatnet.session()
+    once = beatnet.run_network(session, whole, piece_frames=len(whole))
+    stepped = beatnet.run_network(session, whole, piece_frames=25)
+    assert np.abs(once - stepped).max() < 1e-5
+    assert np.allclose(once.sum(axis=1), 1.0, atol=1e-5)  # softmax over beat, downbeat, none
+
+
+def test_beatnet_front_end_is_madmoms():
+    """madmom-infer's processors give what BeatNet's own madmom pipeline gives (log_spect.py)."""
+    from madmom.audio.signal import FramedSignalProcessor, Signal
+    from madmom.audio.spectrogram import (
+        FilteredSpectrogramProcessor,
+        LogarithmicSpectrogramProcessor,
+        SpectrogramDifferenceProcessor,
+    )
+    from madmom.audio.stft import ShortTimeFourierTransformProcessor
+
+    audio = decode(CLIP, beat_rate=beatnet.SAMPLE_RATE).beat_audio
+    data = Signal(audio, sample_rate=beatnet.SAMPLE_RATE, num_channels=1)
+    for step in (
+        FramedSignalProcessor(frame_size=1411, hop_size=441),
+        ShortTimeFourierTransformProcessor(),
+        FilteredSpectrogramProcessor(num_bands=24, fmin=30, fmax=17000, norm_filters=True),
+        LogarithmicSpectrogramProcessor(mul=1, add=1),
+        SpectrogramDifferenceProcessor(diff_ratio=0.5, positive_diffs=True, stack_diffs=np.hstack),
+    ):
+        data = step(data)
+    assert np.abs(np.asarray(data) - beatnet.front_end(audio)).max() < 1e-5
+
+
+def test_a_corrupt_or_wrong_beat_model_is_named(tmp_path):
+    bad = tmp_path / "beat_tracker.onnx"
+    bad.write_bytes(b"\x08\x07 this is not a model" * 10)
+    with pytest.raises(InputFileError, match="corrupt") as info:
+        beatnet.session(bad)
+    assert str(bad) in str(info.value)
+    with pytest.raises(InputFileError, match="not found"):
+        beatnet.session(tmp_path / "missing.onnx")
+    other = sorted((beatnet.MODEL_PATH.parent).glob("music_encoder.onnx"))[0]
+    with pytest.raises(InputFileError, match="not the beat tracking model"):
+        beatnet.session(other)
+
+
+def test_unknown_or_missing_tracker_is_a_setting_error(monkeypatch):
+    with pytest.raises(SettingError, match="beat_tracker.*'aubio' is not one of beatnet, madmom, librosa"):
+        analyze(CLIP, "aubio")
+    monkeypatch.setattr(beats_module, "madmom_available", lambda: False)
+    with pytest.raises(SettingError, match="madmom is not installed here"):
+        analyze(CLIP, "madmom")
+
+
+def test_a_steady_tone_has_no_beats_and_says_so(tmp_path):
+    """Sound without a pulse: a warning and no beats to dance to, not an error."""
+    t = np.arange(int(12 * 22050)) / 22050
+    sf.write(tmp_path / "tone.wav", (0.3 * np.sin(2 * np.pi * 220 * t)).astype(np.float32), 22050)
+    a = analyze(tmp_path / "tone.wav")
+    assert len(a.beats) < 2
+    assert any("no steady pulse" in w for w in a.warnings)
+
+
+def test_pure_silence_inside_the_beat_tracker_gives_no_beats():
+    """Digital zeros through BeatNet and its DBN: an empty beat list, no exception."""
+    n = 8 * beatnet.SAMPLE_RATE
+    track = beats_module.track(np.zeros(n, np.float32), np.zeros(800), 800, "beatnet")
+    assert track.activation.shape == (800,) and track.activation.max() < 0.5
+    assert len(track.beats) < 3

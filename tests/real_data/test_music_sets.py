@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from pcdance_addon.music.analysis import analyze
-from pcdance_addon.music.beats import MADMOM
+from pcdance_addon.music.beats import BEATNET
 from tests.conftest import shared_data_set
 
 
@@ -22,14 +22,16 @@ def xmoto():
 def test_xmoto_tracks_have_plausible_steady_beats(xmoto):
     for path in xmoto:
         a = analyze(path)
-        assert a.tracker == MADMOM
+        assert a.tracker == BEATNET
         assert 70 <= a.tempo_bpm <= 200, path.name
-        # The beat count is what the tempo says over the track's length (within 10 %).
-        expected = a.tempo_bpm / 60 * a.duration
-        assert abs(len(a.beats) - expected) < 0.1 * expected, path.name
-        # The DBN tracker keeps a steady pulse: inter-beat intervals vary little.
         ibi = np.diff(a.beats)
-        assert np.std(ibi) / np.mean(ibi) < 0.15, path.name
+        # Beats cover the track: no gap of more than two beats (the pulse is never dropped).
+        assert a.beats[0] < 3.0 and a.beats[-1] > a.duration - 3.0, path.name
+        assert ibi.max() < 2.5 * np.median(ibi), path.name
+        # The DBN keeps a steady pulse: neighbouring intervals differ by more than 15 % at under 2 %
+        # of the beats (speeditup is heard at 100 bpm and then at 200: one such change).
+        jumps = np.abs(np.diff(ibi)) / ibi[1:] > 0.15
+        assert jumps.mean() < 0.02, (path.name, jumps.mean())
         assert a.n_units == int(np.ceil(a.duration / 2.0))
 
 

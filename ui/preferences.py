@@ -1,0 +1,61 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""The add-on's preferences (Edit > Preferences > Add-ons > PC-Dance): the beat tracker."""
+
+import bpy
+
+PACKAGE = __package__.rpartition(".")[0]  # the extension's own package, e.g. bl_ext.user_default.pc_dance
+DEFAULT_TRACKER = "beatnet"  # pcdance_addon.music.beats.DEFAULT_TRACKER (not imported: the core loads lazily)
+
+TRACKER_ITEMS = [
+    (
+        "beatnet",
+        "BeatNet (CC BY 4.0)",
+        "BeatNet's network (Heydari et al. 2021), weights CC BY 4.0: commercial use with attribution. "
+        "The same on every platform",
+    ),
+    (
+        "madmom",
+        "madmom (non-commercial models)",
+        "madmom's networks: their trained models are CC BY-NC-SA 4.0, so not for paid work. Linux zips only",
+    ),
+    ("librosa", "librosa (no network)", "librosa's dynamic-programming tracker on the onset curve (ISC licence)"),
+]
+
+
+class PCDancePreferences(bpy.types.AddonPreferences):
+    bl_idname = PACKAGE
+
+    beat_tracker: bpy.props.EnumProperty(
+        name="Beat Tracker",
+        description="What finds the song's beats, which the dance is timed to",
+        items=TRACKER_ITEMS,
+        default=DEFAULT_TRACKER,
+    )
+
+    def draw(self, context):
+        layout = self.layout
+        layout.prop(self, "beat_tracker")
+        if self.beat_tracker == "madmom":
+            layout.label(text="madmom's trained models are non-commercial (CC BY-NC-SA 4.0)", icon="ERROR")
+
+
+_session = {"tracker": None}  # batch.py --beat-tracker: this process only, the user's preferences untouched
+
+
+def use_tracker_for_session(name: str | None) -> None:
+    """Use tracker ``name`` in this process whatever the preferences say (None: the preferences again)."""
+    _session["tracker"] = name
+
+
+def beat_tracker(context=None) -> str:
+    """The tracker for this process (batch's --beat-tracker), else the one chosen in the preferences;
+    the default when the add-on runs as a plain package, which has no preferences."""
+    if _session["tracker"]:
+        return _session["tracker"]
+    addon = (context or bpy.context).preferences.addons.get(PACKAGE)
+    if addon is None or addon.preferences is None:
+        return DEFAULT_TRACKER
+    return addon.preferences.beat_tracker
+
+
+classes = (PCDancePreferences,)
