@@ -13,7 +13,7 @@ PY45 := $(VENV45)/bin/python
 PY42 := $(VENV42)/bin/python
 EXT_TEST_DIR := build/ext-test
 
-.PHONY: setup demo test lint format test-core test-blender extension extension-test models train eval bench check-musicality clean
+.PHONY: setup demo test lint format test-core test-blender extension extension-test models train eval bench check-musicality check-beats beat-model check-wheels clean
 
 setup: $(VENV)/.installed $(VENV45)/.installed $(VENV42)/.installed
 
@@ -59,7 +59,11 @@ test-blender: setup extension-test
 	PCDANCE_EXT_ZIP=$$(ls $(EXT_TEST_DIR)/pc_dance-*-linux_x64.zip) $(PY45) -m pytest -q -p no:cacheprovider tests/blender
 	PCDANCE_EXT_ZIP=$$(ls $(EXT_TEST_DIR)/pc_dance-*-linux_x64.zip) $(PY42) -m pytest -q -p no:cacheprovider tests/blender
 
-test: setup lint test-core test-blender
+test: setup lint check-wheels test-core test-blender
+
+# Every platform's wheel set resolves (pip's dry run, metadata only): the zips can be built.
+check-wheels: $(VENV)/.installed
+	$(PY) -m tools.build_extension --check-wheels
 
 extension: $(VENV)/.installed
 	$(PY) -m tools.build_extension --out dist
@@ -100,6 +104,16 @@ bench: $(VENV)/.installed
 check-musicality: $(VENV)/.installed
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps -r requirements-check.txt
 	$(PY) -m tools.check_musicality
+
+# The default tracker (BeatNet) against madmom on every real song, and on click tracks.
+check-beats: $(VENV)/.installed
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps -r requirements-check.txt
+	$(PY) -m tools.check_beat_tracker
+
+# BeatNet's network, exported from its PyPI wheel to models/beat_tracker.onnx (needs torch).
+beat-model: $(VENV)/.installed
+	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-train.txt
+	$(PY) -m tools.export_beat_model
 
 clean:
 	rm -rf build dist .pytest_cache .ruff_cache

@@ -206,6 +206,7 @@ def run(argv) -> int:
         settings.song = str(song)
         if settings.song_error:
             raise ValueError(settings.song_error)
+        print(f"PC-Dance: beats by {settings.song_tracker}", file=sys.stderr)
         settings.database = str(Path(args.db).resolve()) if args.db else ""
         if args.seed < 0:
             raise ValueError(f"--seed {args.seed}: must be 0 (the best dance) or more")

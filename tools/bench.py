@@ -1,10 +1,11 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """`make bench`: speed and memory figures measured on this machine, in one run.
 
-- music analysis of a 60-s and a 5-min song (real xmoto music, looped), split into decode,
+- music analysis of a 60-s and a 3-min song (real xmoto music, looped), split into decode,
   features and beat tracking; each song in a fresh process ("cold": imports, numba's cached
-  compilation, madmom's networks loading) and then again in the same process ("warm"), with
-  the process's peak memory; ``--hour`` adds a one-hour song.
+  compilation, the beat network loading) and then again in the same process ("warm"), with
+  the process's peak memory, and a first use with an empty numba cache; ``--hour`` adds a
+  one-hour song.
 - the motion database build from the CMU clips (mirrored, as the default database is);
 - beat sync on a 5-min song: the tempo term, the warp's plan and the resampling, beside composing;
 - the Viterbi search on random graphs of the paper's Table 4 sizes and larger, each in a fresh
@@ -72,40 +73,58 @@ def analyse_once(path: str) -> None:
                 "cold": {**cold.timings, "total": t1 - t0},
                 "warm": {**warm.timings, "total": t2 - t1},
                 "peak_mb": peak_mb(),
-                "tracker": cold.tracker.split(" ")[0],
+                "tracker": cold.tracker,
             }
         )
     )
 
 
+def _analyse_in_fresh_process(song: Path, env: dict | None = None) -> dict:
+    import os
+
+    out = subprocess.run(
+        [sys.executable, "-m", "tools.bench", "--analyse-one", str(song)],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        check=True,
+        env={**os.environ, **(env or {})},
+    )
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def bench_analysis(hour: bool) -> None:
+    """Issue "Beats for every user": a 60-s song warm under 1 s, a 3-min one warm under 3 s and
+    cold (a fresh process, numba's compiled code kept on disk as the add-on keeps it) under 8 s.
+    The 3-min song also runs once with an empty numba cache: the very first use."""
     from tools.check_music import music_dir
 
     source = music_dir() / "batcave.ogg"
-    lengths = [60.0, 300.0] + ([3600.0] if hour else [])
-    print("music analysis (s)      decode  features  beats   total | peak MB | s per audio minute")
-    rows = []
+    lengths = [60.0, 180.0] + ([3600.0] if hour else [])
+    print("music analysis (s)                decode  features  beats   total | peak MB | s per audio minute")
+    rows = {}
     with tempfile.TemporaryDirectory() as tmp:
+        numba_cache = Path(tmp) / "numba"
+        kept = {"NUMBA_CACHE_DIR": str(numba_cache)}
+        song0 = write_song(source, 10.0, Path(tmp) / "song_10.ogg")
+        first = _analyse_in_fresh_process(song0, kept)  # fills the empty numba cache
         for seconds in lengths:
             song = write_song(source, seconds, Path(tmp) / f"song_{int(seconds)}.ogg")
-            out = subprocess.run(
-                [sys.executable, "-m", "tools.bench", "--analyse-one", str(song)],
-                cwd=REPO,
-                capture_output=True,
-                text=True,
-                check=True,
-            )
-            r = json.loads(out.stdout.strip().splitlines()[-1])
-            rows.append(r)
+            rows[seconds] = r = _analyse_in_fresh_process(song, kept)
             for kind in ("cold", "warm"):
                 t = r[kind]
+                label = f"{seconds:6.0f}-s song, {kind}" + (" (numba cache kept)" if kind == "cold" else "")
                 print(
-                    f"  {seconds:6.0f}-s song, {kind}: {t['decode']:6.2f}  {t['features']:8.2f}  {t['beats']:5.2f}  "
+                    f"  {label:32s}{t['decode']:6.2f}  {t['features']:8.2f}  {t['beats']:5.2f}  "
                     f"{t['total']:6.2f} | {r['peak_mb']:7.0f} | {60 * t['total'] / r['duration']:.2f}"
                 )
-    short, long = rows[0]["warm"]["total"], rows[1]["warm"]["total"]
-    print(f"  warm 5-min / 60-s time ratio: {long / short:.2f} (linear would be {rows[1]['duration'] / 60:.2f})")
-    print(f"  target: a 60-s song under 3 s warm: {'met' if short < 3.0 else 'NOT met'} ({short:.2f} s)")
+    t = first["cold"]
+    print(f"  10-s song, cold, empty numba cache: {t['total']:.2f} s (features {t['features']:.2f} s: numba compiling)")
+    print(f"  tracker: {rows[60.0]['tracker']}")
+    short, three, cold = rows[60.0]["warm"]["total"], rows[180.0]["warm"]["total"], rows[180.0]["cold"]["total"]
+    print(f"  warm 3-min / 60-s time ratio: {three / short:.2f} (linear would be {rows[180.0]['duration'] / 60:.2f})")
+    for what, value, target in (("60-s warm", short, 1.0), ("3-min warm", three, 3.0), ("3-min cold", cold, 8.0)):
+        print(f"  target: {what} under {target:.0f} s: {'met' if value < target else 'NOT met'} ({value:.2f} s)")
 
 
 def bench_database() -> None:

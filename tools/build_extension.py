@@ -90,21 +90,54 @@ def _wheel_project(filename: str) -> str:
     return _canon(filename.split("-")[0])
 
 
+def _pip_platform_args(platform: str) -> list[str]:
+    args = ["--python-version", "3.11", "--implementation", "cp", "--abi", "cp311", "--abi", "abi3", "--abi", "none"]
+    for tag in PIP_PLATFORMS[platform] + ["any"]:
+        args += ["--platform", tag]
+    return args
+
+
+def _wanted(pins: dict) -> tuple[list[str], list[str]]:
+    """(the add-on's requirements, those of them with binary wheels pinned as ``name==version``)."""
+    wanted = [line.strip() for line in (REPO / "requirements-addon.txt").read_text().splitlines()]
+    wanted = [w for w in wanted if w and not w.startswith("#")]
+    return wanted, [f"{w}=={pins[_canon(w)]}" for w in wanted if _canon(w) not in SOURCE_ONLY]
+
+
+def check_wheels(platforms) -> list[str]:
+    """Resolve every platform's wheel set without downloading the wheels (pip's dry run reads their
+    metadata only); returns the platforms that do not resolve, after printing pip's reason."""
+    import tempfile
+
+    failed = []
+    for platform in platforms:
+        pins = {**pinned(), **PLATFORM_PINS.get(platform, {})}
+        _, binary = _wanted(pins)
+        with tempfile.TemporaryDirectory() as tmp:
+            constraints = Path(tmp) / "constraints.txt"
+            constraints.write_text("\n".join(f"{k}=={v}" for k, v in pins.items()) + "\n")
+            cmd = [sys.executable, "-m", "pip", "install", "--dry-run", "--quiet", "--ignore-installed"]
+            cmd += ["--only-binary=:all:", "--target", str(Path(tmp) / "target"), *_pip_platform_args(platform)]
+            cmd += ["-c", str(constraints), *binary]
+            result = subprocess.run(cmd, capture_output=True, text=True)
+        ok = result.returncode == 0
+        print(f"{platform}: {'resolves' if ok else 'does NOT resolve'}")
+        if not ok:
+            print("\n".join(line for line in result.stderr.splitlines() if "ERROR" in line))
+            failed.append(platform)
+    return failed
+
+
 def fetch_wheels(platform: str) -> list[Path]:
     """Wheels for one Blender platform (downloaded once into ~/.cache/pcdance-wheels/<platform>)."""
     target = WHEEL_CACHE / platform
     target.mkdir(parents=True, exist_ok=True)
     pins = {**pinned(), **PLATFORM_PINS.get(platform, {})}
-    wanted = [line.strip() for line in (REPO / "requirements-addon.txt").read_text().splitlines()]
-    wanted = [w for w in wanted if w and not w.startswith("#")]
-    binary = [f"{w}=={pins[_canon(w)]}" for w in wanted if _canon(w) not in SOURCE_ONLY]
+    wanted, binary = _wanted(pins)
     constraints = target / "constraints.txt"
     constraints.write_text("\n".join(f"{k}=={v}" for k, v in pins.items()) + "\n")
     cmd = [sys.executable, "-m", "pip", "download", "--quiet", "--only-binary=:all:", "--dest", str(target)]
-    cmd += ["--python-version", "3.11", "--implementation", "cp", "--abi", "cp311", "--abi", "abi3", "--abi", "none"]
-    for tag in PIP_PLATFORMS[platform] + ["any"]:
-        cmd += ["--platform", tag]
-    cmd += ["-c", str(constraints), *binary]
+    cmd += [*_pip_platform_args(platform), "-c", str(constraints), *binary]
     subprocess.run(cmd, check=True)
     if platform == host_platform():
         for w in wanted:
@@ -188,7 +221,13 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--platforms", nargs="+", default=list(ALL_PLATFORMS), choices=sorted(PIP_PLATFORMS))
     parser.add_argument("--out", type=Path, default=REPO / "dist")
+    parser.add_argument(
+        "--check-wheels", action="store_true", help="only check that each platform's wheel set resolves (no build)"
+    )
     args = parser.parse_args(argv)
+    if args.check_wheels:
+        failed = check_wheels(args.platforms)
+        raise SystemExit(f"wheels do not resolve for {', '.join(failed)}" if failed else 0)
     for z in build(args.platforms, args.out):
         print(f"{z}  {z.stat().st_size / 1e6:.1f} MB")
 

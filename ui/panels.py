@@ -3,6 +3,8 @@
 
 import bpy
 
+from .preferences import tracker_label
+
 
 class _PCDancePanel:
     bl_space_type = "VIEW_3D"
@@ -58,6 +60,7 @@ class PCDANCE_PT_song(_PCDancePanel, bpy.types.Panel):
             col = layout.column(align=True)
             col.label(text=f"Duration: {settings.song_duration:.1f} s")
             col.label(text=f"Tempo: {settings.song_tempo:.0f} bpm, {settings.song_beats} beats")
+            col.label(text=f"Beats by {tracker_label(settings.song_tracker)}")
         row = layout.row(align=True)
         row.operator("pcdance.analyse_song", icon="FILE_REFRESH")
         row.operator("pcdance.add_song_to_scene", icon="SEQUENCE")

@@ -39,6 +39,12 @@ class PCDancePreferences(bpy.types.AddonPreferences):
             layout.label(text="madmom's trained models are non-commercial (CC BY-NC-SA 4.0)", icon="ERROR")
 
 
+def tracker_label(tracker: str) -> str:
+    """The short name and licence of the tracker an analysis names (its first word is the tracker's)."""
+    key = tracker.split(" ")[0].lower() if tracker else ""
+    return next((name for item, name, _ in TRACKER_ITEMS if item == key), tracker)
+
+
 _session = {"tracker": None}  # batch.py --beat-tracker: this process only, the user's preferences untouched
 
 

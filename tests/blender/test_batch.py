@@ -86,6 +86,7 @@ def test_batch_renders_a_video_with_the_song(installed, tmp_path):
         (["--audio", SONG, "--armature", "Nobody"], "--armature Nobody: the scene has no armature"),
         (["--audio", SONG, "--db", "nowhere.npz"], "nowhere.npz"),
         (["--audio", SONG, "--out", "/no/such/folder/x.blend"], "x.blend: --out: folder /no/such/folder does not"),
+        (["--audio", SONG, "--beat-tracker", "aubio"], "--beat-tracker: invalid choice: 'aubio'"),
     ],
 )
 def test_batch_failures_exit_non_zero_with_the_error_on_stderr(installed, tmp_path, args, message):
@@ -93,6 +94,18 @@ def test_batch_failures_exit_non_zero_with_the_error_on_stderr(installed, tmp_pa
     assert run.returncode == 2
     assert "error: " in run.stderr and message in run.stderr, run.stderr[-2000:]
     assert not (tmp_path / "never.bvh").exists()
+
+
+def test_batch_names_the_beat_tracker_and_takes_another(installed, tmp_path):
+    """The log names the tracker and its licence; --beat-tracker changes which tracker times the dance
+    (and so the dance), for this process only."""
+    default = _batch(installed, "--audio", SONG, "--bvh", tmp_path / "beatnet.bvh")
+    assert default.returncode == 0, default.stderr[-2000:]
+    assert "beats by BeatNet" in default.stderr and "CC BY 4.0" in default.stderr
+    other = _batch(installed, "--audio", SONG, "--beat-tracker", "librosa", "--bvh", tmp_path / "librosa.bvh")
+    assert other.returncode == 0, other.stderr[-2000:]
+    assert "beats by librosa" in other.stderr
+    assert (tmp_path / "beatnet.bvh").read_bytes() != (tmp_path / "librosa.bvh").read_bytes()
 
 
 def test_batch_dances_a_named_armature_with_a_bone_map_file(installed, tmp_path):

@@ -2,11 +2,14 @@
 """The extension zip: contents, install, registration, the bundled wheels, unregistration."""
 
 import importlib
+import os
 import sys
 import zipfile
+from pathlib import Path
 
 import addon_utils
 import bpy
+import numpy as np
 import pytest
 
 
@@ -60,12 +63,27 @@ def test_unregister_and_register_again(fresh_scene, installed):
 
 
 def test_music_analysis_runs_inside_blender(installed):
-    """The core's music stage on the add-on's own bundled librosa and madmom (4.5 has no others)."""
+    """The core's music stage on the add-on's own bundled wheels (4.5 and 4.2 have no others): the
+    default tracker is the licence-clean BeatNet, run from the zip's model and madmom-infer wheel,
+    and it finds the clip's beats where madmom (opt-in, also bundled on Linux) finds them."""
     from tests.conftest import FIXTURES
 
     music = importlib.import_module(f"{installed}.pcdance_addon.music.analysis")
     beats = importlib.import_module(f"{installed}.pcdance_addon.music.beats")
-    result = music.analyze(FIXTURES / "xmoto_madeirastew_trim.ogg")
+    prefs = bpy.context.preferences.addons[installed].preferences
+    assert prefs.beat_tracker == beats.DEFAULT_TRACKER == "beatnet"
+    result = music.analyze(FIXTURES / "xmoto_madeirastew_trim.ogg", prefs.beat_tracker)
     assert result.n_units == 6 and result.logmel.shape == (6, 1, 96, 200)
-    assert result.tracker == beats.MADMOM
-    assert 60 < result.tempo_bpm < 200
+    assert result.tracker == beats.BEATNET and "CC BY 4.0" in result.tracker
+    assert 60 < result.tempo_bpm < 200 and len(result.beats) >= 12
+    # The network and its front end came from the extension, not from this test's environment.
+    model = Path(importlib.import_module(f"{installed}.pcdance_addon.music.beatnet").MODEL_PATH)
+    assert model.is_file() and model.is_relative_to(os.environ["BLENDER_USER_RESOURCES"])
+    if bpy.app.version < (5, 0, 0):  # the 4.x environments hold bpy and pytest only
+        wheel = Path(sys.modules["madmom_infer"].__file__)
+        assert wheel.is_relative_to(os.environ["BLENDER_USER_RESOURCES"]), wheel
+    madmom = music.analyze(FIXTURES / "xmoto_madeirastew_trim.ogg", "madmom")
+    assert madmom.tracker == beats.MADMOM
+    # BeatNet hears this clip at half madmom's tempo: every BeatNet beat is one of madmom's.
+    near = np.abs(result.beats[:, None] - madmom.beats[None, :]).min(axis=1)
+    assert np.mean(near <= 0.07) >= 0.9

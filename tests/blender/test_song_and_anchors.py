@@ -32,6 +32,23 @@ def test_choosing_a_song_shows_its_duration_tempo_and_beats(fresh_scene):
     assert bpy.ops.pcdance.analyse_song() == {"FINISHED"}
 
 
+def test_the_beat_tracker_preference_chooses_the_tracker_the_panel_names(fresh_scene, installed):
+    beats = importlib.import_module(f"{installed}.pcdance_addon.music.beats")
+    prefs = bpy.context.preferences.addons[installed].preferences
+    settings = bpy.context.scene.pcdance
+    settings.song = str(SONG)
+    assert settings.song_tracker == beats.BEATNET and "CC BY 4.0" in settings.song_tracker
+    default_beats = settings.song_beats
+    try:
+        prefs.beat_tracker = "librosa"
+        settings.song = ""
+        settings.song = str(SONG)
+        assert settings.song_tracker == beats.LIBROSA
+        assert settings.song_beats != default_beats  # librosa hears the clip at madmom's 187 bpm
+    finally:
+        prefs.beat_tracker = "beatnet"
+
+
 def test_an_unreadable_song_is_named_in_the_panel_and_the_report(fresh_scene, tmp_path):
     bad = tmp_path / "broken.ogg"
     bad.write_bytes(b"OggS not really")

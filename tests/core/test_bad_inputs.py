@@ -75,6 +75,8 @@ ROWS = [
     (["analyze", "{d}/folder"], "folder"),
     (["analyze", "{short}"], "shorter than one 2-s unit"),
     (["analyze", "{silent}"], "silent.wav"),
+    (["analyze", str(SONG), "--beat-tracker", "aubio"], "invalid choice: 'aubio'"),
+    ([*GEN, "--out", "{d}/o.bvh", "--beat-tracker", "clap"], "invalid choice: 'clap'"),
     (["generate", "--audio", "{d}/missing.ogg", "--out", "{d}/o.bvh"], "missing.ogg"),
     ([*GEN, "--out", "{d}/afile/o.bvh"], "afile"),
     ([*GEN, "--out", "{d}/folder"], "folder"),

@@ -58,3 +58,17 @@ def test_build_db_with_an_explicit_mapping(tmp_path, salsa_bvh):
     (tmp_path / "bad.json").write_text("[1, 2]")
     out = _run("build-db", str(tmp_path / "y.npz"), str(renamed), "--mapping", str(tmp_path / "bad.json"))
     assert out.returncode == 2 and "bad.json" in out.stderr
+
+
+def test_analyze_names_the_tracker_it_was_told_to_use():
+    from tests.conftest import FIXTURES
+
+    song = str(FIXTURES / "xmoto_madeirastew_trim.ogg")
+    default = _run("analyze", song, "--json")
+    assert default.returncode == 0, default.stderr
+    beatnet = json.loads(default.stdout)
+    assert beatnet["tracker"].startswith("BeatNet") and "CC BY 4.0" in beatnet["tracker"]
+    madmom = json.loads(_run("analyze", song, "--json", "--beat-tracker", "madmom").stdout)
+    assert madmom["tracker"].startswith("madmom") and "non-commercial" in madmom["tracker"]
+    # The two hear the clip an octave apart (94 and 187 bpm): the choice changes the beats.
+    assert abs(madmom["beats"] - 2 * beatnet["beats"]) <= 2
