@@ -36,28 +36,10 @@ from pcdance_addon.motion.features import foot_skating
 from pcdance_addon.synthesis.generate import generate
 from pcdance_addon.synthesis.synthesize import SynthesisSettings
 from tools.eval_metrics import jerk
+from tools.reference_beats import essentia_beats, librosa_beats
 
 SIGMA = 0.05  # s, Bailando's BAS
 SPEED_SMOOTH_FRAMES = 2.5  # at 30 fps
-
-
-def librosa_beats(song: Path) -> np.ndarray:
-    """Beat times (s) from librosa's own tracker, on the song decoded by librosa at 22.05 kHz."""
-    import librosa
-
-    y, sr = librosa.load(str(song), sr=22050, mono=True)
-    _, frames = librosa.beat.beat_track(y=y, sr=sr, units="frames")
-    return librosa.frames_to_time(frames, sr=sr)
-
-
-def essentia_beats(song: Path) -> np.ndarray | None:
-    """Beat times (s) from essentia's multi-feature tracker, or None without essentia."""
-    try:
-        import essentia.standard as es
-    except ImportError:
-        return None
-    audio = es.MonoLoader(filename=str(song), sampleRate=44100)()
-    return np.asarray(es.RhythmExtractor2013(method="multifeature")(audio)[1], dtype=np.float64)
 
 
 def speed_minima(positions: np.ndarray, fps: float) -> np.ndarray:

@@ -4,7 +4,13 @@ excerpts (features, beats), and the training dances as a motion database.
 
 Each test dance is read with the set's clock correction and offset (tools/dance_with_melody_alignment.json):
 skeleton frame i plays at song time start + scale * i / 25 + offset. The excerpt is the song under
-the dance, in whole 2-s units; the real dance is resampled onto that clock at 30 fps.
+the dance, in whole 2-s units; the real dance is resampled onto that clock at 30 fps. The per-dance
+offsets were chosen to maximise BAS, so each test song also carries the dance read without them
+(``real_untuned``: the pairing's start position and the clock scale alone), for a real row that is
+not tuned on the metric it is scored with.
+
+Beats of the excerpt from three trackers: the add-on's default (``beats``, what PC-Dance dances to),
+madmom's and librosa's own (``beats_madmom``, ``beats_librosa``), the evaluation's BAS columns.
 """
 
 import hashlib
@@ -22,6 +28,7 @@ from pcdance_addon.music.features import FRAME_RATE, FRAMES_PER_UNIT, song_frame
 from pcdance_addon.timing import TARGET_FPS
 from tools.dance_with_melody import FPS as DANCE_FPS
 from tools.dance_with_melody import load_dance
+from tools.reference_beats import librosa_beats
 from tools.shared_data import REPO, data_set
 
 STYLES = ("C", "R", "T", "W")
@@ -36,8 +43,11 @@ class TestSong:
     style: str  # C, R, T or W
     logmel: np.ndarray  # [N, 1, 96, 200]
     rhythm: np.ndarray  # [N, 2, 200]
-    beats: np.ndarray  # s, excerpt time
+    beats: np.ndarray  # s, excerpt time: the add-on's default tracker
     real: CanonicalMotion  # the real dance on the excerpt's clock, 30 fps, N units long
+    beats_madmom: np.ndarray = None  # s, excerpt time
+    beats_librosa: np.ndarray = None  # s, excerpt time: librosa.beat.beat_track on the song itself
+    real_untuned: CanonicalMotion = None  # the real dance without the BAS-tuned offset, N units long
 
     @property
     def n_units(self) -> int:
@@ -79,36 +89,66 @@ def test_song(name: str, max_units: int | None = None) -> TestSong:
     folder = data_set("dance-with-melody") / name
     dance = load_dance(folder)
     scale, offsets = _alignment()
-    t0 = (dance.start_position or 0) / DANCE_FPS + offsets.get(name, 0.0)
-    # On the song's clock the dance lasts scale times longer: resample it as if recorded at 25 / scale.
-    real = CanonicalMotion(dance.motion.local_rot, dance.motion.root_pos, DANCE_FPS / scale, dict(dance.motion.source))
-    real = real.resampled(TARGET_FPS)
-    if t0 < 0:
-        # The dance starts before the song's first sample: drop that part of it.
-        skip = int(np.ceil(-t0 * TARGET_FPS))
-        real = CanonicalMotion(real.local_rot[skip:], real.root_pos[skip:], TARGET_FPS, real.source)
-        t0 += skip / TARGET_FPS
-    # The product's default tracker: the evaluation scores the beats a user gets.
+    start = (dance.start_position or 0) / DANCE_FPS
+    t0 = start + offsets.get(name, 0.0)
+    real, t0 = _real_on_song_clock(dance, scale, t0)
+    # The product's default tracker: PC-Dance dances to the beats a user gets.
     song = decode(folder / "audio.mp3", beat_rate=BEAT_RATES[DEFAULT_TRACKER])
     n_song, _ = unit_count(len(song.audio))
     frames = song_frames(song.audio, n_song)
     beats = track(song.beat_audio, frames["onset"], n_song * FRAMES_PER_UNIT, DEFAULT_TRACKER).beats
+    madmom = decode(folder / "audio.mp3", beat_rate=BEAT_RATES["madmom"]).beat_audio
+    beats_madmom = track(madmom, frames["onset"], n_song * FRAMES_PER_UNIT, "madmom").beats
+    beats_librosa = librosa_beats(folder / "audio.mp3")
     first = int(round(t0 * FRAME_RATE))
     n = min(real.n_frames // 60, (frames["onset"].shape[-1] - first) // FRAMES_PER_UNIT)
     if max_units:
         n = min(n, max_units)
     span = slice(first, first + n * FRAMES_PER_UNIT)
     logmel, rhythm = unit_features({k: v[..., span] for k, v in frames.items()}, n)
-    excerpt_beats = beats[(beats >= t0) & (beats < t0 + 2.0 * n)] - t0
+
+    def excerpt(times):
+        return times[(times >= t0) & (times < t0 + 2.0 * n)] - t0
+
     real = CanonicalMotion(real.local_rot[: 60 * n], real.root_pos[: 60 * n], TARGET_FPS, real.source)
-    return TestSong(name, name.split("_")[1], logmel, rhythm, excerpt_beats, real)
+    # The same dance placed by its start position alone: at that placement, the same excerpt's clock.
+    untuned, u0 = _real_on_song_clock(dance, scale, start)
+    lead = int(round((t0 - u0) * TARGET_FPS))  # frames of the untuned dance before the excerpt starts
+    idx = np.clip(np.arange(60 * n) + lead, 0, untuned.n_frames - 1)
+    untuned = CanonicalMotion(untuned.local_rot[idx], untuned.root_pos[idx], TARGET_FPS, untuned.source)
+    return TestSong(
+        name,
+        name.split("_")[1],
+        logmel,
+        rhythm,
+        excerpt(beats),
+        real,
+        beats_madmom=excerpt(beats_madmom),
+        beats_librosa=excerpt(beats_librosa),
+        real_untuned=untuned,
+    )
 
 
-def training_database(names: list[str]) -> tuple[MotionDatabase, np.ndarray]:
-    """The training dances as a database (no embeddings), cached, and each unit's style letter."""
+def _real_on_song_clock(dance, scale: float, t0: float) -> tuple[CanonicalMotion, float]:
+    """The dance at 30 fps on the song's clock, starting at song time ``t0`` (clipped at the song's
+    start: a part before the first sample is dropped); returns it and its start time."""
+    # On the song's clock the dance lasts scale times longer: resample it as if recorded at 25 / scale.
+    real = CanonicalMotion(dance.motion.local_rot, dance.motion.root_pos, DANCE_FPS / scale, dict(dance.motion.source))
+    real = real.resampled(TARGET_FPS)
+    if t0 < 0:
+        skip = int(np.ceil(-t0 * TARGET_FPS))
+        real = CanonicalMotion(real.local_rot[skip:], real.root_pos[skip:], TARGET_FPS, real.source)
+        t0 += skip / TARGET_FPS
+    return real, t0
+
+
+def training_database(names: list[str], mirror: bool = False) -> tuple[MotionDatabase, np.ndarray]:
+    """The training dances as a database (no embeddings), cached, and each unit's style letter;
+    ``mirror`` adds every dance's left-right mirror image (as the shipped database does)."""
     CACHE.mkdir(parents=True, exist_ok=True)
     # The schema version is in the key, so a database from an older add-on is built again.
-    key = hashlib.sha256("\n".join([f"schema {SCHEMA_VERSION}", *names]).encode()).hexdigest()[:12]
+    parts = [f"schema {SCHEMA_VERSION}", *names] + (["mirrored"] if mirror else [])
+    key = hashlib.sha256("\n".join(parts).encode()).hexdigest()[:12]
     path = CACHE / f"train_db_{len(names)}_{key}.npz"
     if path.exists():
         db = load_database(path)
@@ -118,7 +158,7 @@ def training_database(names: list[str]) -> tuple[MotionDatabase, np.ndarray]:
             clip = load_dance(data_set("dance-with-melody") / name)
             clip.motion.source["name"] = name
             motions.append(clip.motion)
-        db = build_database(motions)
+        db = build_database(motions, mirror=mirror)
         save_database(db, path)
     styles = np.array([Path(db.sources[int(k)]["name"]).name.split("_")[1] for k in db.source_index])
     return db, styles

@@ -32,6 +32,7 @@ from pcdance_addon.synthesis.synthesize import Anchor, SynthesisSettings, synthe
 from tools import eval_data
 from tools.eval_metrics import diversity, frechet_distance, geometric_features, jerk, kinetic_features, normalise, pfc
 from tools.shared_data import REPO
+from tools.style_judge import StyleJudge
 
 WINDOW_FRAMES = 120  # features per 4-s window: 8 test dances are too few for a whole-dance covariance
 ENCODERS = {
@@ -49,10 +50,13 @@ class Row:
     settings: dict = field(default_factory=dict)
     anchors: bool = False
     seeded: bool = True
+    mirrored: bool = False  # the training dances with their left-right mirror images as the database
 
 
+REAL = "Real dances (BAS-tuned offsets)"
 ROWS = [
-    Row("Real dances (test split)", "real", seeded=False),
+    Row(REAL, "real", seeded=False),
+    Row("Real dances (start position and clock only)", "real_untuned", seeded=False),
     Row("Random walk on the motion graph", "random"),
     Row("Style retrieval, no transitions", "retrieval", seeded=False),
     Row("PC-Dance (full)", "pcdance"),
@@ -63,8 +67,10 @@ ROWS = [
         "pcdance",
         settings={"cost": preset_settings("on-the-beat").cost, "search": preset_settings("on-the-beat").search},
     ),
+    Row("PC-Dance, mirrored database", "pcdance", mirrored=True),
     Row("without triplet loss", "pcdance", encoders="no_triplet"),
-    Row("without rhythm alignment", "pcdance", encoders="no_rhythm"),
+    Row("without rhythm alignment (untrained rhythm encoders, lambda2 10)", "pcdance", encoders="no_rhythm"),
+    Row("without the rhythm term (lambda2 = 0)", "pcdance", settings={"cost": CostWeights(lambda2=0.0)}),
     Row("without adaptive graph", "pcdance", settings={"theta": -2.0, "general_fraction": 1.0}),
     Row("without smoothing", "pcdance", settings={"blend_frames": 0}),
     Row("PC-Dance with 3 anchors", "pcdance", anchors=True),
@@ -78,7 +84,8 @@ class Dance:
     song: str
     positions: np.ndarray  # [T, 22, 3] at 30 fps
     cuts: np.ndarray
-    predicted_styles: np.ndarray | None = None  # per 2-s unit, by the evaluation's style classifier
+    predicted_styles: np.ndarray | None = None  # per 2-s unit, by the shipped dance encoder's centroids
+    judged_styles: np.ndarray | None = None  # per 4-s window, by the independent style judge
     terms: dict | None = None
     anchor_error: list = field(default_factory=list)
     path: np.ndarray | None = None
@@ -92,8 +99,10 @@ class Harness:
             train, test = eval_data.split(4, 2) if tiny else eval_data.split()
         self.tiny = tiny
         self.seeds = list(range(1 if tiny else seeds))
+        self.train = train
         self.db, self.unit_styles = eval_data.training_database(train)
         self.graph = build_graph(self.db)
+        self._mirrored = None
         self.songs = [eval_data.test_song(name, max_units=6 if tiny else None) for name in test]
         self.embedded = {}
         self.notes = []
@@ -103,6 +112,17 @@ class Harness:
         unit = style / np.linalg.norm(style, axis=1, keepdims=True)
         self.classes = sorted(set(self.unit_styles))
         self.centroids = np.stack([unit[self.unit_styles == c].mean(axis=0) for c in self.classes])
+        # The independent judge: joint positions of the real training dances, nothing of the encoders.
+        dances = [self.db.positions[self.db.source_index == k].reshape(-1, 22, 3) for k in range(len(self.db.sources))]
+        styles = [Path(s["name"]).name.split("_")[1] for s in self.db.sources]
+        self.judge = StyleJudge().fit(dances, styles)
+
+    def mirrored(self):
+        """The training database with every dance's mirror image, its graph and its units' styles."""
+        if self._mirrored is None:
+            db, styles = eval_data.training_database(self.train, mirror=True)
+            self._mirrored = (db, build_graph(db), styles)
+        return self._mirrored
 
     def encoder_dir(self, name: str) -> Path:
         path = ENCODERS[name]
@@ -132,6 +152,8 @@ class Harness:
         for song in self.songs:
             if row.kind == "real":
                 motion, cuts, extra = song.real, np.zeros(0, int), {}
+            elif row.kind == "real_untuned":
+                motion, cuts, extra = song.real_untuned, np.zeros(0, int), {}
             elif row.kind == "random":
                 path = [int(rng.integers(self.db.n_units))]
                 for _ in range(song.n_units - 1):
@@ -151,7 +173,12 @@ class Harness:
             else:
                 enc = self.encoder_dir(row.encoders)
                 music_style, music_rhythm = embed_music(song.logmel, song.rhythm, enc)
-                dance_style, dance_rhythm = self.db_embeddings(row.encoders)
+                db, graph = self.db, self.graph
+                if row.mirrored:
+                    db, graph, _ = self.mirrored()
+                    dance_style, dance_rhythm = embed_dance(db.rot6d, db.rhythm, enc)
+                else:
+                    dance_style, dance_rhythm = self.db_embeddings(row.encoders)
                 settings = SynthesisSettings(seed=seed, **row.settings)
                 anchors = []
                 if row.anchors:
@@ -159,8 +186,8 @@ class Harness:
                         t = round(frac * song.n_units * 2.0 * 30) / 30.0
                         anchors.append(Anchor(t, song.real.local_rot[int(round(t * 30))], f"at {t:.1f} s"))
                 result = synthesize(
-                    self.db,
-                    self.graph,
+                    db,
+                    graph,
                     music_style,
                     music_rhythm,
                     dance_style,
@@ -174,6 +201,7 @@ class Harness:
             units = _units_of(motion)
             dance = Dance(song.name, motion.positions(), np.asarray(cuts), **extra)
             dance.predicted_styles = self.classify(*units) if units is not None else None
+            dance.judged_styles = self.judge.predict(dance.positions)
             out.append(dance)
         return out
 
@@ -212,17 +240,34 @@ def dance_record(h: Harness, d: Dance) -> dict:
     near = np.zeros(len(j), dtype=bool)
     for c in d.cuts:
         near[max(0, c - 3) : c + 2] = True
-    correct = list(d.predicted_styles == songs[d.song].style) if d.predicted_styles is not None else []
+    song = songs[d.song]
+    correct = list(d.predicted_styles == song.style) if d.predicted_styles is not None else []
+    dance_beats = motion_beats(d.positions, 30.0)
     return {
         "kin": kin,
         "geo": geo,
-        "bas": beat_alignment_score(songs[d.song].beats, motion_beats(d.positions, 30.0)),
+        "bas": beat_alignment_score(song.beats, dance_beats),
+        **{f"bas_{k}": v for k, v in bas_and_chance(song.beats_madmom, dance_beats, "madmom").items()},
+        **{f"bas_{k}": v for k, v in bas_and_chance(song.beats_librosa, dance_beats, "librosa").items()},
         "correct": correct,
+        "judged": list(d.judged_styles == song.style) if d.judged_styles is not None else [],
         "skating": float(foot_skating(d.positions, 30.0).mean()),
         "pfc": pfc(d.positions, 30.0),
         "jerk_cut": float(j[near].mean()) if near.any() else None,
         "jerk_in": float(j[~near].mean()),
         "anchor_error": list(d.anchor_error),
+    }
+
+
+def bas_and_chance(music_beats, dance_beats, name: str) -> dict:
+    """BAS against ``music_beats`` and against them shifted by half their median interval: a dance
+    that ignores the beat scores the same on both (chance)."""
+    if music_beats is None or len(music_beats) < 2:
+        return {name: float("nan"), f"{name}_shifted": float("nan")}
+    half = 0.5 * float(np.median(np.diff(music_beats)))
+    return {
+        name: beat_alignment_score(music_beats, dance_beats),
+        f"{name}_shifted": beat_alignment_score(music_beats + half, dance_beats),
     }
 
 
@@ -232,6 +277,7 @@ def aggregate(records: list[dict], reference) -> dict:
     rk, k = normalise(ref_k, np.concatenate([r["kin"] for r in records]))
     rg, g = normalise(ref_g, np.concatenate([r["geo"] for r in records]))
     correct = [c for r in records for c in r["correct"]]
+    judged = [c for r in records for c in r["judged"]]
     jerk_cut = [r["jerk_cut"] for r in records if r["jerk_cut"] is not None]
     out = {
         "FID_k": frechet_distance(rk, k),
@@ -239,7 +285,12 @@ def aggregate(records: list[dict], reference) -> dict:
         "Div_k": diversity(k),
         "Div_g": diversity(g),
         "BAS": float(np.mean([r["bas"] for r in records])),
-        "Style acc": float(np.mean(correct)) if correct else float("nan"),
+        "BAS madmom": float(np.nanmean([r["bas_madmom"] for r in records])),
+        "madmom shifted": float(np.nanmean([r["bas_madmom_shifted"] for r in records])),
+        "BAS librosa": float(np.nanmean([r["bas_librosa"] for r in records])),
+        "librosa shifted": float(np.nanmean([r["bas_librosa_shifted"] for r in records])),
+        "Style acc": float(np.mean(judged)) if judged else float("nan"),
+        "Style (encoder)": float(np.mean(correct)) if correct else float("nan"),
         "Skating (cm/s)": 100 * float(np.mean([r["skating"] for r in records])),
         "PFC": float(np.mean([r["pfc"] for r in records])),
         "Jerk at cuts": float(np.mean(jerk_cut)) if jerk_cut else float("nan"),
@@ -282,7 +333,12 @@ COLUMNS = [
     "Div_k",
     "Div_g",
     "BAS",
+    "BAS madmom",
+    "madmom shifted",
+    "BAS librosa",
+    "librosa shifted",
     "Style acc",
+    "Style (encoder)",
     "Skating (cm/s)",
     "PFC",
     "Jerk at cuts",
@@ -318,11 +374,50 @@ def run(out_dir: Path, seeds: int, tiny: bool) -> dict:
         results[row.name] = per_seed
         intervals[row.name] = song_intervals(h, dances_by_row[row.name], ref, 20 if tiny else RESAMPLES)
         print(f"{row.name}: {per_seed[0]}", file=sys.stderr)
+    unseen = songs_without_dances(h, tiny)
     elapsed = time.perf_counter() - start
     out_dir.mkdir(parents=True, exist_ok=True)
     figures = _figures(h, dances_by_row, results, out_dir)
-    _write_report(h, results, intervals, figures, out_dir, elapsed, tiny)
+    _write_report(h, results, intervals, figures, out_dir, elapsed, tiny, unseen)
     return results
+
+
+def songs_without_dances(h: Harness, tiny: bool) -> list[dict]:
+    """The full model as a user runs it (default database, shipped encoders, default tracker) on the
+    GPL songs of ``get-music.sh``, which have no real dance: BAS against madmom's and librosa's beats
+    beside their half-beat-shifted chance, cuts per minute, skating, jerk at cuts, and the styles the
+    independent judge sees in the dances (these songs are not ballroom: the styles come from the
+    encoders' four training classes)."""
+    from collections import Counter
+
+    from pcdance_addon.music.analysis import analyze
+    from pcdance_addon.synthesis.generate import generate
+    from tools.check_music import music_dir
+    from tools.reference_beats import librosa_beats
+
+    rows = []
+    for path in sorted(music_dir().glob("*.ogg"))[: 1 if tiny else None]:
+        dance, _ = generate(path)
+        motion = dance.result.motion
+        positions = motion.positions()
+        beats = motion_beats(positions, 30.0)
+        madmom = analyze(path, "madmom").beats
+        row = {"song": path.stem, "minutes": motion.duration / 60}
+        for name, music in (("madmom", madmom), ("librosa", librosa_beats(path))):
+            row.update(bas_and_chance(music[music < motion.duration], beats, name))
+        j = jerk(positions, 30.0)
+        near = np.zeros(len(j), dtype=bool)
+        for c in dance.result.cuts:
+            near[max(0, c - 3) : c + 2] = True
+        row["cuts per minute"] = len(dance.result.cuts) / row["minutes"]
+        row["skating"] = 100 * float(foot_skating(positions, 30.0).mean())
+        row["jerk at cuts"] = float(j[near].mean()) if near.any() else float("nan")
+        judged = Counter(h.judge.predict(positions).tolist())
+        total = max(sum(judged.values()), 1)
+        row["styles"] = ", ".join(f"{s} {judged.get(s, 0) / total:.0%}" for s in eval_data.STYLES)
+        rows.append(row)
+        print(f"unseen song {path.stem}: {row}", file=sys.stderr)
+    return rows
 
 
 def _reference(h: Harness):
@@ -340,7 +435,7 @@ def _figures(h: Harness, dances: dict, results: dict, out: Path) -> list[str]:
     names = []
     song = h.songs[0]
     full = dances["PC-Dance (full)"][0]
-    real = dances["Real dances (test split)"][0]
+    real = dances[REAL][0]
     # 1. Music beats against motion beats.
     fig, ax = plt.subplots(figsize=(10, 2.6))
     span = min(20.0, song.n_units * 2.0)
@@ -389,7 +484,47 @@ def _figures(h: Harness, dances: dict, results: dict, out: Path) -> list[str]:
     fig.savefig(out / "fid.png", dpi=110)
     names.append("fid.png")
     plt.close(fig)
+    # 5. A contact sheet: every row's dance of the same song at the same frames.
+    fig = _contact_sheet(dances, song, plt)
+    fig.savefig(out / "contact_sheet.png", dpi=90)
+    names.append("contact_sheet.png")
+    plt.close(fig)
     return names
+
+
+CONTACT_FRAMES = 8
+
+
+def _stick_figure(ax, p, color) -> None:
+    """Joints ``p`` [22, 3] as a front-view stick figure, centred on the root over the floor."""
+    from pcdance_addon.motion.skeleton import PARENTS
+
+    p = p - p[0] * [1, 0, 1]
+    for j, parent in enumerate(PARENTS):
+        if parent >= 0:
+            ax.plot([p[parent, 0], p[j, 0]], [p[parent, 1], p[j, 1]], color=color, lw=1.5)
+    ax.set_xlim(-0.9, 0.9)
+    ax.set_ylim(-0.1, 2.0)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def _contact_sheet(dances: dict, song, plt):
+    """One line per row: its dance of ``song`` at the same eight frames across the excerpt."""
+    frames = np.linspace(0, song.n_units * 60 - 1, CONTACT_FRAMES).astype(int)
+    fig, axes = plt.subplots(len(dances), CONTACT_FRAMES, figsize=(1.3 * CONTACT_FRAMES, 1.6 * len(dances)))
+    for r, (name, row_dances) in enumerate(dances.items()):
+        d = next(x for x in row_dances if x.song == song.name)
+        for c, f in enumerate(frames):
+            ax = axes[r, c]
+            _stick_figure(ax, d.positions[min(f, len(d.positions) - 1)], f"C{r % 10}")
+            if r == 0:
+                ax.set_title(f"{f / 30:.1f} s", fontsize=8)
+        axes[r, 0].set_ylabel(name.replace(" (", "\n("), fontsize=6, rotation=0, ha="right", va="center")
+    fig.suptitle(f"Every row's dance of {song.name} at the same frames (front view)")
+    fig.tight_layout()
+    return fig
 
 
 def _cut_strip(h: Harness, full: Dance, plt):
@@ -423,10 +558,17 @@ def _cut_strip(h: Harness, full: Dance, plt):
 CLAIMS = [
     # (claim, row a, row b, metric, a should be lower?)
     # PC-Dance's own, beyond the paper: beat sync (on in the full row) against the plain units.
+    # BAS by madmom's beats: not the tracker PC-Dance dances to (BeatNet), so not its own measure.
     ("Beat sync puts the dance on the beat: BAS above the plain 2-s units", "PC-Dance (full)",
-     "beat sync off (the paper's plain 2-s units)", "BAS", False),
-    ("... and above the real dances", "PC-Dance (full)", "Real dances (test split)", "BAS", False),
-    ("... and above a random walk", "PC-Dance (full)", "Random walk on the motion graph", "BAS", False),
+     "beat sync off (the paper's plain 2-s units)", "BAS madmom", False),
+    ("... and above its own half-beat-shifted score (chance)", "PC-Dance (full)", "PC-Dance (full)",
+     ("BAS madmom", "madmom shifted"), False),
+    ("... and above the real dances (offsets tuned on BAS)", "PC-Dance (full)", REAL, "BAS madmom", False),
+    ("... and above the real dances (start position and clock only)", "PC-Dance (full)",
+     "Real dances (start position and clock only)", "BAS madmom", False),
+    ("... and above a random walk", "PC-Dance (full)", "Random walk on the motion graph", "BAS madmom", False),
+    ("... and by librosa's beats too, above the plain units", "PC-Dance (full)",
+     "beat sync off (the paper's plain 2-s units)", "BAS librosa", False),
     ("Beat sync costs nothing in realism: FID_k no higher than the plain units'", "PC-Dance (full)",
      "beat sync off (the paper's plain 2-s units)", "FID_k", True),
     ("... nor FID_g", "PC-Dance (full)", "beat sync off (the paper's plain 2-s units)", "FID_g", True),
@@ -444,8 +586,12 @@ CLAIMS = [
     ("The triplet loss helps: without it FID_k is higher", "PC-Dance (full)", "without triplet loss", "FID_k", True),
     ("The triplet loss helps: without it style accuracy is lower", "PC-Dance (full)", "without triplet loss",
      "Style acc", False),
-    ("Rhythm alignment helps: without it the beat alignment is lower", "PC-Dance (full)", "without rhythm alignment",
-     "BAS", False),
+    ("Rhythm alignment helps: with untrained rhythm encoders the beat alignment is lower", "PC-Dance (full)",
+     "without rhythm alignment (untrained rhythm encoders, lambda2 10)", "BAS madmom", False),
+    ("Rhythm alignment helps: without the rhythm term the beat alignment is lower", "PC-Dance (full)",
+     "without the rhythm term (lambda2 = 0)", "BAS madmom", False),
+    ("The mirrored database dances closer to real (FID_k)", "PC-Dance, mirrored database", "PC-Dance (full)",
+     "FID_k", True),
     ("The adaptive graph helps style: without it style accuracy is lower", "PC-Dance (full)",
      "without adaptive graph", "Style acc", False),
     ("Smoothing removes the jolt at cuts (jerk at cuts)", "PC-Dance (full)", "without smoothing", "Jerk at cuts", True),
@@ -466,9 +612,11 @@ def _claims(results: dict, intervals: dict) -> list[str]:
     """Each claim with both rows' means and intervals, and whether it holds here."""
     lines = ["| claim | PC-Dance or full | other row | holds here |", "| --- | ---: | ---: | --- |"]
     for claim, a, b, metric, lower in CLAIMS:
-        va = [r[metric] for r in results.get(a, []) if np.isfinite(r[metric])]
-        vb = [r[metric] for r in results.get(b, []) if np.isfinite(r[metric])]
-        ia, ib = intervals.get(a, {}).get(metric), intervals.get(b, {}).get(metric)
+        # A pair of metrics compares two columns of one row (a score against its chance).
+        metric_a, metric_b = metric if isinstance(metric, tuple) else (metric, metric)
+        va = [r[metric_a] for r in results.get(a, []) if np.isfinite(r[metric_a])]
+        vb = [r[metric_b] for r in results.get(b, []) if np.isfinite(r[metric_b])]
+        ia, ib = intervals.get(a, {}).get(metric_a), intervals.get(b, {}).get(metric_b)
         if not va or not vb or ia is None or ib is None:
             lines.append(f"| {claim} | - | - | not measurable here |")
             continue
@@ -479,7 +627,14 @@ def _claims(results: dict, intervals: dict) -> list[str]:
 
 
 def _write_report(
-    h: Harness, results: dict, intervals: dict, figures: list[str], out: Path, elapsed: float, tiny: bool
+    h: Harness,
+    results: dict,
+    intervals: dict,
+    figures: list[str],
+    out: Path,
+    elapsed: float,
+    tiny: bool,
+    unseen: list[dict] | None = None,
 ) -> None:
     lines = [
         "# Evaluation on Dance with Melody (held-out dances)",
@@ -507,7 +662,34 @@ def _write_report(
             f"Anchor fidelity (3 anchors per song, poses of the real dance): mean joint error {before:.2f} cm "
             f"before the blend, {after:.2g} cm after.",
         ]
+    real_judged = [s.style for s in h.songs], [h.judge.predict(s.real.positions()) for s in h.songs]
+    hits = [w == style for style, windows in zip(*real_judged, strict=True) for w in windows]
+    lines += [
+        "",
+        f"The style judge's accuracy on the real test dances, the ceiling of the Style acc column: "
+        f"{np.mean(hits):.3f} over {len(hits)} windows of 4 s.",
+    ]
     lines += ["", "## The paper's claims, and PC-Dance's own, on this data", ""] + _claims(results, intervals)
+    if unseen:
+        lines += [
+            "",
+            "## Songs without dances",
+            "",
+            "The full model as a user runs it (the shipped database, encoders and beat tracker) on the GPL songs "
+            "of `../shared/data/get-music.sh`. BAS by madmom's and by librosa's beats, each beside the same beats "
+            "shifted by half a beat (chance). Styles: the independent judge's reading of the dance's 4-s windows; "
+            "these songs are not ballroom, so no style is right.",
+            "",
+            "| song | BAS madmom | shifted | BAS librosa | shifted | cuts per minute | skating (cm/s) | jerk at cuts "
+            "| judged styles |",
+            "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |",
+        ]
+        for r in unseen:
+            lines.append(
+                f"| {r['song']} | {r['madmom']:.3f} | {r['madmom_shifted']:.3f} | {r['librosa']:.3f} | "
+                f"{r['librosa_shifted']:.3f} | {r['cuts per minute']:.1f} | {r['skating']:.2f} | "
+                f"{r['jerk at cuts']:.0f} | {r['styles']} |"
+            )
     lines += [
         "",
         "## Metrics",
@@ -516,10 +698,19 @@ def _write_report(
         "(tools/eval_metrics.py, after AIST++), in 4-s windows, normalised by the real set's mean and std. Div_k, "
         "Div_g: mean pairwise distance of a row's windows. This is the AIST++/Bailando protocol, not the paper's "
         "own FID on motion-autoencoder features (no autoencoder is trained here).",
-        "- BAS: Bailando's beat alignment score of the excerpt's madmom beats against motion beats (minima of "
-        "the mean joint speed), sigma 0.05 s.",
-        "- Style acc: each 2-s unit classified by the nearest style centroid of the real training units in the "
-        "shipped dance encoder's space, against the song's style.",
+        "- BAS: Bailando's beat alignment score of the excerpt's beats against motion beats (minima of the "
+        "mean joint speed), sigma 0.05 s. *BAS*: the beats of the add-on's default tracker (BeatNet), which "
+        "PC-Dance dances to. *BAS madmom*, *BAS librosa*: madmom's beats and librosa's own tracker on librosa's "
+        "own decoding, neither what the dance was timed to; *shifted*: the same beats moved by half their "
+        "median interval, the score of a dance that ignores the beat. The claims use BAS madmom.",
+        "- Style acc: the independent style judge (tools/style_judge.py): logistic regression on the kinetic "
+        "and geometric features of 4-s windows of the real training dances, which shares no weights or "
+        "features with the encoders. Each window of a dance is judged against the song's style. *Style "
+        "(encoder)*: the earlier measure, each 2-s unit by the nearest style centroid in the shipped dance "
+        "encoder's space, which PC-Dance optimises: not independent.",
+        "- Real rows: *BAS-tuned offsets* read each test dance with the per-dance offset that maximised BAS "
+        "against its song (tools/check_dance_alignment.py); *start position and clock only* uses the "
+        "pairing's start position and the set's clock correction, nothing chosen on BAS.",
         "- Skating: mean horizontal speed of contact feet (cm/s). PFC: EDGE's physical foot contact score "
         "(lower is better). Jerk (m/s³) within 2 frames of a cut and elsewhere.",
         "",
@@ -537,9 +728,8 @@ def _write_report(
         "lower bound for graph methods.",
         "- PC-Dance's seed only breaks near-ties in the node costs, so its spread over seeds is near zero; the "
         "random walk's spread is the real variation of a stochastic baseline.",
-        "- The style classifier is the shipped dance encoder with class centroids of the training units; "
-        f"{sum(s.style == 'W' for s in h.songs)} of the {len(h.songs)} test songs are waltzes, so style accuracy "
-        "is mostly about waltz songs.",
+        f"- {sum(s.style == 'W' for s in h.songs)} of the {len(h.songs)} test songs are waltzes, so style "
+        "accuracy is mostly about waltz songs.",
         "",
         "## Figures",
         "",

@@ -25,5 +25,18 @@ def test_the_harness_runs_every_row_and_writes_the_report(tmp_path):
     full = next(line for line in report.splitlines() if line.startswith("| PC-Dance (full) |"))
     assert full.count(" [") >= 8
     assert any(v in report for v in ("| holds |", "| no |", "| tie (intervals overlap) |"))
-    for figure in ("beats.png", "cost_terms.png", "cut_smoothing.png", "fid.png"):
+    for figure in ("beats.png", "cost_terms.png", "cut_smoothing.png", "fid.png", "contact_sheet.png"):
         assert (tmp_path / figure).stat().st_size > 1000 and f"]({figure})" in report
+    # Both independent trackers' BAS beside their chance, the judge's ceiling, the songs without dances.
+    for name, per_seed in results.items():
+        r = per_seed[0]
+        for column in ("BAS madmom", "madmom shifted", "BAS librosa", "librosa shifted"):
+            assert 0.0 <= r[column] <= 1.0, (name, column)
+    assert "the ceiling of the Style acc column" in report
+    assert "## Songs without dances" in report
+    unseen = report.split("## Songs without dances")[1]
+    assert unseen.count("\n| ") >= 3  # header, rule and at least one song
+    # The untuned real row is the same dance as the tuned one, placed differently.
+    real = results["Real dances (BAS-tuned offsets)"][0]
+    untuned = results["Real dances (start position and clock only)"][0]
+    assert real["BAS madmom"] != untuned["BAS madmom"] or real["FID_k"] != untuned["FID_k"]
