@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import InputFileError
 from ..timing import UNIT_SECONDS
-from .beats import BEAT_RATES, DEFAULT_TRACKER, beat_features, check_tracker, track
+from .beats import BEAT_RATES, DEFAULT_TRACKER, beat_features, check_tracker, tempo_from_beats, track
 from .decode import decode
 from .features import FRAMES_PER_UNIT, song_frames, unit_count, unit_features
 
@@ -102,7 +102,7 @@ def analyze(path, tracker: str = DEFAULT_TRACKER, progress=None) -> MusicAnalysi
         beat_feature=beat_features(bt.activation, n_units, FRAMES_PER_UNIT),
         last_unit_partial=partial,
         beats=beats,
-        tempo_bpm=bt.tempo_bpm,
+        tempo_bpm=tempo_from_beats(beats),  # of the beats kept: where sound is
         tracker=bt.tracker,
         beat_activation=bt.activation,
         timings={"decode": t1 - t0, "features": t2 - t1, "beats": t3 - t2},

@@ -108,12 +108,17 @@ def run_network(sess, features: np.ndarray, piece_frames: int = PIECE_SECONDS * 
     return out
 
 
-def activation(audio: np.ndarray, progress=None) -> np.ndarray:
-    """Beat activation at 50 fps: the probability of a beat or a downbeat in each frame."""
+def probabilities(audio: np.ndarray, progress=None) -> np.ndarray:
+    """Per 20-ms frame of 22.05 kHz mono ``audio``: the probabilities [T, 3] of beat, downbeat and none."""
 
     def part(lo, share):
         return (lambda f: progress(lo + share * f)) if progress else None
 
     features = front_end_in_pieces(audio, part(0.0, 0.6))
-    probs = run_network(session(), features, progress=part(0.6, 0.4))
+    return run_network(session(), features, progress=part(0.6, 0.4))
+
+
+def activation(audio: np.ndarray, progress=None) -> np.ndarray:
+    """Beat activation at 50 fps: the probability of a beat or a downbeat in each frame."""
+    probs = probabilities(audio, progress)
     return (probs[:, 0] + probs[:, 1]).astype(np.float64)

@@ -333,3 +333,20 @@ def test_pure_silence_inside_the_beat_tracker_gives_no_beats():
     track = beats_module.track(np.zeros(n, np.float32), np.zeros(800), 800, "beatnet")
     assert track.activation.shape == (800,) and track.activation.max() < 0.5
     assert len(track.beats) < 3
+
+
+def test_the_fast_viterbi_finds_madmom_infers_own_paths():
+    """On BeatNet's activation of the clip, both bar HMMs (3 and 4 beats): the same path and log
+    probability as madmom-infer's own Viterbi."""
+    from pcdance_addon.music.viterbi import FastViterbi
+
+    probs = beatnet.probabilities(decode(CLIP, beat_rate=beatnet.SAMPLE_RATE).beat_audio)
+    two = np.clip(probs[:, :2].astype(np.float64), 1e-6, 0.999)
+    dbn = beats_module.BarDBN(beatnet.FPS)
+    assert [len(h.transition_model.state_space.state_positions) > 1000 for h in dbn.processor.hmms] == [True, True]
+    for hmm in dbn.processor.hmms:
+        fast = FastViterbi(hmm)
+        assert hmm.viterbi is not None and isinstance(hmm.viterbi, FastViterbi)
+        want_path, want_logp = type(hmm).viterbi(hmm, two)  # the class's own method
+        path, logp = fast(two)
+        assert np.array_equal(path, want_path) and logp == pytest.approx(want_logp, rel=1e-12)
