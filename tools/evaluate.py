@@ -446,7 +446,7 @@ def _figures(h: Harness, dances: dict, results: dict, out: Path) -> list[str]:
         mb = mb[mb < span]
         ax.plot(mb, np.full(len(mb), y), "|", ms=18, mew=2, label=label)
     ax.set_yticks([0, 1], ["real dance", "PC-Dance"])
-    ax.set_xlabel(f"time in {song.name}'s excerpt (s); grey: music beats (madmom)")
+    ax.set_xlabel(f"time in {song.name}'s excerpt (s); grey: music beats (BeatNet, which the dance is timed to)")
     ax.set_title("Music beats against motion beats (minima of joint speed)")
     fig.tight_layout()
     fig.savefig(out / "beats.png", dpi=110)
