@@ -116,9 +116,3 @@ def probabilities(audio: np.ndarray, progress=None) -> np.ndarray:
 
     features = front_end_in_pieces(audio, part(0.0, 0.6))
     return run_network(session(), features, progress=part(0.6, 0.4))
-
-
-def activation(audio: np.ndarray, progress=None) -> np.ndarray:
-    """Beat activation at 50 fps: the probability of a beat or a downbeat in each frame."""
-    probs = probabilities(audio, progress)
-    return (probs[:, 0] + probs[:, 1]).astype(np.float64)
