@@ -36,6 +36,7 @@ TRANSITION_LAMBDA, OBSERVATION_LAMBDA = 100, 16
 # against madmom's beats: mean F 0.919 and 28 songs at 0.85 or more, against 0.886 and 23 for
 # madmom's beat-only DBN on the summed activation. No other song was looked at to choose.
 BEATS_PER_BAR = (3, 4)
+NETWORK_SHARE = 0.7  # of BeatNet's stage time, for progress: the front end and network; the DBN the rest
 # Long songs go through the networks in chunks, each with context on both sides that is dropped
 # from its output, so memory stays bounded and results match a whole-song pass away from the seams.
 CHUNK_SECONDS = 60
@@ -96,12 +97,12 @@ def track(
     or from its 100-fps onset curve (librosa). The activation comes back on the 100-fps grid."""
     check_tracker(tracker)
     if tracker == "beatnet":
-        probs = beatnet.probabilities(beat_audio, progress)
+        probs = beatnet.probabilities(beat_audio, _part(progress, 0.0, NETWORK_SHARE))
         act50 = (probs[:, 0] + probs[:, 1]).astype(np.float64)
         # The DBN's observation model takes logs of beat, downbeat and 1 - both: keep them off 0.
         two = np.clip(probs[:, :2].astype(np.float64), 1e-6, None)
         two /= np.maximum(two.sum(axis=1, keepdims=True) / (1 - 1e-6), 1.0)
-        beats = _track_in_windows(BarDBN(beatnet.FPS), two, beatnet.FPS)
+        beats = _track_in_windows(BarDBN(beatnet.FPS), two, beatnet.FPS, _part(progress, NETWORK_SHARE, 1.0))
         if pulse_contrast(act50, beats, beatnet.FPS) < MIN_PULSE_CONTRAST:
             beats = np.zeros(0)
         beats = beats + BEATNET_DELAY_SECONDS
@@ -157,6 +158,11 @@ class BarDBN:
         for hmm in self.processor.hmms:
             hmm.viterbi = FastViterbi(hmm)
 
+    def set_tick(self, tick) -> None:
+        """Call ``tick(fraction)`` every few frames of the decoding (it may raise, to cancel)."""
+        for hmm in self.processor.hmms:
+            hmm.viterbi.tick = tick
+
     def __call__(self, activations: np.ndarray) -> np.ndarray:
         """Beat times (s) of activations [T, 2] (beat, downbeat) at ``fps``."""
         if not len(activations):
@@ -165,18 +171,32 @@ class BarDBN:
         return found[:, 0].astype(np.float64) if len(found) else np.zeros(0)
 
 
-def _track_in_windows(dbn, act: np.ndarray, fps: int) -> np.ndarray:
+def _part(progress, lo: float, hi: float):
+    """``progress`` for a sub-stage that runs from fraction ``lo`` to ``hi`` of the whole."""
+    return (lambda f: progress(lo + (hi - lo) * f)) if progress else None
+
+
+def _track_in_windows(dbn, act: np.ndarray, fps: int, progress=None) -> np.ndarray:
     """Run the DBN over windows of DBN_WINDOW_SECONDS overlapping by DBN_OVERLAP_SECONDS, keeping each
     window's beats up to the middle of its overlap with the next. The Viterbi back-pointers take
     states x frames memory (about 2 MB per second of music), which a one-hour song cannot afford
     in one pass; within a window the result is the DBN's own."""
     window, overlap = DBN_WINDOW_SECONDS * fps, DBN_OVERLAP_SECONDS * fps
+
+    def decode(lo, hi):
+        # A decoder that can report from inside its Viterbi (BarDBN) does, so a cancel acts within it.
+        if progress and hasattr(dbn, "set_tick"):
+            dbn.set_tick(lambda f: progress((lo + f * (hi - lo)) / len(act)))
+        return np.asarray(dbn(act[lo:hi]), dtype=np.float64)
+
     if len(act) <= window:
-        return np.asarray(dbn(act), dtype=np.float64)
+        return decode(0, len(act))
     kept, start = [], 0
     while True:
         end = min(start + window, len(act))
-        beats = np.asarray(dbn(act[start:end]), dtype=np.float64) + start / fps
+        beats = decode(start, end) + start / fps
+        if progress:
+            progress(end / len(act))
         lo = (start + overlap / 2) / fps if start > 0 else -np.inf
         hi = (end - overlap / 2) / fps if end < len(act) else np.inf
         kept.append(beats[(beats >= lo) & (beats < hi)])

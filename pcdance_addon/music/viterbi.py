@@ -16,6 +16,8 @@ model's order, as in madmom (``np.argmax`` keeps the first); the tests compare t
 
 import numpy as np
 
+TICK_FRAMES = 250  # frames between calls of ``tick``: a few ms of work, so a cancel raised there acts at once
+
 
 class FastViterbi:
     """Viterbi decoding of a madmom-infer ``HiddenMarkovModel`` (CSR transitions by destination)."""
@@ -43,6 +45,8 @@ class FastViterbi:
         self.om_pointers = np.asarray(hmm.observation_model.pointers, dtype=np.int64)
         self.initial = np.log(np.asarray(hmm.initial_distribution, dtype=np.float64))
         self.back_dtype = np.uint16 if self.num_states < 2**16 else np.uint32
+        # Called with the fraction of frames done every TICK_FRAMES frames; may raise to stop.
+        self.tick = None
 
     def __call__(self, observations):
         """(path of states, its log probability), as ``HiddenMarkovModel.viterbi`` returns them."""
@@ -53,6 +57,8 @@ class FastViterbi:
         rows = np.arange(len(self.multi))
         with np.errstate(invalid="ignore"):
             for frame in range(n):
+                if self.tick is not None and frame % TICK_FRAMES == 0:
+                    self.tick(frame / n)
                 cur = np.full(self.num_states, -np.inf)
                 cur[self.single] = prev[self.single_src] + self.single_logp
                 back[frame, self.single] = self.single_src

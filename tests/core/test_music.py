@@ -350,3 +350,22 @@ def test_the_fast_viterbi_finds_madmom_infers_own_paths():
         want_path, want_logp = type(hmm).viterbi(hmm, two)  # the class's own method
         path, logp = fast(two)
         assert np.array_equal(path, want_path) and logp == pytest.approx(want_logp, rel=1e-12)
+
+
+def test_beatnets_decoding_reports_progress_from_inside_and_can_be_stopped_there():
+    """The DBN takes about as long as the network on a long song: it reports every few frames, so a
+    cancel raised from progress acts within it, not after it."""
+    from pcdance_addon.errors import Cancelled
+
+    audio = decode(CLIP, beat_rate=beatnet.SAMPLE_RATE).beat_audio
+    seen = []
+    beats_module.track(audio, np.zeros(1200), 1200, "beatnet", progress=seen.append)
+    inside = [f for f in seen if beats_module.NETWORK_SHARE < f < 1.0]
+    assert len(inside) >= 2  # ticks from inside the Viterbi, between the network and the end
+
+    def stop_in_dbn(fraction):
+        if fraction > beats_module.NETWORK_SHARE + 0.01:
+            raise Cancelled("beats")
+
+    with pytest.raises(Cancelled):
+        beats_module.track(audio, np.zeros(1200), 1200, "beatnet", progress=stop_in_dbn)
