@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import MODELS_DIR
 from ..errors import InputFileError
 
 SAMPLE_RATE = 22050
@@ -23,7 +24,7 @@ FRAME_SIZE = 1411  # int(0.064 * 22050), BeatNet's window
 BANDS_PER_OCTAVE = 24
 FEATURES = 272
 LSTM_LAYERS, LSTM_CELLS = 2, 150
-MODEL_PATH = Path(__file__).resolve().parents[2] / "models" / "beat_tracker.onnx"
+MODEL_PATH = MODELS_DIR / "beat_tracker.onnx"
 PIECE_SECONDS = 20  # the network runs on pieces this long, its LSTM state carried across: exact
 FRONT_END_SECONDS = 10  # front-end pieces, each with CONTEXT_FRAMES of audio on both sides
 CONTEXT_FRAMES = 4  # > half a window (1411 samples = 3.2 hops) plus the one-frame difference
