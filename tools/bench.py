@@ -211,7 +211,7 @@ def random_graph(n_edges: int, out_degree: int = 50, seed: int = 0):
 
 
 def python_loop_viterbi(graph, node_cost, w):
-    """The plain per-edge loop the vectorised search replaces (first-order terms only), for the ratio."""
+    """The plain per-edge loop the compiled search replaces (first-order terms only), for the ratio."""
     import math
 
     acc = list(node_cost[0])
@@ -228,12 +228,13 @@ def python_loop_viterbi(graph, node_cost, w):
 def bench_search() -> None:
     import numpy as np
 
-    from pcdance_addon.synthesis.search import SearchWeights, viterbi
+    from pcdance_addon.synthesis.search import STATES_PER_NODE, SearchWeights, viterbi
 
-    print("search (Viterbi over edges, all eq. 17 path terms on)")
+    print(f"search (Viterbi over edges, all eq. 17 path terms on, {STATES_PER_NODE} path states per node)")
     print("  edges       song   nodes   first (s)  best of 5  peak MB | paper (s)  paper / ours (best)")
     grid = [(100_000, 60), (100_000, 120), (200_000, 60), (200_000, 120), (1_000_000, 60), (1_000_000, 300)]
     grid += [(10_000_000, 300)]
+    measured = {}
     for n_edges, seconds in grid:
         out = subprocess.run(
             [sys.executable, "-m", "tools.bench", "--search-one", f"{n_edges},{seconds}"],
@@ -243,13 +244,20 @@ def bench_search() -> None:
             check=True,
         )
         r = json.loads(out.stdout.strip().splitlines()[-1])
+        measured[(n_edges, seconds)] = r
         paper = PAPER_TABLE4.get((n_edges, seconds))
         ratio = f"{paper:6.2f}  {paper / r['best']:8.0f}x" if paper else "     -          -"
         best = f"{r['best']:9.3f}" if n_edges <= 1_000_000 else "        -"
         print(
             f"  {n_edges:>10,}  {seconds:4d} s {r['nodes']:7d}  {r['time']:9.3f}  {best}  {r['peak_mb']:7.0f} | {ratio}"
         )
-    print("  targets here: 100k edges / 60 s under 0.030 s; 10M / 300 s under 30 s in under 2 GB")
+    small, large = measured[(100_000, 60)], measured[(10_000_000, 300)]
+    met = {True: "met", False: "NOT met"}
+    print(f"  target: 100k edges / 60 s under 0.030 s warm: {met[small['best'] < 0.030]} ({small['best']:.3f} s)")
+    print(
+        f"  target: 10M edges / 300 s under 30 s in under 2 GB: {met[large['time'] < 30 and large['peak_mb'] < 2048]} "
+        f"({large['time']:.1f} s, {large['peak_mb']:.0f} MB)"
+    )
     from pcdance_addon import DEFAULT_DATABASE
     from pcdance_addon.formats.database import load_database
     from pcdance_addon.synthesis.graph import build_graph
@@ -279,7 +287,7 @@ def bench_search() -> None:
     t2 = time.perf_counter()
     assert abs(fast.cost - slow) < 1e-6 * max(1.0, abs(slow))
     print(
-        f"  100k edges / 60 s, first-order terms: vectorised {t1 - t0:.3f} s, per-edge Python loop "
+        f"  100k edges / 60 s, first-order terms: compiled search {t1 - t0:.3f} s, per-edge Python loop "
         f"{t2 - t1:.2f} s: {(t2 - t1) / (t1 - t0):.0f}x (same optimum {slow:.2f})"
     )
 

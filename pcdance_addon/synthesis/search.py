@@ -7,18 +7,19 @@ Per step t and node j the accumulated cost is
 minimised over the edges i -> j. ``node_cost`` holds the terms that depend on (t, j) only
 (consistency, stretch, anchors). Range (eq. 14: the distance the accumulated root displacement has
 wandered from the start) and repetition (eq. 15: how often j already occurs among the last p - 1
-nodes) depend on the path, so eq. 17 is not first-order Markov: each state carries the statistics
-of its best predecessor's path, an approximation whose gap to the exact optimum the tests measure.
+nodes) depend on the path, so eq. 17 is not first-order Markov. Each node therefore keeps its K
+cheapest paths with their statistics (``search_kernel``): exact for the first-order terms at any K,
+and an approximation beyond them whose gap to the exact optimum the tests measure.
 
-Vectorised over edges: edges are sorted by destination, candidate costs are computed for all edges
-at once and the minimum per destination is a segment reduction (``np.minimum.reduceat``), so a
-step costs O(edges) numpy work and no Python loop over nodes.
+A step is one pass over the edges, sorted by destination, in a compiled kernel with an exact
+pruning bound, so it costs O(edges x K) at worst and no Python loop.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 
+from . import search_kernel
 from .graph import MotionGraph
 
 
@@ -43,111 +44,10 @@ class SearchResult:
     step_costs: dict  # per-step terms along the path: 'transition', 'node', 'range', 'repetition'
 
 
-def _run_starts(sorted_ids: np.ndarray) -> np.ndarray:
-    """True where a run of equal ids starts (np.r_ is slow on the small arrays of each step)."""
-    out = np.empty(len(sorted_ids), dtype=bool)
-    if len(out):
-        out[0] = True
-        np.not_equal(sorted_ids[1:], sorted_ids[:-1], out=out[1:])
-    return out
-
-
-def _segment_argmin(values: np.ndarray, dst: np.ndarray, starts: np.ndarray, n_nodes: int):
-    """Per destination node: the minimum of ``values`` over its edges and the edge that attains it."""
-    best = np.full(n_nodes, np.inf)
-    edge = np.full(n_nodes, -1)
-    if len(values) == 0:
-        return best, edge
-    group_min = np.minimum.reduceat(values, starts)
-    nodes = dst[starts]
-    best[nodes] = group_min
-    hit = np.flatnonzero(values == best[dst])
-    hit_dst = dst[hit]
-    first = _run_starts(hit_dst)
-    edge[hit_dst[first]] = hit[first]
-    return best, edge
-
-
-def _pruned_best_edges(
-    base, starts, counts, seg_nodes, seg_margin, lambda6, pos, acc, exact, edges, disp_abs, prune=True
-):
-    """Per node, the cheapest incoming edge's full step cost and the edge, by the exact pruning.
-
-    ``base`` [E] is each edge's carried cost plus gap, ``starts``/``counts`` the destination runs of
-    the edge list, ``seg_margin`` lambda6 |D| per run, ``exact(edges, base)`` the full step cost of
-    some edges. Only edges within their node's bound get ``exact``; a node whose best passing edge
-    ends above the bound (repetition landed on it) gets all its edges. ``edges`` is (src, dst) and
-    ``disp_abs`` each node's |D|.
-    """
-    n_nodes = len(acc)
-    src, dst = edges
-    pos_abs = np.abs(pos).astype(np.float32)
-    if not prune:
-        cand, cand_dst = exact(np.arange(len(base)), base)
-        best, edge = _segment_argmin(cand, cand_dst, np.flatnonzero(_run_starts(cand_dst)), n_nodes)
-        return best, edge
-    if len(starts):
-        finite = np.isfinite(acc)
-        range_max = np.float32(np.max(np.abs(pos), where=finite, initial=0.0))
-        # A hair over the bound, for float32 rounding in the range term.
-        limit = np.minimum.reduceat(base, starts) + (lambda6 * range_max + seg_margin) * np.float32(1.0001)
-        kept = np.flatnonzero(base <= np.repeat(limit, counts))
-        if lambda6 > 0 and len(kept):
-            # Tighter, still exact: the exact cost of each node's cheapest edge by base bounds its
-            # best from above, and an edge costs at least its base plus lambda6 (|P_src| - |D_dst|)
-            # (triangle inequality), so an edge whose lower bound is above that cannot win.
-            _, cheapest = _segment_argmin(base, dst, starts, n_nodes)
-            first = cheapest[seg_nodes]
-            first_cost, _ = exact(first, base[first])
-            upper = np.full(n_nodes, np.inf, dtype=np.float32)
-            upper[seg_nodes] = first_cost
-            e_src, e_dst = src[kept], dst[kept]
-            lower = base[kept] + lambda6 * np.maximum(pos_abs[e_src] - disp_abs[e_dst], np.float32(0))
-            # A hair of slack for float32 rounding, as above.
-            kept = kept[lower <= upper[e_dst] * np.float32(1.0001) + np.float32(1e-4)]
-    else:
-        limit, kept = np.zeros(0, np.float32), np.zeros(0, dtype=np.int64)
-    cand, cand_dst = exact(kept, base[kept])
-    best, kept_edge = _segment_argmin(cand, cand_dst, np.flatnonzero(_run_starts(cand_dst)), n_nodes)
-    edge = np.where(kept_edge >= 0, kept[np.maximum(kept_edge, 0)], -1)
-    # Where repetition pushed the best passing edge above the bound, a pruned edge may be better.
-    redo = np.flatnonzero(best[seg_nodes] > limit)
-    if len(redo):
-        lengths = counts[redo]
-        full = np.arange(lengths.sum()) + np.repeat(starts[redo] - np.cumsum(lengths) + lengths, lengths)
-        full_cost, full_dst = exact(full, base[full])
-        full_best, full_edge = _segment_argmin(full_cost, full_dst, np.flatnonzero(_run_starts(full_dst)), n_nodes)
-        nodes = seg_nodes[redo]
-        best[nodes], edge[nodes] = full_best[nodes], full[full_edge[nodes]]
-    return best, edge
-
-
-def _advance_states(reached, prev, pos, head, history, disp_c, turn_c):
-    """Each reached node's state after playing it from its best predecessor ``prev``: floor position,
-    heading and the window of its last nodes; unreached nodes get a neutral state."""
-    n_nodes = len(pos)
-    new_pos, new_head = np.zeros(n_nodes, complex), np.ones(n_nodes, complex)
-    head_prev = head[prev]
-    new_pos[reached] = pos[prev] + np.conj(head_prev) * disp_c[reached]
-    new_head[reached] = head_prev * turn_c[reached]
-    if len(history):
-        new_history = np.full_like(history, -1)
-        new_history[:-1, reached] = history[1:, prev]
-        new_history[-1, reached] = reached
-        history = new_history
-    return new_pos, new_head, history
-
-
-def _backtrack(back: np.ndarray, acc: np.ndarray) -> np.ndarray:
-    """The path ending in the cheapest final state, read back through the predecessor table."""
-    if not np.isfinite(acc).any():
-        raise ValueError("no path of the song's length exists in the motion graph (every cost is infinite)")
-    n_steps = len(back)
-    path = np.empty(n_steps, dtype=int)
-    path[-1] = int(np.argmin(acc))
-    for t in range(n_steps - 1, 0, -1):
-        path[t - 1] = back[t, path[t]]
-    return path
+# Path states kept per node: 4 meets the optimality-gap thresholds at the paper's weights on the
+# enumerable test graphs (tests/core/test_search.py) and the bench's time targets; 1 is the plain
+# Viterbi. Measured, not tuned on any song: see the README's search section for the figures.
+STATES_PER_NODE = 4
 
 
 def viterbi(
@@ -158,89 +58,113 @@ def viterbi(
     weights: SearchWeights | None = None,
     prune: bool = True,
     on_step=None,
+    states_per_node: int = STATES_PER_NODE,
 ) -> SearchResult:
     """Best path of ``len(node_cost)`` steps. ``node_cost`` is [steps, nodes]; ``displacement`` [nodes, 2]
     is each unit's root travel (m, floor plane, in its own start frame) and ``turn`` [nodes] its change
-    of heading (rad), which the range term accumulates along the path. ``prune=False`` gives every
-    edge the full step cost (the same result, slower: for tests of the pruning). ``on_step(fraction)``
-    is called once per music unit, so a caller can report progress or stop the search (by raising)."""
+    of heading (rad), which the range term accumulates along the path. Each node keeps its
+    ``states_per_node`` cheapest paths (see search_kernel). ``prune=False`` gives every candidate the
+    full step cost (the same result, slower: for tests of the pruning). ``on_step(fraction)`` is
+    called once per music unit, so a caller can report progress or stop the search (by raising)."""
     w = weights or SearchWeights()
     n_steps, n_nodes = node_cost.shape
     if n_steps == 0:
         raise ValueError("the song has no units to search for")
-    src, dst, gap = graph.src, graph.dst, graph.gap
-    starts = np.flatnonzero(_run_starts(dst))
+    if states_per_node < 1:
+        raise ValueError("the search needs at least one path state per node")
+    k_states = int(states_per_node)
     p = max(int(w.window) - 1, 0)
-
-    acc = node_cost[0].astype(np.float64).copy()
-    # Per state: position over the floor as a complex number x + iz, and heading as a unit complex
-    # number, so an edge needs a gather, an add and an abs, not trigonometry. Playing unit j from
-    # position P and heading H ends at P + conj(H) D_j, heading H T_j; the range after it is
-    # |P + conj(H) D_j| = |P H + D_j|, so each state only needs P H once per step.
-    disp_c = displacement[:, 0].astype(np.float64) + 1j * displacement[:, 1].astype(np.float64)
+    dst = np.asarray(graph.dst)
+    run_start = np.flatnonzero(np.r_[True, dst[1:] != dst[:-1]]) if len(dst) else np.zeros(0, np.int64)
+    seg_start = np.r_[run_start, len(dst)].astype(np.int64)
+    seg_node = dst[run_start].astype(np.int64)
+    # Node numbers in 32 bits where they fit: the kernel streams the edge list every step.
+    node_type = np.int32 if n_nodes * k_states < 2**31 else np.int64
+    src = np.ascontiguousarray(graph.src, dtype=node_type)
+    gap = np.ascontiguousarray(w.lambda4 * np.asarray(graph.gap, dtype=np.float64))
+    gap32 = gap.astype(np.float32)
+    # Position over the floor as a complex number x + iz, heading as a unit complex number: playing
+    # unit j from position P and heading H ends at P + conj(H) D_j, heading H T_j, and the range
+    # after it is |P H + D_j|.
+    disp = displacement[:, 0].astype(np.float64) + 1j * displacement[:, 1].astype(np.float64)
+    disp_abs = np.abs(disp)
     turn_c = np.exp(1j * np.asarray(turn, dtype=np.float64))
-    pos, head = disp_c.copy(), turn_c.copy()
-    acc += w.lambda6 * np.abs(pos)
-    # The last p nodes of each state's path, one row per window slot (contiguous for fast gathers).
-    history = np.full((p, n_nodes), -1, dtype=np.int32)
+    cost_rows = np.asarray(node_cost, dtype=np.float64)
+
+    acc = np.full((n_nodes, k_states), np.inf)
+    acc[:, 0] = cost_rows[0] + w.lambda6 * disp_abs
+    pos = np.zeros((n_nodes, k_states), complex)
+    head = np.ones((n_nodes, k_states), complex)
+    pos[:, 0], head[:, 0] = disp, turn_c
+    history = np.full((n_nodes, k_states, p), -1, dtype=node_type)
     if p:
-        history[-1] = np.arange(n_nodes)
-    back = np.full((n_steps, n_nodes), -1, dtype=np.int32)
-    # Per-edge work is memory-bound: float32 halves the traffic. Accumulated costs stay float64.
-    f32 = np.float32
-    n_edges = len(src)
-    disp_node = disp_c.astype(np.complex64)
-    edge_fixed = (w.lambda4 * gap).astype(f32)
-    repeat_weight = w.lambda7 * w.alpha
-    # Pruning, exact. The range term of an edge lies between 0 and lambda6 (|P_src| + |D_dst|), and
-    # the repetition term is at least 0. So an edge whose carried cost plus gap alone ("base") exceeds
-    # its node's smallest base + lambda6 (max |P| + |D|) cannot beat that smallest edge unless the
-    # repetition term lands on it; only the edges that pass get the range and repetition terms. A
-    # node whose best passing edge ends above that bound (repetition did land) is searched in full.
-    # Most edges therefore cost a gather, an add and a compare per step.
-    counts = np.diff(np.r_[starts, n_edges]) if len(starts) else np.zeros(0, int)
-    seg_nodes = dst[starts] if len(starts) else np.zeros(0, int)
-    seg_margin = (f32(w.lambda6) * np.abs(disp_node[seg_nodes])).astype(f32)
-    disp_abs = np.abs(disp_node).astype(f32)
-
-    def exact(edges, base_of):
-        """Full eq. 17 step cost of ``edges`` (sorted by destination) from their base costs."""
-        edge_src, edge_dst = src[edges], dst[edges]
-        cost = np.abs(rotated[edge_src] + disp_node[edge_dst])
-        cost *= f32(w.lambda6)
-        cost += base_of
-        if p and repeat_weight:
-            repeats = (np.take(history, edge_src, axis=1) == edge_dst).sum(axis=0, dtype=f32)
-            cost += f32(repeat_weight) * repeats
-        return cost, edge_dst
-
+        history[:, 0, -1] = np.arange(n_nodes)
+    back = np.full((n_steps, n_nodes, k_states), -1, dtype=node_type)
+    spare = (np.empty_like(acc), np.empty_like(pos), np.empty_like(head), np.empty_like(history))
+    step_back = np.empty((n_nodes, k_states), dtype=np.int64)
+    work = (np.empty(len(src), np.float32), np.empty((n_nodes, k_states, 3)), np.empty((n_nodes, 3), np.float32))
     for t in range(1, n_steps):
         if on_step is not None:
             on_step(t / n_steps)
-        rotated = (pos * head).astype(np.complex64)
-        base = (w.lambda3 * acc).astype(f32)[src]
-        base += edge_fixed
-        best, edge = _pruned_best_edges(
-            base, starts, counts, seg_nodes, seg_margin, f32(w.lambda6), pos, acc, exact, (src, dst), disp_abs, prune
+        new_acc, new_pos, new_head, new_history = spare
+        new_acc.fill(np.inf)
+        step_back.fill(-1)
+        search_kernel.step(
+            acc,
+            pos,
+            head,
+            history,
+            seg_start,
+            seg_node,
+            src,
+            gap,
+            gap32,
+            disp,
+            disp_abs,
+            turn_c,
+            cost_rows[t],
+            float(w.lambda3),
+            float(w.lambda6),
+            float(w.lambda7 * w.alpha),
+            bool(prune),
+            new_acc,
+            step_back,
+            new_pos,
+            new_head,
+            new_history,
+            *work,
         )
-        reached = np.flatnonzero(edge >= 0)
-        prev = src[edge[reached]]
-        acc = np.full(n_nodes, np.inf)
-        acc[reached] = best[reached] + node_cost[t, reached]
-        back[t, reached] = prev
-        pos, head, history = _advance_states(reached, prev, pos, head, history, disp_c, turn_c)
+        back[t] = step_back
+        spare = (acc, pos, head, history)
+        acc, pos, head, history = new_acc, new_pos, new_head, new_history
     path = _backtrack(back, acc)
     cost, terms = path_cost(graph, path, node_cost, displacement, turn, w)
     return SearchResult(path, cost, terms)
 
 
+def _backtrack(back: np.ndarray, acc: np.ndarray) -> np.ndarray:
+    """The path ending in the cheapest final state, read back through the predecessor table
+    (entries are source node * K + source state)."""
+    if not np.isfinite(acc).any():
+        raise ValueError("no path of the song's length exists in the motion graph (every cost is infinite)")
+    n_steps, k_states = len(back), acc.shape[1]
+    path = np.empty(n_steps, dtype=int)
+    state = int(np.argmin(acc))  # flat index node * K + state, the first of equal costs
+    for t in range(n_steps - 1, -1, -1):
+        path[t] = state // k_states
+        if t:
+            state = int(back[t, path[t], state % k_states])
+    return path
+
+
 def edge_gap(graph: MotionGraph, a: int, b: int) -> float:
-    """Gap of the edge a -> b, found by binary search in the destination-sorted edge list."""
+    """Gap of the edge a -> b: found by binary search for b's run in the destination-sorted edge
+    list, then among that run's sources (in any order)."""
     lo, hi = np.searchsorted(graph.dst, b, side="left"), np.searchsorted(graph.dst, b, side="right")
-    k = lo + np.searchsorted(graph.src[lo:hi], a)
-    if k >= hi or graph.src[k] != a:
+    hit = np.flatnonzero(graph.src[lo:hi] == a)
+    if not len(hit):
         raise ValueError(f"no edge {a} -> {b} in the motion graph")
-    return float(graph.gap[k])
+    return float(graph.gap[lo + hit[0]])
 
 
 def path_cost(graph, path, node_cost, displacement, turn, weights: SearchWeights | None = None):

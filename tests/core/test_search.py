@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from pcdance_addon.synthesis.graph import MotionGraph, build_graph
-from pcdance_addon.synthesis.search import SearchWeights, path_cost, viterbi
+from pcdance_addon.synthesis.search import STATES_PER_NODE, SearchWeights, path_cost, viterbi
 
 
 def random_graph(rng, n_nodes, density):
@@ -62,18 +62,34 @@ def test_gap_to_the_exact_optimum_with_path_terms_is_small():
     assert gaps.mean() < 0.05 and gaps.max() < 0.25
 
 
-@pytest.mark.xfail(strict=True, reason="known: one path history per node is not enough at the paper's weights")
-def test_gap_at_the_shipped_weights_meets_the_same_thresholds():
-    """Measured 2026-12-14 at the paper's weights: exact in 50 % of the 30 cases, mean gap 5.3 %,
-    worst 34.6 %. Strict: when a better search passes this, the mark must go."""
+def gaps_at_the_paper_weights(states_per_node):
     gaps = []
     for seed in range(30):
         graph, node_cost, disp, turn = case(100 + seed)
-        result = viterbi(graph, node_cost, disp, turn)
+        result = viterbi(graph, node_cost, disp, turn, states_per_node=states_per_node)
         best_cost, _ = exhaustive(graph, node_cost, disp, turn, SearchWeights())
+        assert result.cost >= best_cost - 1e-9
         gaps.append(result.cost / best_cost - 1.0)
-    gaps = np.array(gaps)
+    return np.array(gaps)
+
+
+def test_gap_at_the_shipped_weights_meets_the_same_thresholds():
+    """At the paper's weights, with the shipped number of states per node. Measured 2026-12-15: exact
+    in all 30 cases with 4 states; with 1 (the plain Viterbi shipped before) 50 % exact, mean 5.3 %,
+    worst 34.6 %, which broke these thresholds."""
+    gaps = gaps_at_the_paper_weights(STATES_PER_NODE)
+    print(f"{STATES_PER_NODE} states: exact {np.mean(gaps == 0):.0%}, mean {gaps.mean():.3%}, max {gaps.max():.3%}")
     assert np.mean(gaps == 0) >= 0.5 and gaps.mean() < 0.05 and gaps.max() < 0.25
+
+
+def test_more_states_per_node_close_the_gap():
+    """What the wider state buys: one state per node fails the thresholds above, more never do worse
+    on average here, and the search is never below the optimum (its cost is recomputed)."""
+    one, two, shipped = (gaps_at_the_paper_weights(k) for k in (1, 2, STATES_PER_NODE))
+    assert not (np.mean(one == 0) >= 0.5 and one.mean() < 0.05 and one.max() < 0.25)
+    assert one.mean() > two.mean() > shipped.mean() or shipped.mean() == 0 < two.mean() < one.mean()
+    with pytest.raises(ValueError, match="at least one path state"):
+        viterbi(*case(1), states_per_node=0)
 
 
 def test_unreachable_length_is_a_clear_error():
@@ -170,27 +186,35 @@ def test_the_graph_cache_stays_in_its_bound_dropping_the_least_recently_used(tmp
     assert again.n_nodes == db.n_units and (tmp_path / first.name).stat().st_size > 100
 
 
-def test_segment_argmin_with_negative_values_ties_and_infinity():
-    from pcdance_addon.synthesis.search import _segment_argmin
-
-    values = np.array([3.0, -1.0, -1.0, np.inf, 2.5, -7.25, 0.0, np.inf], dtype=np.float32)
-    dst = np.array([0, 0, 0, 1, 1, 2, 2, 4])
-    starts = np.array([0, 3, 5, 7])
-    best, edge = _segment_argmin(values, dst, starts, 5)
-    assert best.tolist() == [-1.0, 2.5, -7.25, np.inf, np.inf]
-    assert edge.tolist() == [1, 4, 5, -1, 7]  # ties go to the first edge
-
-
+@pytest.mark.parametrize("states", [1, STATES_PER_NODE])
 @pytest.mark.parametrize("seed", range(6))
-def test_the_pruning_changes_nothing(seed):
-    """The pruned search against the same search with every edge given the full step cost, at the
-    shipped (the paper's) weights, on random graphs large enough that most edges are pruned."""
+def test_the_pruning_changes_nothing(seed, states):
+    """The pruned search against the same search with every candidate given the full step cost, at
+    the shipped (the paper's) weights, on random graphs large enough that most edges are pruned.
+    Seeds 3 to 5 use whole-number costs and gaps, so that ties are common."""
     rng = np.random.default_rng(seed)
     n_nodes = 60
     graph = random_graph(rng, n_nodes, 0.3)
     node_cost = rng.uniform(0, 50, (12, n_nodes))
     disp = rng.normal(0, 1.0, (n_nodes, 2))
     turn = rng.uniform(-np.pi, np.pi, n_nodes)
-    pruned = viterbi(graph, node_cost, disp, turn)
-    full = viterbi(graph, node_cost, disp, turn, prune=False)
+    if seed >= 3:
+        graph.gap[:] = np.round(graph.gap)
+        node_cost = np.round(node_cost)
+    pruned = viterbi(graph, node_cost, disp, turn, states_per_node=states)
+    full = viterbi(graph, node_cost, disp, turn, prune=False, states_per_node=states)
     assert np.array_equal(pruned.path, full.path) and pruned.cost == pytest.approx(full.cost)
+
+
+def test_the_search_does_not_depend_on_the_edge_order():
+    """Equal costs go by the candidate's number, not by the order the kernel meets the edges in."""
+    rng = np.random.default_rng(11)
+    graph = random_graph(rng, 40, 0.3)
+    graph.gap[:] = np.round(graph.gap / 5) * 5  # many equal gaps
+    node_cost = np.round(rng.uniform(0, 10, (10, 40)))
+    disp, turn = np.zeros((40, 2)), np.zeros(40)
+    first = viterbi(graph, node_cost, disp, turn)
+    order = np.lexsort((rng.random(graph.n_edges), graph.dst))  # sources shuffled within each node
+    shuffled = MotionGraph(40, graph.src[order], graph.dst[order], graph.gap[order], graph.natural[order])
+    again = viterbi(shuffled, node_cost, disp, turn)
+    assert np.array_equal(first.path, again.path)

@@ -9,7 +9,7 @@ from pcdance_addon.synthesis.synthesize import SynthesisSettings
 from tests.conftest import FIXTURES
 
 SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
-WITHIN_PERCENT = 5.0  # how far a variation's cost may be from the search's best, at the default variation
+WITHIN_PERCENT = 10.0  # how far a variation's cost may be from the search's best, at the default variation
 
 
 def _dance(seed, variation=None):
@@ -32,8 +32,9 @@ def dances():
 
 
 def test_seeds_give_visibly_different_dances_near_the_best_cost(dances):
-    # Measured on this song at the default variation, seeds 1-10 against seed 0: 8 to 25 cm (9 of
-    # them over 10 cm), costs -1.7 to +3.8 % (below 0: the search's best is not always the optimum).
+    # Measured on this song at the default variation, seeds 1-10 against seed 0 (2026-12-15, 4 path
+    # states per node): 4.8 to 21.9 cm (9 of them over 10 cm), costs 0.2 to 6.2 % above the best.
+    # With one state per node the best was not always the optimum, and costs went -1.7 to +3.8 %.
     far = [s for s in range(1, 7) if _mean_joint_distance_cm(dances[0], dances[s]) > 10.0]
     assert len(far) >= 4
     assert any(_mean_joint_distance_cm(dances[a], dances[b]) > 10.0 for a in far for b in far if a < b)
