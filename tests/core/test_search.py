@@ -134,8 +134,8 @@ def test_alternatives_are_distinct_and_start_with_the_best():
     assert np.array_equal(alts[0].path, best.path)
     paths = {tuple(a.path.tolist()) for a in alts}
     assert len(paths) == 3
-    # The search keeps one path history per node, so at the paper's weights a penalised re-search can
-    # find a path a little cheaper than the first (see the gap test): within 25 % either way here.
+    # The search is approximate beyond the first-order terms, so a penalised re-search could in
+    # principle find a path a little cheaper than the first (see the gap test): within 25 % either way.
     assert all(abs(a.cost / best.cost - 1.0) < 0.25 for a in alts)
     with pytest.raises(ValueError, match="at least 1"):
         alternatives(graph, node_cost, disp, turn, k=0)
