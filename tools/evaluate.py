@@ -726,8 +726,9 @@ def _write_report(
         "database units (random walk, PC-Dance) reuse that very motion, so they can score below the real test "
         "dances, which are other dances: the real row is the distance between two sets of real dances, not a "
         "lower bound for graph methods.",
-        "- PC-Dance's seed only breaks near-ties in the node costs, so its spread over seeds is near zero; the "
-        "random walk's spread is the real variation of a stochastic baseline.",
+        "- Seeds 0, 1 and 2: seed 0 is PC-Dance's best dance, the others are its variations (Variation 0.25), "
+        "so a PC-Dance row's spread over seeds is how much the figure moves between near-best dances; the "
+        "random walk's spread is the variation of a stochastic baseline.",
         f"- {sum(s.style == 'W' for s in h.songs)} of the {len(h.songs)} test songs are waltzes, so style "
         "accuracy is mostly about waltz songs.",
         "",
