@@ -72,7 +72,8 @@ models: $(VENV)/.installed
 	$(PY) -m tools.build_default_db
 
 # Encoders: pairs from Dance with Melody, the full model exported to models/, the two ablations
-# and an untrained floor for the model card, then the default database re-embedded.
+# and an untrained floor for the model card, the song-style classifier on the new music encoder,
+# then the default database re-embedded.
 train: $(VENV)/.installed
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-train.txt
 	mkdir -p build/train
@@ -82,6 +83,7 @@ train: $(VENV)/.installed
 	$(PY) -m tools.train_encoders --no-rhythm --report build/train/no_rhythm.json
 	$(PY) -m tools.train_encoders --epochs 0 --report build/train/random.json
 	$(PY) -m tools.write_model_card
+	$(PY) -m tools.fit_style_head
 	$(PY) -m tools.build_default_db
 
 # The evaluation (issue: the paper's tables): the ablation encoders are trained once into build/eval,

@@ -207,6 +207,8 @@ def run(argv) -> int:
         if settings.song_error:
             raise ValueError(settings.song_error)
         print(f"PC-Dance: beats by {settings.song_tracker}", file=sys.stderr)
+        if settings.song_style:
+            print(f"PC-Dance: {settings.song_style}, of the training data's 4 ballroom styles", file=sys.stderr)
         settings.database = str(Path(args.db).resolve()) if args.db else ""
         if args.seed < 0:
             raise ValueError(f"--seed {args.seed}: must be 0 (the best dance) or more")

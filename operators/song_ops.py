@@ -34,14 +34,30 @@ def analyse_on_worker() -> bool:
 
 def _clear_song_info(settings) -> None:
     settings.song_duration, settings.song_tempo, settings.song_beats = 0.0, 0.0, 0
-    settings.song_tracker, settings.song_error = "", ""
+    settings.song_tracker, settings.song_error, settings.song_style = "", "", ""
 
 
-def _fill_song_info(settings, analysis) -> None:
+def _song_style(analysis) -> str:
+    """The panel's style line: the core's song style with its confidence, or why there is none (a
+    missing classifier file does not stop the song from being used)."""
+    from ..pcdance_addon.errors import PCDanceError
+    from ..pcdance_addon.synthesis.song_style import UNKNOWN, analysis_style
+
+    try:
+        found = analysis_style(analysis)
+    except PCDanceError as exc:
+        return f"Style not available: {exc}"
+    if found.style == UNKNOWN:
+        return f"Style unknown: {found.reason}"
+    return f"Style: {found.style} ({100 * found.confidence:.0f} % confidence)"
+
+
+def _fill_song_info(settings, analysis, style: str) -> None:
     settings.song_duration = analysis.duration
     settings.song_tempo = analysis.tempo_bpm
     settings.song_beats = len(analysis.beats)
     settings.song_tracker = analysis.tracker
+    settings.song_style = style
 
 
 def refresh_song_info(settings) -> bool:
@@ -57,12 +73,13 @@ def refresh_song_info(settings) -> bool:
     except PCDanceError as exc:
         settings.song_error = str(exc)
         return False
-    _fill_song_info(settings, analysis)
+    _fill_song_info(settings, analysis, _song_style(analysis))
     return True
 
 
 def _analysis_job(path, tracker, progress=None, cancel=None):
-    """The worker's function: the core's cached analysis, stopping with Cancelled when asked."""
+    """The worker's function: the core's cached analysis and the song's style line, stopping with
+    Cancelled when asked."""
     from ..pcdance_addon.errors import Cancelled
     from ..pcdance_addon.music.analysis import analyze_cached
 
@@ -71,7 +88,8 @@ def _analysis_job(path, tracker, progress=None, cancel=None):
             raise Cancelled(stage)
         progress(stage, fraction)
 
-    return analyze_cached(path, tracker, progress=report)
+    analysis = analyze_cached(path, tracker, progress=report)
+    return analysis, _song_style(analysis)
 
 
 def start_song_analysis(scene) -> None:
@@ -131,7 +149,7 @@ def poll_song_analysis():
     elif job.error is not None and not isinstance(job.error, Cancelled):
         settings.song_error = f"Song analysis failed: {type(job.error).__name__}: {job.error}"
     elif job.result is not None:
-        _fill_song_info(settings, job.result)
+        _fill_song_info(settings, *job.result)
     _status(None)
     _redraw()
     return None

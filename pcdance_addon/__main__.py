@@ -114,11 +114,21 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _analyze(args) -> None:
-    """analyze: a song's duration, units, tempo, beats and tracker."""
+    """analyze: a song's duration, units, tempo, beats, tracker and style."""
     from .music.analysis import analyze
+    from .synthesis.song_style import analysis_style
 
     result = analyze(args.song, args.beat_tracker, progress=_progress_bar())
+    style = analysis_style(result)
     summary = result.summary()
+    summary["style"] = {
+        "style": style.style,
+        "confidence": round(style.confidence, 3),
+        "probabilities": {k: round(v, 3) for k, v in style.probabilities.items()},
+        "classes": "the training data's four ballroom styles",
+    }
+    if style.reason:
+        summary["style"]["reason"] = style.reason
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -129,6 +139,7 @@ def _analyze(args) -> None:
         print(f"  tempo:    {summary['tempo_bpm']:.1f} bpm")
         print(f"  beats:    {summary['beats']}")
         print(f"  tracker:  {summary['tracker']}")
+        print(f"  {style.describe()}")
         for warning in summary["warnings"]:
             print(f"  warning:  {warning}")
 
@@ -139,6 +150,7 @@ def _generate(args) -> None:
     from .formats.bvh_export import write_bvh
     from .synthesis.generate import generate
     from .synthesis.presets import preset_settings
+    from .synthesis.song_style import analysis_style
     from .synthesis.synthesize import SynthesisSettings
 
     check_output(args.out, "--out")
@@ -151,6 +163,7 @@ def _generate(args) -> None:
     r = dance.result
     print(f"Dance for {args.audio}: {len(r.path)} units, {len(r.cuts)} cuts, {r.motion.n_frames} frames -> {out}")
     print(f"  graph: {r.kept_nodes} of {db.n_units} units kept, {r.kept_edges} edges")
+    print(f"  song: {analysis_style(dance.analysis).describe()}")
     for k, (before, after) in enumerate(r.anchor_error_cm):
         print(f"  anchor {k}: {before:.1f} cm before the blend, {after:.2g} cm after")
     sk = r.skating

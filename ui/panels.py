@@ -61,6 +61,9 @@ class PCDANCE_PT_song(_PCDancePanel, bpy.types.Panel):
             col.label(text=f"Duration: {settings.song_duration:.1f} s")
             col.label(text=f"Tempo: {settings.song_tempo:.0f} bpm, {settings.song_beats} beats")
             col.label(text=f"Beats by {tracker_label(settings.song_tracker)}")
+            if settings.song_style:
+                col.label(text=settings.song_style)
+                col.label(text="(of the training data's 4 ballroom styles)")
         row = layout.row(align=True)
         row.operator("pcdance.analyse_song", icon="FILE_REFRESH")
         row.operator("pcdance.add_song_to_scene", icon="SEQUENCE")

@@ -79,6 +79,12 @@ class PCDanceSettings(bpy.types.PropertyGroup):
     song_tempo: bpy.props.FloatProperty(name="Tempo", default=0.0)
     song_beats: bpy.props.IntProperty(name="Beats", default=0)
     song_tracker: bpy.props.StringProperty(name="Beat tracker", default="")
+    song_style: bpy.props.StringProperty(
+        name="Style",
+        description="The song's style among the training data's four ballroom styles (cha-cha, rumba, tango, "
+        "waltz), or unknown; with the classifier's confidence",
+        default="",
+    )
     song_error: bpy.props.StringProperty(name="Song problem", default="")
     song_analysing: bpy.props.BoolProperty(default=False, options={"SKIP_SAVE"})
     song_progress: bpy.props.FloatProperty(

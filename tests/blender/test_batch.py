@@ -102,6 +102,7 @@ def test_batch_names_the_beat_tracker_and_takes_another(installed, tmp_path):
     default = _batch(installed, "--audio", SONG, "--bvh", tmp_path / "beatnet.bvh")
     assert default.returncode == 0, default.stderr[-2000:]
     assert "beats by BeatNet" in default.stderr and "CC BY 4.0" in default.stderr
+    assert "PC-Dance: Style: " in default.stderr and "of the training data's 4 ballroom styles" in default.stderr
     other = _batch(installed, "--audio", SONG, "--beat-tracker", "librosa", "--bvh", tmp_path / "librosa.bvh")
     assert other.returncode == 0, other.stderr[-2000:]
     assert "beats by librosa" in other.stderr

@@ -29,6 +29,10 @@ def test_choosing_a_song_shows_its_duration_tempo_and_beats(fresh_scene):
     settings.song = str(SONG)
     assert abs(settings.song_duration - 12.0) < 0.05
     assert 60 < settings.song_tempo < 200 and settings.song_beats >= 12 and settings.song_error == ""
+    # The style line: one of the training data's four styles, with the classifier's confidence.
+    style = settings.song_style
+    assert style.startswith("Style: ") and style.split()[1] in ("cha-cha", "rumba", "tango", "waltz"), style
+    assert "% confidence" in style
     assert bpy.ops.pcdance.analyse_song() == {"FINISHED"}
 
 

@@ -73,6 +73,7 @@ def test_choosing_a_three_minute_song_returns_at_once_and_the_worker_fills_the_p
     assert not settings.song_analysing and settings.song_error == ""
     assert abs(settings.song_duration - 180.0) < 0.05
     assert abs(settings.song_tempo - 120.0) < 2.0 and 330 <= settings.song_beats <= 362
+    assert settings.song_style.startswith("Style: ")  # the worker finds the style too
     assert len({round(p) for p in seen if 0 < p < 100}) >= 3, seen  # progress moved while the worker ran
 
 

@@ -1,0 +1,132 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Fit the song-style classifier the add-on shows (models/music_style_head.npz) and its model card.
+
+    python -m tools.fit_style_head [--pairs build/pairs.npz] [--split tools/split.json] [--out models]
+
+The shipped music encoder embeds every paired music unit (tools/paired_dataset.py); a multinomial
+logistic regression (scikit-learn, balanced class weights: the training songs are mostly waltzes)
+is fitted on the training dances' units only. The test dances are read once, for the card: per-unit
+accuracy, and the song-level style the add-on reports (probabilities averaged over a song's units,
+``pcdance_addon.synthesis.song_style``), per test song.
+"""
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from pcdance_addon.files import atomic_write, write_text_atomic
+from pcdance_addon.synthesis.encoders import embed_music
+from pcdance_addon.synthesis.song_style import HEAD_FILE, STYLE_NAMES, song_style
+from tools.shared_data import REPO
+from tools.train_encoders import STYLES, load_pairs
+
+C = 1.0  # scikit-learn's default regularisation, not tuned
+
+
+def fit(embedding: np.ndarray, style: np.ndarray, seed: int = 0):
+    """Weights [classes, 32], biases and class letters of the classifier fitted on these units."""
+    from sklearn.linear_model import LogisticRegression
+
+    model = LogisticRegression(C=C, class_weight="balanced", max_iter=5000, random_state=seed)
+    model.fit(embedding, style)
+    letters = tuple(STYLES[int(c)] for c in model.classes_)
+    return model.coef_.astype(np.float32), model.intercept_.astype(np.float32), letters
+
+
+def song_rows(data, mask, embedding, models_dir) -> list[dict]:
+    """The add-on's song-level style for every dance in ``mask``, against the dance's style."""
+    rows = []
+    names = data["dance_names"].tolist()
+    for dance in np.unique(data["dance"][mask]):
+        units = mask & (data["dance"] == dance)
+        # The pairs hold only units under the dance: every one has a pulse (ballroom songs).
+        found = song_style(embedding[units], data["music_rhythm"][units], n_beats=2, models_dir=models_dir)
+        truth = STYLE_NAMES[STYLES[int(data["style"][units][0])]]
+        rows.append({"dance": names[dance], "truth": truth, "found": found.style, "confidence": found.confidence})
+    return rows
+
+
+def per_class(pred: np.ndarray, truth: np.ndarray) -> dict:
+    return {STYLE_NAMES[STYLES[c]]: float(np.mean(pred[truth == c] == c)) for c in np.unique(truth)}
+
+
+def card(figures: dict, head_path: Path) -> str:
+    import hashlib
+
+    unit = figures["test_units"]
+    lines = [
+        "# Song-style classifier",
+        "",
+        "`music_style_head.npz`: a linear classifier (weights [4, 32], biases [4]) on the music encoder's style",
+        "embedding of a 2-s unit. The add-on averages its probabilities over a song's audible units and shows the",
+        "class with the highest average, with that average as its confidence",
+        "(`pcdance_addon/synthesis/song_style.py`). A song without a steady pulse, or without an audible unit, is",
+        "shown as unknown.",
+        "",
+        "- Data: the music units paired with Dance with Melody's dances (tools/paired_dataset.py), embedded by the",
+        f"  shipped `music_encoder.onnx`; {figures['train_units']} units of the training dances. The data never ships.",
+        f"- Fit: `python -m tools.fit_style_head` (in `make train`); multinomial logistic regression, C = {C} (the",
+        "  library's default, not tuned), balanced class weights.",
+        "- The classes are the training data's four ballroom styles: cha-cha, rumba, tango, waltz. Any other music",
+        "  (the default database is CMU salsa, ballet and others) is given the nearest of them.",
+        "",
+        f"## Test dances (read once, for this card; {unit['count']} units, {len(figures['songs'])} songs)",
+        "",
+        f"- Per unit: {100 * unit['accuracy']:.1f} % overall, {100 * unit['balanced']:.1f} % balanced ("
+        + ", ".join(f"{k} {100 * v:.1f} %" for k, v in unit["per_class"].items())
+        + ").",
+        f"- Per song (the style the add-on shows): {figures['songs_right']} of {len(figures['songs'])} right.",
+        "  The test split has one cha-cha and one rumba song and no tango, so the per-song figure is mostly",
+        "  about waltz; one training run, no interval. The encoder under it kept the epoch with the lowest",
+        "  held-out loss (models/encoders.md), so these test figures are slightly optimistic.",
+        "",
+        "| test dance | style | shown | confidence |",
+        "| --- | --- | --- | ---: |",
+    ]
+    for r in figures["songs"]:
+        lines.append(f"| {r['dance']} | {r['truth']} | {r['found']} | {100 * r['confidence']:.0f} % |")
+    digest = hashlib.sha256(head_path.read_bytes()).hexdigest()
+    lines += ["", "## File", "", f"- `models/{HEAD_FILE}`: SHA-256 `{digest}`", ""]
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--pairs", type=Path, default=REPO / "build" / "pairs.npz")
+    parser.add_argument("--split", type=Path, default=REPO / "tools" / "split.json")
+    parser.add_argument("--out", type=Path, default=REPO / "models", help="folder of the music encoder and the head")
+    args = parser.parse_args(argv)
+    data, train_mask, test_mask = load_pairs(args.pairs, args.split)
+    embedding, _ = embed_music(data["music_logmel"], data["music_rhythm"], args.out)
+    weight, bias, classes = fit(embedding[train_mask], data["style"][train_mask])
+    head_path = args.out / HEAD_FILE
+    with atomic_write(head_path) as f:
+        np.savez(f, weight=weight, bias=bias, classes=np.array(classes))
+    from pcdance_addon.synthesis import song_style as style_module
+
+    style_module.load_head.cache_clear()
+    logits = embedding[test_mask] @ weight.T + bias
+    pred = np.array([STYLES.index(classes[k]) for k in logits.argmax(axis=1)])
+    truth = data["style"][test_mask]
+    classes_acc = per_class(pred, truth)
+    songs = song_rows(data, test_mask, embedding, args.out)
+    figures = {
+        "train_units": int(train_mask.sum()),
+        "test_units": {
+            "count": int(test_mask.sum()),
+            "accuracy": float(np.mean(pred == truth)),
+            "balanced": float(np.mean(list(classes_acc.values()))),
+            "per_class": classes_acc,
+        },
+        "songs": songs,
+        "songs_right": sum(r["truth"] == r["found"] for r in songs),
+    }
+    print(json.dumps(figures, indent=2))
+    write_text_atomic(args.out / "music_style_head.md", card(figures, head_path))
+    print(f"wrote {head_path} and {args.out / 'music_style_head.md'}")
+
+
+if __name__ == "__main__":
+    main()
