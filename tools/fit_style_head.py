@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from pcdance_addon.files import atomic_write, write_text_atomic
-from pcdance_addon.synthesis.encoders import embed_music
+from pcdance_addon.synthesis.encoders import embed_dance, embed_music
 from pcdance_addon.synthesis.song_style import HEAD_FILE, STYLE_NAMES, song_style
 from tools.shared_data import REPO
 from tools.train_encoders import STYLES, load_pairs
@@ -50,6 +50,29 @@ def song_rows(data, mask, embedding, models_dir) -> list[dict]:
 
 def per_class(pred: np.ndarray, truth: np.ndarray) -> dict:
     return {STYLE_NAMES[STYLES[c]]: float(np.mean(pred[truth == c] == c)) for c in np.unique(truth)}
+
+
+def database_styles(data, train_mask, models_dir) -> dict:
+    """What the dance encoder makes of the default database: a classifier fitted the same way on
+    the training dances' dance-style embeddings (for this card only, not shipped), applied to the
+    embeddings the database stores; per source style, the share of units given each class, and the
+    classifier's per-unit accuracy on the test dances."""
+    from pcdance_addon import DEFAULT_DATABASE
+    from pcdance_addon.formats.database import load_database
+
+    dance_embedding, _ = embed_dance(data["dance_rot6d"], data["dance_rhythm"], models_dir)
+    weight, bias, classes = fit(dance_embedding[train_mask], data["style"][train_mask])
+    test = ~train_mask
+    pred = np.array([STYLES.index(classes[k]) for k in (dance_embedding[test] @ weight.T + bias).argmax(axis=1)])
+    accuracy = per_class(pred, data["style"][test])
+    db = load_database(DEFAULT_DATABASE)
+    letters = np.array(classes)[(db.style_embedding @ weight.T + bias).argmax(axis=1)]
+    source_style = np.array([db.sources[i].get("style", "?") for i in db.source_index])
+    table = {}
+    for style in sorted(set(source_style)):
+        units = letters[source_style == style]
+        table[style] = {"units": len(units), **{STYLE_NAMES[c]: float(np.mean(units == c)) for c in STYLES}}
+    return {"test_accuracy": accuracy, "table": table}
 
 
 def card(figures: dict, head_path: Path) -> str:
@@ -87,6 +110,25 @@ def card(figures: dict, head_path: Path) -> str:
     ]
     for r in figures["songs"]:
         lines.append(f"| {r['dance']} | {r['truth']} | {r['found']} | {100 * r['confidence']:.0f} % |")
+    db = figures["database"]
+    lines += [
+        "",
+        "## What the dance encoder makes of the default database",
+        "",
+        "The encoders were trained on ballroom dances; the default database is CMU salsa, ballet, modern and",
+        "others. A classifier fitted the same way on the training dances' *dance* style embeddings (per-unit",
+        "accuracy on the test dances: "
+        + ", ".join(f"{k} {100 * v:.1f} %" for k, v in db["test_accuracy"].items())
+        + "; for this table only, not shipped)",
+        "gives the database's units these styles, so the style term of the search matches a waltz song with the",
+        "units in the waltz column:",
+        "",
+        "| CMU source style | units | " + " | ".join(STYLE_NAMES[c] for c in STYLES) + " |",
+        "| --- | ---: | " + " | ".join("---:" for _ in STYLES) + " |",
+    ]
+    for style, row in db["table"].items():
+        shares = " | ".join(f"{100 * row[STYLE_NAMES[c]]:.0f} %" for c in STYLES)
+        lines.append(f"| {style} | {row['units']} | {shares} |")
     digest = hashlib.sha256(head_path.read_bytes()).hexdigest()
     lines += ["", "## File", "", f"- `models/{HEAD_FILE}`: SHA-256 `{digest}`", ""]
     return "\n".join(lines)
@@ -122,6 +164,7 @@ def main(argv=None):
         },
         "songs": songs,
         "songs_right": sum(r["truth"] == r["found"] for r in songs),
+        "database": database_styles(data, train_mask, args.out),
     }
     print(json.dumps(figures, indent=2))
     write_text_atomic(args.out / "music_style_head.md", card(figures, head_path))
