@@ -20,7 +20,9 @@ can be told apart from a dance that misses the beat.
 Also printed: cuts per minute, foot skating (cm/s) and the mean joint jerk at cuts (m/s^3), and,
 to tell the warp's failures from the trackers' disagreements, BAS against the beats the warp was
 given (the add-on's own tracker), how well the two trackers agree (F-measure, 70 ms window), and by
-how much librosa's beats trail the add-on's where they agree.
+how much librosa's beats trail the add-on's where they agree. Last, for reading the librosa figures:
+librosa's own lag on click tracks (true beats known) is measured, and the pass count against
+librosa's beats moved back by it is printed beside the rule's, which does not use it.
 """
 
 import argparse
@@ -36,7 +38,7 @@ from pcdance_addon.motion.features import foot_skating
 from pcdance_addon.synthesis.generate import generate
 from pcdance_addon.synthesis.synthesize import SynthesisSettings
 from tools.eval_metrics import jerk
-from tools.reference_beats import essentia_beats, librosa_beats
+from tools.reference_beats import essentia_beats, librosa_beats, librosa_click_lag
 
 SIGMA = 0.05  # s, Bailando's BAS
 SPEED_SMOOTH_FRAMES = 2.5  # at 30 fps
@@ -71,10 +73,10 @@ def tracker_agreement(reference: np.ndarray, estimate: np.ndarray, window: float
     return f, float(np.median(nearest[close])) if close.any() else 0.0
 
 
-def measure(song: Path, beat_sync: bool, db=None, seed: int = 0) -> dict:
+def measure(song: Path, beat_sync: bool, db=None, seed: int = 0, lag: float = 0.0) -> dict:
     """One dance for ``song`` and its figures."""
     dance, _ = generate(song, db, settings=SynthesisSettings(seed=seed, beat_sync=beat_sync))
-    return measure_dance(song, dance, beat_sync)
+    return measure_dance(song, dance, beat_sync, lag)
 
 
 def on_the_beat(row: dict) -> bool:
@@ -83,8 +85,10 @@ def on_the_beat(row: dict) -> bool:
     return row["bas"] >= 0.30 and row["bas"] >= 2 * row["bas_shifted"]
 
 
-def measure_dance(song: Path, dance, beat_sync: bool = True) -> dict:
-    """The figures of a dance already made for ``song`` (a GeneratedDance: one crowd dancer, say)."""
+def measure_dance(song: Path, dance, beat_sync: bool = True, lag: float = 0.0) -> dict:
+    """The figures of a dance already made for ``song`` (a GeneratedDance: one crowd dancer, say).
+    ``lag``: librosa's lag on click tracks (``reference_beats.librosa_click_lag``), for the extra
+    figures against librosa's beats moved back by it; the pass rule does not use them."""
     motion = dance.result.motion
     positions = motion.positions()
     music = librosa_beats(song)
@@ -106,6 +110,8 @@ def measure_dance(song: Path, dance, beat_sync: bool = True) -> dict:
         "beat_sync": beat_sync,
         "bas": bas(music, motion_beats),
         "bas_shifted": bas(music + half, motion_beats),
+        "bas_unlagged": bas(music - lag, motion_beats),
+        "bas_unlagged_shifted": bas(music - lag + half, motion_beats),
         "cuts_per_min": len(dance.result.cuts) / (motion.duration / 60.0),
         "skating_cm_s": 100.0 * float(foot_skating(positions, motion.fps).mean()),
         "jerk_at_cuts": float(j[near].mean()) if near.any() else 0.0,
@@ -161,6 +167,8 @@ def main(argv=None) -> int:
         songs = xmoto_tracks()
     if args.crowd:
         return check_crowds(songs, args.crowd, args.db)
+    lag = librosa_click_lag()
+    print(f"librosa's beats come {1000 * lag:+.0f} ms after the clicks of click tracks (90, 120, 150 bpm)")
     header = (
         "song          beat sync   BAS   shifted  ratio  cuts/min  skating cm/s  jerk at cuts  beats matched"
         "  | BAS own beats  trackers F  librosa later by | essentia: BAS  shifted  F with librosa"
@@ -170,7 +178,7 @@ def main(argv=None) -> int:
     for song in songs:
         for beat_sync in (True, False):
             try:
-                r = measure(song, beat_sync, args.db, args.seed)
+                r = measure(song, beat_sync, args.db, args.seed, lag)
             except PCDanceError as exc:
                 print(f"error: {exc}", file=sys.stderr)
                 return 2
@@ -194,6 +202,13 @@ def main(argv=None) -> int:
     if on and on[0]["bas_essentia"] is not None:
         third = [r["bas_essentia"] >= 0.30 and r["bas_essentia"] >= 2 * r["bas_essentia_shifted"] for r in on]
         print(f"  against essentia's beats: {sum(third)} of {len(on)} songs")
+    unlagged = [r["bas_unlagged"] >= 0.30 and r["bas_unlagged"] >= 2 * r["bas_unlagged_shifted"] for r in on]
+    print(
+        f"  against librosa's beats moved back by its click lag ({1000 * lag:.0f} ms; not the rule, for reading it): "
+        f"{sum(unlagged)} of {len(on)} songs ("
+        + ", ".join(f"{r['song']} {r['bas_unlagged']:.3f}/{r['bas_unlagged_shifted']:.3f}" for r in on)
+        + ")"
+    )
     return 0
 
 

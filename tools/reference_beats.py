@@ -16,6 +16,26 @@ def librosa_beats(song: Path) -> np.ndarray:
     return librosa.frames_to_time(frames, sr=sr)
 
 
+def librosa_click_lag(bpms=(90, 120, 150), sr: int = 22050) -> float:
+    """How late (s) librosa's tracker puts its beats on click tracks, where the true beats are known:
+    the median over ``bpms`` of the median of (librosa's beat - nearest click). Clicks from
+    ``librosa.clicks``, written to and read from a temporary WAV as a song is."""
+    import tempfile
+
+    import librosa
+    import soundfile as sf
+
+    lags = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for bpm in bpms:
+            truth = np.arange(1.0, 40.0, 60.0 / bpm)
+            path = Path(tmp) / f"clicks_{bpm}.wav"
+            sf.write(path, librosa.clicks(times=truth, sr=sr, length=int(42 * sr)), sr)
+            found = librosa_beats(path)
+            lags.append(float(np.median(found - truth[np.abs(found[:, None] - truth[None, :]).argmin(axis=1)])))
+    return float(np.median(lags))
+
+
 def essentia_beats(song: Path) -> np.ndarray | None:
     """Beat times (s) from essentia's multi-feature tracker, or None without essentia."""
     try:
