@@ -44,9 +44,10 @@ class SearchResult:
     step_costs: dict  # per-step terms along the path: 'transition', 'node', 'range', 'repetition'
 
 
-# Path states kept per node: 4 meets the optimality-gap thresholds at the paper's weights on the
-# enumerable test graphs (tests/core/test_search.py) and the bench's time targets; 1 is the plain
-# Viterbi. Measured, not tuned on any song: see the README's search section for the figures.
+# Path states kept per node: 4 was exact on all 30 enumerable test graphs at the paper's weights
+# (3 was not: tests/core/test_search.py) and still meets the 100k-edge time target of make bench;
+# 1 is the plain Viterbi. Chosen on those random graphs and the bench, not on any song: see the
+# README's search section for the figures.
 STATES_PER_NODE = 4
 
 

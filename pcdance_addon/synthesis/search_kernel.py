@@ -8,11 +8,13 @@ cost, floor position, heading and last nodes), and a step picks, per destination
 extensions over every (incoming edge, source state). With ``K`` = 1 this is the plain Viterbi of
 ref. [11] with the path terms carried along.
 
-Pruning is exact: an extension costs at least its carried cost plus gap, plus lambda6 times
-| |P| - |D_j| | (reverse triangle inequality on the range, repetition being >= 0), so a candidate
-whose lower bound is not below the destination's current K-th best is skipped without computing the
-range or the repetition. The source states are kept sorted by cost, so the loop over them stops at
-the first whose carried cost alone reaches that bound.
+Pruning is exact. Per destination, pass 1 reads every edge once and bounds all its candidates
+from below: the source's cheapest carried cost plus the gap, plus lambda6 times how far |D_j| lies
+outside the range of the source states' |P| (the reverse triangle inequality on the range term; the
+repetition term is >= 0). Pass 2 first offers the states of the edge with the lowest bound, then
+skips every edge whose bound is above the K-th best so far, and every state whose carried cost, or
+whose cost without the repetition term, is. Ties are let through and broken by the candidate's
+number, so the pruned and the unpruned search agree exactly (tested, ties included).
 
 numba because the step is a loop over edges with a small sorted insert per destination, which numpy
 can only do in many passes over the edge list (librosa already brings numba into every install).
@@ -22,8 +24,9 @@ Each destination is independent, so the result does not depend on the thread cou
 import numpy as np
 from numba import njit, prange
 
-# float32 keeps 24 bits: a few roundings stay far inside this relative margin.
-skip_margin = 1e-5
+# Pass 1 works in float32 (half the memory traffic), which keeps 24 bits: its few roundings stay
+# far inside this relative margin, so an edge is never skipped on a rounding.
+SKIP_MARGIN = 1e-5
 
 
 def _step(
@@ -49,10 +52,13 @@ def _step(
     new_pos,  # ... and the new states' statistics
     new_head,
     new_history,
-    edge_base,  # work space, allocated once per search: [E] float32, pass 1's bound per edge,
+    edge_bound,  # work space, allocated once per search: [E] float32, pass 1's bound per edge,
     state,  # [n, K, 3] float64, what pass 2 reads of each state,
     lead,  # [n, 3] float32, what pass 1 reads of each node
 ):
+    """One music unit of the search: from each node's K states (acc, pos, head, history), the K
+    cheapest extensions into every destination, written to ``best``/``best_from`` and the new
+    states' arrays. ``prune=False`` costs every candidate in full (for the tests of the pruning)."""
     n_states = acc.shape[1]
     last = n_states - 1
     p = history.shape[2]
@@ -66,9 +72,9 @@ def _step(
     # Pass 1 reads, for every edge, a summary of its source's states in 32 bits (12 bytes a node,
     # so that a large graph's still fit the core's cache): the cheapest state's carried cost, and
     # the least and the most |P| over the states. Pass 1 only chooses the seed and skips edges with
-    # a margin (skip_margin), so its rounding costs nothing.
+    # a margin (SKIP_MARGIN), so its rounding costs nothing.
     for i in prange(acc.shape[0]):
-        lead[i, 0] = lambda3 * acc[i, 0]
+        lead[i, 0] = state[i, 0, 0]
         least, most = np.inf, 0.0
         for k in range(n_states):
             if acc[i, k] < np.inf:
@@ -91,21 +97,21 @@ def _step(
                 i = src[e]
                 outside = max(lead[i, 1] - disp_abs[j], disp_abs[j] - lead[i, 2], 0.0)
                 bound = lead[i, 0] + gap32[e] + lambda6 * outside
-                edge_base[e] = bound
+                edge_bound[e] = bound
                 better = bound < lowest
                 lowest = min(bound, lowest)
                 lowest_edge = e if better else lowest_edge
         # Pass 2: pass 1's edge (position start - 1), then every other edge. With pruning, an edge
         # whose bound is already above the K-th best so far is skipped on pass 1's figure, without
-        # reading its source again, and a state whose cost without the repetition
-        # term is above it is not counted further.
+        # reading its source again, and a state whose cost without the repetition term is above it
+        # is not counted further.
         # Everything is written out in this one function: a helper that takes the arrays costs
         # numba reference counts per call, which here outweighed the arithmetic several times over.
         for position in range(start - 1 if lowest_edge >= 0 else start, end):
             e = lowest_edge if position < start else position
             if prune and position >= start:
                 bar = best[j, last]
-                if e == lowest_edge or edge_base[e] > bar + skip_margin * (abs(bar) + 1.0):
+                if e == lowest_edge or edge_bound[e] > bar + SKIP_MARGIN * (abs(bar) + 1.0):
                     continue
             i = src[e]
             for k in range(n_states):
