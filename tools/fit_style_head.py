@@ -12,11 +12,13 @@ accuracy, and the song-level style the add-on reports (probabilities averaged ov
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
 
-from pcdance_addon.files import atomic_write, write_text_atomic
+from pcdance_addon.errors import InputFileError, PCDanceError
+from pcdance_addon.files import atomic_write, read_json, write_text_atomic
 from pcdance_addon.synthesis.encoders import embed_dance, embed_music
 from pcdance_addon.synthesis.song_style import HEAD_FILE, STYLE_NAMES, song_style
 from tools.shared_data import REPO
@@ -140,6 +142,19 @@ def main(argv=None):
     parser.add_argument("--split", type=Path, default=REPO / "tools" / "split.json")
     parser.add_argument("--out", type=Path, default=REPO / "models", help="folder of the music encoder and the head")
     args = parser.parse_args(argv)
+    try:
+        return fit_and_write(args)
+    except PCDanceError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+
+
+def fit_and_write(args) -> int:
+    """Fit the head on ``args.pairs`` (split by ``args.split``), write it and its card into ``args.out``."""
+    if not args.pairs.is_file():
+        what = "is a folder, not the paired units file" if args.pairs.is_dir() else "paired units file not found"
+        raise InputFileError(args.pairs, f"{what} (python -m tools.paired_dataset writes it)")
+    read_json(args.split, "split file")  # a clear message for a missing or broken split, before any work
     data, train_mask, test_mask = load_pairs(args.pairs, args.split)
     embedding, _ = embed_music(data["music_logmel"], data["music_rhythm"], args.out)
     weight, bias, classes = fit(embedding[train_mask], data["style"][train_mask])
@@ -169,7 +184,8 @@ def main(argv=None):
     print(json.dumps(figures, indent=2))
     write_text_atomic(args.out / "music_style_head.md", card(figures, head_path))
     print(f"wrote {head_path} and {args.out / 'music_style_head.md'}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
