@@ -71,32 +71,25 @@ extension: $(VENV)/.installed
 models: $(VENV)/.installed
 	$(PY) -m tools.build_default_db
 
-# Encoders: pairs from Dance with Melody, the full model exported to models/, the two ablations
-# and an untrained floor for the model card, the song-style classifier on the new music encoder,
-# then the default database re-embedded.
+# Encoders: pairs from Dance with Melody (corrected clock, augmented copies, three splits), every
+# variant (full, without triplet, without rhythm alignment, untrained floor) with 3 seeds into
+# build/train, seed 0's full model shipped into models/, the model card with intervals over the test
+# dances, the song-style classifier on the new music encoder, then the default database re-embedded.
 train: $(VENV)/.installed
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-train.txt
-	mkdir -p build/train
 	$(PY) -m tools.paired_dataset
-	$(PY) -m tools.train_encoders --out models --report build/train/full.json
-	$(PY) -m tools.train_encoders --no-triplet --report build/train/no_triplet.json
-	$(PY) -m tools.train_encoders --no-rhythm --report build/train/no_rhythm.json
-	$(PY) -m tools.train_encoders --epochs 0 --report build/train/random.json
+	$(PY) -m tools.train_seeds --ship
 	$(PY) -m tools.write_model_card
 	$(PY) -m tools.fit_style_head
 	$(PY) -m tools.build_default_db
 
-# The evaluation (issue: the paper's tables): the ablation encoders are trained once into build/eval,
-# then every row runs on the held-out Dance with Melody dances; writes reports/eval.md and figures.
-EVAL := build/eval
+# The evaluation (issue: the paper's tables): every row runs on the held-out Dance with Melody
+# dances; the encoder rows use build/train's 3 seeds (trained here when missing); writes
+# reports/eval.md and figures.
 eval: $(VENV)/.installed
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-train.txt
-	mkdir -p $(EVAL)
 	test -f build/pairs.npz || $(PY) -m tools.paired_dataset
-	test -f $(EVAL)/encoders_no_triplet/music_encoder.onnx || \
-		$(PY) -m tools.train_encoders --no-triplet --out $(EVAL)/encoders_no_triplet --report $(EVAL)/encoders_no_triplet.json
-	test -f $(EVAL)/encoders_no_rhythm/music_encoder.onnx || \
-		$(PY) -m tools.train_encoders --no-rhythm --out $(EVAL)/encoders_no_rhythm --report $(EVAL)/encoders_no_rhythm.json
+	$(PY) -m tools.train_seeds --variants full no_triplet no_rhythm --missing-only
 	$(PY) -m tools.evaluate --out reports
 
 bench: $(VENV)/.installed

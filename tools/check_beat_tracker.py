@@ -43,7 +43,7 @@ def octave_f(reference: np.ndarray, estimate: np.ndarray, ratio: float) -> float
 
 def songs() -> list[tuple[str, str, Path]]:
     split = json.loads((REPO / "tools" / "split.json").read_text())
-    which = {name: part for part in ("train", "test") for name in split[part]}
+    which = {name: part for part in ("train", "validation", "test") for name in split.get(part, [])}
     rows = [("GPL", p.stem, p) for p in sorted(music_dir().glob("*.ogg"))]
     dwm = data_set("dance-with-melody")
     for folder in sorted(dwm.glob("DANCE_*")):

@@ -27,11 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from pcdance_addon.motion.beats import beat_alignment_score, motion_beats, rise_fall_beats
-from tools.dance_with_melody import FPS, read_points
-from tools.shared_data import REPO, data_set
+from tools.dance_with_melody import ALIGNMENT_FILE, FPS, read_points
+from tools.shared_data import data_set
 from tools.song_beats import cached_beats
 
-ALIGNMENT_FILE = REPO / "tools" / "dance_with_melody_alignment.json"
 SCALES = np.round(np.arange(0.96, 1.0401, 0.002), 4)
 OFFSET_STEP = 0.01
 

@@ -34,6 +34,8 @@ from .position_fit import PositionFit, fit_rotations
 
 FPS = 25.0
 N_POINTS = 23
+# The set's clock correction and per-dance offsets, measured by tools/check_dance_alignment.py.
+ALIGNMENT_FILE = Path(__file__).with_name("dance_with_melody_alignment.json")
 # canonical joint -> Dance with Melody point (see the module docstring).
 POINT_OF = {
     "pelvis": 2,
@@ -148,3 +150,25 @@ def load_dance(folder, centimetres_to_metres: float = 0.01) -> DanceWithMelodyCl
     }
     motion, _ = on_canonical_skeleton(fit.local_rot, fit.root_pos, fit.offsets, centimetres_to_metres, FPS, info)
     return DanceWithMelodyClip(motion, fit, pos, start, info["style"])
+
+
+def clock_alignment(path: Path = ALIGNMENT_FILE) -> tuple[float, dict]:
+    """The set's clock scale (skeleton frame i plays at start + scale * i / 25 s) and the per-dance
+    offsets in seconds; (1.0, {}) when the alignment has not been measured."""
+    if not path.exists():
+        return 1.0, {}
+    data = json.loads(path.read_text())
+    return float(data["time_scale"]), data.get("offsets", {})
+
+
+def on_song_clock(motion: CanonicalMotion, scale: float, t0: float, fps: float) -> tuple[CanonicalMotion, float]:
+    """``motion`` (recorded at 25 fps) resampled to ``fps`` on the song's clock, where it starts at song
+    time ``t0`` and lasts ``scale`` times longer; a part before the song's first sample is dropped.
+    Returns the motion and its start time."""
+    # On the song's clock the dance lasts scale times longer: resample it as if recorded at 25 / scale.
+    real = CanonicalMotion(motion.local_rot, motion.root_pos, FPS / scale, dict(motion.source)).resampled(fps)
+    if t0 < 0:
+        skip = int(np.ceil(-t0 * fps))
+        real = CanonicalMotion(real.local_rot[skip:], real.root_pos[skip:], fps, real.source)
+        t0 += skip / fps
+    return real, t0

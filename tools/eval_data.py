@@ -27,13 +27,12 @@ from pcdance_addon.music.decode import decode
 from pcdance_addon.music.features import FRAME_RATE, FRAMES_PER_UNIT, song_frames, unit_count, unit_features
 from pcdance_addon.timing import TARGET_FPS
 from tools.dance_with_melody import FPS as DANCE_FPS
-from tools.dance_with_melody import load_dance
+from tools.dance_with_melody import clock_alignment, load_dance, on_song_clock
 from tools.reference_beats import librosa_beats
 from tools.shared_data import REPO, data_set
 
 STYLES = ("C", "R", "T", "W")
 SPLIT = REPO / "tools" / "split.json"
-ALIGNMENT = REPO / "tools" / "dance_with_melody_alignment.json"
 CACHE = REPO / "build" / "eval"
 
 
@@ -55,43 +54,28 @@ class TestSong:
 
 
 def split(limit_train: int | None = None, limit_test: int | None = None) -> tuple[list[str], list[str]]:
+    """The evaluation's database dances (every dance outside the test split: the encoders' training
+    and validation dances) and the test dances, from tools/split.json."""
     data = json.loads(SPLIT.read_text())
-    return data["train"][:limit_train], data["test"][:limit_test]
-
-
-VALIDATION_SEED = 1
+    return sorted(data["train"] + data.get("validation", []))[:limit_train], data["test"][:limit_test]
 
 
 def validation_split() -> tuple[list[str], list[str]]:
-    """The training dances split once more, for choosing synthesis settings without the test dances:
-    a fifth of each style with at least three dances (seeded, whole dances) is held out, and the
-    database is made of the rest. The encoders were trained on all the training dances, these
-    included, so a figure here is a choice's evidence, not a held-out score."""
-    train, _ = split()
-    rng = np.random.default_rng(VALIDATION_SEED)
-    held = []
-    for style in STYLES:
-        dances = sorted(n for n in train if n.split("_")[1] == style)
-        if len(dances) >= 3:
-            held += sorted(rng.choice(dances, max(1, round(len(dances) / 5)), replace=False).tolist())
-    return [n for n in train if n not in held], held
-
-
-def _alignment() -> tuple[float, dict]:
-    if not ALIGNMENT.exists():
-        return 1.0, {}
-    data = json.loads(ALIGNMENT.read_text())
-    return float(data["time_scale"]), data.get("offsets", {})
+    """The encoders' training dances and the validation dances (tools/split.json), for choosing
+    encoder epochs and synthesis settings without the test dances: the database is made of the
+    training dances, the validation dances are the songs. The encoders never trained on these."""
+    data = json.loads(SPLIT.read_text())
+    return data["train"], data["validation"]
 
 
 def test_song(name: str, max_units: int | None = None) -> TestSong:
     """One held-out dance with the features and beats of the song excerpt under it."""
     folder = data_set("dance-with-melody") / name
     dance = load_dance(folder)
-    scale, offsets = _alignment()
+    scale, offsets = clock_alignment()
     start = (dance.start_position or 0) / DANCE_FPS
     t0 = start + offsets.get(name, 0.0)
-    real, t0 = _real_on_song_clock(dance, scale, t0)
+    real, t0 = on_song_clock(dance.motion, scale, t0, TARGET_FPS)
     # The product's default tracker: PC-Dance dances to the beats a user gets.
     song = decode(folder / "audio.mp3", beat_rate=BEAT_RATES[DEFAULT_TRACKER])
     n_song, _ = unit_count(len(song.audio))
@@ -112,7 +96,7 @@ def test_song(name: str, max_units: int | None = None) -> TestSong:
 
     real = CanonicalMotion(real.local_rot[: 60 * n], real.root_pos[: 60 * n], TARGET_FPS, real.source)
     # The same dance placed by its start position alone: at that placement, the same excerpt's clock.
-    untuned, u0 = _real_on_song_clock(dance, scale, start)
+    untuned, u0 = on_song_clock(dance.motion, scale, start, TARGET_FPS)
     lead = int(round((t0 - u0) * TARGET_FPS))  # frames of the untuned dance before the excerpt starts
     idx = np.clip(np.arange(60 * n) + lead, 0, untuned.n_frames - 1)
     untuned = CanonicalMotion(untuned.local_rot[idx], untuned.root_pos[idx], TARGET_FPS, untuned.source)
@@ -127,19 +111,6 @@ def test_song(name: str, max_units: int | None = None) -> TestSong:
         beats_librosa=excerpt(beats_librosa),
         real_untuned=untuned,
     )
-
-
-def _real_on_song_clock(dance, scale: float, t0: float) -> tuple[CanonicalMotion, float]:
-    """The dance at 30 fps on the song's clock, starting at song time ``t0`` (clipped at the song's
-    start: a part before the first sample is dropped); returns it and its start time."""
-    # On the song's clock the dance lasts scale times longer: resample it as if recorded at 25 / scale.
-    real = CanonicalMotion(dance.motion.local_rot, dance.motion.root_pos, DANCE_FPS / scale, dict(dance.motion.source))
-    real = real.resampled(TARGET_FPS)
-    if t0 < 0:
-        skip = int(np.ceil(-t0 * TARGET_FPS))
-        real = CanonicalMotion(real.local_rot[skip:], real.root_pos[skip:], TARGET_FPS, real.source)
-        t0 += skip / TARGET_FPS
-    return real, t0
 
 
 def training_database(names: list[str], mirror: bool = False) -> tuple[MotionDatabase, np.ndarray]:

@@ -4,10 +4,11 @@
     python -m tools.evaluate [--out reports] [--seeds 3] [--tiny]
 
 Every row dances the same held-out songs from the same database (the training split's dances);
-rows with randomness run with several seeds and report mean and spread. The ablation encoders
-(without triplet loss, without rhythm alignment) are trained by `make eval` into build/eval; with
---tiny (the test's setting: 4 training dances, 2 songs of 12 s, 1 seed) rows whose encoders are
-missing use the shipped ones and say so.
+rows with randomness run with several seeds and report mean and spread. The encoder rows (full,
+without triplet loss, without rhythm alignment) run once per training seed: seed k dances seed 0's
+best path with the encoders trained with seed k (build/train, `make train` or `make eval`), and
+their intervals draw the songs once for all seeds. With --tiny (the test's setting: 4 training
+dances, 2 songs of 12 s, 1 seed) rows whose encoders are missing use the shipped ones and say so.
 
 Writes reports/eval.md (tables, settings, the command) and PNG figures beside it.
 """
@@ -33,13 +34,9 @@ from tools import eval_data
 from tools.eval_metrics import diversity, frechet_distance, geometric_features, jerk, kinetic_features, normalise, pfc
 from tools.shared_data import REPO
 from tools.style_judge import StyleJudge
+from tools.train_seeds import run_dir
 
 WINDOW_FRAMES = 120  # features per 4-s window: 8 test dances are too few for a whole-dance covariance
-ENCODERS = {
-    "full": MODELS_DIR,
-    "no_triplet": REPO / "build" / "eval" / "encoders_no_triplet",
-    "no_rhythm": REPO / "build" / "eval" / "encoders_no_rhythm",
-}
 
 
 @dataclass
@@ -51,9 +48,12 @@ class Row:
     anchors: bool = False
     seeded: bool = True
     mirrored: bool = False  # the training dances with their left-right mirror images as the database
+    # Seed k runs the encoders trained with seed k (build/train/<encoders>/seed<k>) at synthesis seed 0.
+    training_seeds: bool = False
 
 
 REAL = "Real dances (BAS-tuned offsets)"
+FULL_SEEDS = "PC-Dance, full encoders of each training seed"
 ROWS = [
     Row(REAL, "real", seeded=False),
     Row("Real dances (start position and clock only)", "real_untuned", seeded=False),
@@ -68,8 +68,14 @@ ROWS = [
         settings={"cost": preset_settings("on-the-beat").cost, "search": preset_settings("on-the-beat").search},
     ),
     Row("PC-Dance, mirrored database", "pcdance", mirrored=True),
-    Row("without triplet loss", "pcdance", encoders="no_triplet"),
-    Row("without rhythm alignment (untrained rhythm encoders, lambda2 10)", "pcdance", encoders="no_rhythm"),
+    Row(FULL_SEEDS, "pcdance", training_seeds=True),
+    Row("without triplet loss", "pcdance", encoders="no_triplet", training_seeds=True),
+    Row(
+        "without rhythm alignment (untrained rhythm encoders, lambda2 10)",
+        "pcdance",
+        encoders="no_rhythm",
+        training_seeds=True,
+    ),
     Row("without the rhythm term (lambda2 = 0)", "pcdance", settings={"cost": CostWeights(lambda2=0.0)}),
     Row("without adaptive graph", "pcdance", settings={"theta": -2.0, "general_fraction": 1.0}),
     Row("without smoothing", "pcdance", settings={"blend_frames": 0}),
@@ -124,21 +130,25 @@ class Harness:
             self._mirrored = (db, build_graph(db), styles)
         return self._mirrored
 
-    def encoder_dir(self, name: str) -> Path:
-        path = ENCODERS[name]
+    def encoder_dir(self, name: str, seed: int | None = None) -> Path:
+        """The shipped encoders (``name`` full, no seed) or those trained with ``seed``."""
+        if seed is None and name == "full":
+            return MODELS_DIR
+        path = run_dir(name, 0 if seed is None else seed)
         if not (path / "music_encoder.onnx").exists():
             if not self.tiny:
-                raise SystemExit(f"{path}: ablation encoders missing: run make eval (it trains them)")
+                raise SystemExit(f"{path}: encoders missing: run make eval (it trains them)")
             note = f"`{name}` encoders not trained here: the row uses the shipped encoders (tiny run)"
             if note not in self.notes:
                 self.notes.append(note)
             return MODELS_DIR
         return path
 
-    def db_embeddings(self, name: str):
-        if name not in self.embedded:
-            self.embedded[name] = embed_dance(self.db.rot6d, self.db.rhythm, self.encoder_dir(name))
-        return self.embedded[name]
+    def db_embeddings(self, name: str, seed: int | None = None):
+        key = (name, seed)
+        if key not in self.embedded:
+            self.embedded[key] = embed_dance(self.db.rot6d, self.db.rhythm, self.encoder_dir(name, seed))
+        return self.embedded[key]
 
     def classify(self, rot6d, rhythm):
         """Style letter per unit: the nearest training-style centroid."""
@@ -171,15 +181,16 @@ class Harness:
                 composed = compose(self.db, path)
                 motion, cuts, extra = composed.motion, composed.cuts, {"path": path}
             else:
-                enc = self.encoder_dir(row.encoders)
+                training_seed = seed if row.training_seeds else None
+                enc = self.encoder_dir(row.encoders, training_seed)
                 music_style, music_rhythm = embed_music(song.logmel, song.rhythm, enc)
                 db, graph = self.db, self.graph
                 if row.mirrored:
                     db, graph, _ = self.mirrored()
                     dance_style, dance_rhythm = embed_dance(db.rot6d, db.rhythm, enc)
                 else:
-                    dance_style, dance_rhythm = self.db_embeddings(row.encoders)
-                settings = SynthesisSettings(seed=seed, **row.settings)
+                    dance_style, dance_rhythm = self.db_embeddings(row.encoders, training_seed)
+                settings = SynthesisSettings(seed=0 if row.training_seeds else seed, **row.settings)
                 anchors = []
                 if row.anchors:
                     for frac in (0.25, 0.5, 0.75):
@@ -313,17 +324,19 @@ def row_metrics(h: Harness, dances: list[Dance], reference) -> dict:
 RESAMPLES = 200  # bootstrap draws over songs
 
 
-def song_intervals(h: Harness, dances: list[Dance], reference, resamples: int = RESAMPLES) -> dict:
-    """90 % bootstrap interval of every column over the songs (drawn with replacement, seeded).
+def song_intervals(h: Harness, dances: list[list[Dance]], reference, resamples: int = RESAMPLES) -> dict:
+    """90 % bootstrap interval of every column over the songs (drawn with replacement, seeded), of
+    the mean over the seeds whose dances are given (one list per seed, the same songs in order).
 
     With 8 songs the draws repeat dances, which lowers a row's diversity and can move its FID, so an
     interval shows how much a figure depends on which songs were drawn, not a sampling law."""
-    records = [dance_record(h, d) for d in dances]
+    records = [[dance_record(h, d) for d in per_seed] for per_seed in dances]
     rng = np.random.default_rng(0)
-    draws = [
-        aggregate([records[i] for i in rng.integers(0, len(records), len(records))], reference)
-        for _ in range(resamples)
-    ]
+    draws = []
+    for _ in range(resamples):
+        pick = rng.integers(0, len(records[0]), len(records[0]))
+        figures = [aggregate([per_seed[i] for i in pick], reference) for per_seed in records]
+        draws.append({c: np.nanmean([f[c] for f in figures]) for c in COLUMNS})
     return {c: tuple(np.nanpercentile([d[c] for d in draws], [5, 95])) for c in COLUMNS}
 
 
@@ -366,13 +379,16 @@ def run(out_dir: Path, seeds: int, tiny: bool) -> dict:
     ref = _reference(h)
     results, dances_by_row, intervals = {}, {}, {}
     for row in ROWS:
-        per_seed = []
+        per_seed, seeds_dances = [], []
         for seed in h.seeds if row.seeded else [0]:
             dances = h.run_row(row, seed)
             per_seed.append(row_metrics(h, dances, ref))
             dances_by_row.setdefault(row.name, dances)
+            seeds_dances.append(dances)
         results[row.name] = per_seed
-        intervals[row.name] = song_intervals(h, dances_by_row[row.name], ref, 20 if tiny else RESAMPLES)
+        # Training seeds are the spread the claims are about: their intervals draw songs for all seeds.
+        drawn = seeds_dances if row.training_seeds else seeds_dances[:1]
+        intervals[row.name] = song_intervals(h, drawn, ref, 20 if tiny else RESAMPLES)
         print(f"{row.name}: {per_seed[0]}", file=sys.stderr)
     unseen = songs_without_dances(h, tiny)
     elapsed = time.perf_counter() - start
@@ -583,10 +599,11 @@ CLAIMS = [
      "Random walk on the motion graph", "Style acc", False),
     ("PC-Dance is more diverse than style retrieval (Div_k)", "PC-Dance (full)", "Style retrieval, no transitions",
      "Div_k", False),
-    ("The triplet loss helps: without it FID_k is higher", "PC-Dance (full)", "without triplet loss", "FID_k", True),
-    ("The triplet loss helps: without it style accuracy is lower", "PC-Dance (full)", "without triplet loss",
+    # The encoder ablations against the full encoders, each over the same 3 training seeds.
+    ("The triplet loss helps: without it FID_k is higher", FULL_SEEDS, "without triplet loss", "FID_k", True),
+    ("The triplet loss helps: without it style accuracy is lower", FULL_SEEDS, "without triplet loss",
      "Style acc", False),
-    ("Rhythm alignment helps: with untrained rhythm encoders the beat alignment is lower", "PC-Dance (full)",
+    ("Rhythm alignment helps: with untrained rhythm encoders the beat alignment is lower", FULL_SEEDS,
      "without rhythm alignment (untrained rhythm encoders, lambda2 10)", "BAS madmom", False),
     ("Rhythm alignment helps: without the rhythm term the beat alignment is lower", "PC-Dance (full)",
      "without the rhythm term (lambda2 = 0)", "BAS madmom", False),
@@ -729,6 +746,9 @@ def _write_report(
         "- Seeds 0, 1 and 2: seed 0 is PC-Dance's best dance, the others are its variations (Variation 0.25), "
         "so a PC-Dance row's spread over seeds is how much the figure moves between near-best dances; the "
         "random walk's spread is the variation of a stochastic baseline.",
+        f"- The rows `{FULL_SEEDS}`, `without triplet loss` and `without rhythm alignment` are the encoder "
+        "ablation: seed k is the best dance (synthesis seed 0) with the encoders trained with seed k, so their "
+        "spread is the training's, and their intervals draw the songs once for all three seeds.",
         f"- {sum(s.style == 'W' for s in h.songs)} of the {len(h.songs)} test songs are waltzes, so style "
         "accuracy is mostly about waltz songs.",
         "",

@@ -5,9 +5,10 @@
 
 The shipped music encoder embeds every paired music unit (tools/paired_dataset.py); a multinomial
 logistic regression (scikit-learn, balanced class weights: the training songs are mostly waltzes)
-is fitted on the training dances' units only. The test dances are read once, for the card: per-unit
-accuracy, and the song-level style the add-on reports (probabilities averaged over a song's units,
-``pcdance_addon.synthesis.song_style``), per test song.
+is fitted on the original (unaugmented) units of the training and validation dances. The test
+dances are read once, for the card: per-unit accuracy, and the song-level style the add-on
+reports (probabilities averaged over a song's units, ``pcdance_addon.synthesis.song_style``), per
+test song.
 """
 
 import argparse
@@ -21,8 +22,8 @@ from pcdance_addon.errors import InputFileError, PCDanceError
 from pcdance_addon.files import atomic_write, read_json, write_text_atomic
 from pcdance_addon.synthesis.encoders import embed_dance, embed_music
 from pcdance_addon.synthesis.song_style import HEAD_FILE, STYLE_NAMES, song_style
+from tools.paired_dataset import STYLES, load_pairs, original_pairs, split_masks
 from tools.shared_data import REPO
-from tools.train_encoders import STYLES, load_pairs
 
 C = 1.0  # scikit-learn's default regularisation, not tuned
 
@@ -91,7 +92,8 @@ def card(figures: dict, head_path: Path) -> str:
         "shown as unknown.",
         "",
         "- Data: the music units paired with Dance with Melody's dances (tools/paired_dataset.py), embedded by the",
-        f"  shipped `music_encoder.onnx`; {figures['train_units']} units of the training dances. The data never ships.",
+        f"  shipped `music_encoder.onnx`; {figures['train_units']} units of the training and validation dances",
+        "  (nothing is chosen on the validation dances here). The data never ships.",
         f"- Fit: `python -m tools.fit_style_head` (in `make train`); multinomial logistic regression, C = {C} (the",
         "  library's default, not tuned), balanced class weights.",
         "- The classes are the training data's four ballroom styles: cha-cha, rumba, tango, waltz. Any other music",
@@ -104,8 +106,8 @@ def card(figures: dict, head_path: Path) -> str:
         + ").",
         f"- Per song (the style the add-on shows): {figures['songs_right']} of {len(figures['songs'])} right.",
         "  The test split has one cha-cha and one rumba song and no tango, so the per-song figure is mostly",
-        "  about waltz; one training run, no interval. The encoder under it kept the epoch with the lowest",
-        "  held-out loss (models/encoders.md), so these test figures are slightly optimistic.",
+        "  about waltz. This classifier is fitted once, on the shipped encoder (training seed 0);",
+        "  models/encoders.md gives the encoders' own style classifier over 3 training seeds with intervals.",
         "",
         "| test dance | style | shown | confidence |",
         "| --- | --- | --- | ---: |",
@@ -155,7 +157,11 @@ def fit_and_write(args) -> int:
         what = "is a folder, not the paired units file" if args.pairs.is_dir() else "paired units file not found"
         raise InputFileError(args.pairs, f"{what} (python -m tools.paired_dataset writes it)")
     read_json(args.split, "split file")  # a clear message for a missing or broken split, before any work
-    data, train_mask, test_mask = load_pairs(args.pairs, args.split)
+    data, masks = load_pairs(args.pairs, args.split)
+    pmask = split_masks(data, masks)
+    data = original_pairs(data)
+    # Nothing is chosen on the validation dances here (C is the library's default): they train too.
+    train_mask, test_mask = pmask["train"] | pmask["validation"], pmask["test"]
     embedding, _ = embed_music(data["music_logmel"], data["music_rhythm"], args.out)
     weight, bias, classes = fit(embedding[train_mask], data["style"][train_mask])
     head_path = args.out / HEAD_FILE

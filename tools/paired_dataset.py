@@ -1,113 +1,252 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Music-dance unit pairs from Dance with Melody, for training the encoders (issue: M2D-Align).
 
-    python -m tools.paired_dataset [--out build/pairs.npz] [--split tools/split.json] [--seed 0]
+    python -m tools.paired_dataset [--out build/pairs.npz] [--split tools/split.json] [--jobs 2]
 
 For each dance with a song: the dance's 2-s units on the canonical skeleton (rot6d [6, 22, 60],
 rhythm [5, 60]) and the music units under them (log-mel [1, 96, 200], rhythm [2, 200], beat
-feature [32]), paired through ``start_position`` (skeleton frame i plays at (start + i) / 25 s,
-so dance unit u starts at music frame 4 start + 200 u of the 100-fps feature grid). Units past
-the song's end are dropped. The split is by whole dances, stratified by style, seeded, and written
-to a file that training and evaluation share.
+feature [32]). The dance is placed on the song's clock with the set's clock correction and the
+dance's offset (tools/dance_with_melody_alignment.json): skeleton frame i plays at song time
+start + scale i / 25 + offset, start from ``start_position``, scale 1.014 (the dances lock to their
+songs' beats at 24.65 fps, not 25; tools/check_dance_alignment.py). Units past the song's end are
+dropped.
 
-Note (see tools/check_dance_alignment.py): read at 25 fps from ``start_position`` the dances do not
-lock to their songs' beats; read with the set's clock correction recorded in
-tools/dance_with_melody_alignment.json (frame i at start + 1.014 i / 25 s) their rise and fall does.
-These pairs, which the shipped encoders were trained on, still use 25 fps: right at the scale of a
-unit early in each excerpt, up to about 1 s (half a unit) off at its end. The next training should
-read the alignment file.
+Augmented copies that keep a pair a pair, made here once so that training only draws among them:
+- time-stretch of both by the same playback rate (0.92 and 1.08): the song through librosa's phase
+  vocoder (``VOCODER_FFT``), the dance resampled onto the stretched clock; both are cut into units again;
+- pitch shift of the song (-2 and +2 semitones, librosa), at rate 1, under the same dance units;
+- the dance's left-right mirror image, under every music unit.
+A per-unit gain is drawn during training (tools/train_encoders.py): a whole-song gain would be
+normalised away by the features, which are relative to the song's loudest frame.
+
+The madmom beat activation (the rhythm pseudo-labels' input) is computed once per song; a stretched
+copy reads it on the stretched clock, a pitch-shifted copy keeps it (the beats do not move).
+
+The file holds a table of music units (one row per dance, rate, pitch and unit) and a table of dance
+units (per dance, rate, mirror and unit); ``dance_of_music[m, k]`` is the dance row under music
+row m, k = 1 for the mirror image. ``original_pairs`` gives the unaugmented pairs.
+
+The split is by whole dances, stratified by style, seeded: a test split, and from the rest a
+validation split for choosing epochs and settings; written to a file that training and evaluation
+share.
 """
 
 import argparse
 import json
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
+from pcdance_addon.motion.mirror import mirrored
 from pcdance_addon.motion.units import cut_units
 from pcdance_addon.music.beats import BEAT_RATES, beat_features, track
-from pcdance_addon.music.decode import decode
+from pcdance_addon.music.decode import FEATURE_SR, decode
 from pcdance_addon.music.features import FRAME_RATE, FRAMES_PER_UNIT, song_frames, unit_count, unit_features
+from pcdance_addon.timing import TARGET_FPS
 from tools.dance_with_melody import FPS as DANCE_FPS
-from tools.dance_with_melody import load_dance
+from tools.dance_with_melody import clock_alignment, load_dance, on_song_clock
 from tools.shared_data import REPO, data_set
 
 STYLES = ("C", "R", "T", "W")
 TEST_FRACTION = 0.2
+VALIDATION_FRACTION = 0.2
+VALIDATION_SEED = 1
+RATES = (1.0, 0.92, 1.08)  # playback rates of the time-stretched copies; 1.0 (the original) first
+PITCHES = (-2.0, 2.0)  # semitones of the pitch-shifted copies
+# The phase vocoder's FFT, the features' own (32 ms at 16 kHz): librosa's default 2048 (128 ms)
+# smears a click by up to 90 ms in onset strength, a sizeable part of a beat; 512 keeps it within 10 ms.
+VOCODER_FFT = 512
 
 
-def dance_pairs(folder: Path) -> dict[str, np.ndarray]:
-    """The paired units of one ``DANCE_<S>_<n>`` folder that has an ``audio.mp3``."""
+def dance_tables(folder: Path, rates=RATES, pitches=PITCHES) -> dict[str, np.ndarray]:
+    """The music and dance unit tables of one ``DANCE_<S>_<n>`` folder that has an ``audio.mp3``
+    (row indices local to the dance)."""
+    import librosa
+
     dance = load_dance(folder)
-    units = cut_units(dance.motion)
-    # The shipped encoders' rhythm pseudo-labels were fitted on madmom's activation: training keeps
-    # it so that `make train` reproduces them (training only; nothing shipped runs madmom by default).
+    scale, offsets = clock_alignment()
+    t_start = (dance.start_position or 0) / DANCE_FPS + offsets.get(folder.name, 0.0)
+    # The shipped encoders' rhythm pseudo-labels are fitted on madmom's activation: training keeps
+    # it (training only; nothing shipped runs madmom by default).
     song = decode(folder / "audio.mp3", beat_rate=BEAT_RATES["madmom"])
-    n_song_units, _ = unit_count(len(song.audio))
-    frames = song_frames(song.audio, n_song_units)
-    bt = track(song.beat_audio, frames["onset"], n_song_units * FRAMES_PER_UNIT, "madmom")
-    offset = int(round((dance.start_position or 0) / DANCE_FPS * FRAME_RATE))
-    available = (frames["onset"].shape[0] - offset) // FRAMES_PER_UNIT
-    n = max(0, min(len(units.liveness), available))
-    span = slice(offset, offset + n * FRAMES_PER_UNIT)
-    logmel, rhythm = unit_features({k: v[..., span] for k, v in frames.items()}, n)
-    style = folder.name.split("_")[1]
+    n_song, _ = unit_count(len(song.audio))
+    base_frames = song_frames(song.audio, n_song)
+    activation = track(song.beat_audio, base_frames["onset"], n_song * FRAMES_PER_UNIT, "madmom").activation
+    music = {k: [] for k in ("logmel", "rhythm", "beat", "rate", "pitch", "unit", "dance_row")}
+    dance_t = {k: [] for k in ("rot6d", "rhythm")}
+    n_dance_rows = 0
+    for rate in rates:
+        # Played at `rate`, song time t is heard at t / rate: the dance runs rate times faster too.
+        motion, t0 = on_song_clock(dance.motion, scale / rate, t_start / rate, TARGET_FPS)
+        units = [cut_units(motion), cut_units(mirrored(motion))]
+        if rate == 1.0:
+            audio, frames, act = song.audio, base_frames, activation
+        else:
+            audio = librosa.effects.time_stretch(song.audio, rate=rate, n_fft=VOCODER_FFT)
+            frames = song_frames(audio, unit_count(len(audio))[0])
+            grid = np.arange(frames["onset"].shape[-1]) * rate
+            act = np.interp(grid, np.arange(len(activation)), activation).astype(np.float32)
+        first = int(round(t0 * FRAME_RATE))
+        n = max(0, min(len(units[0].liveness), (frames["onset"].shape[-1] - first) // FRAMES_PER_UNIT))
+        span = slice(first, first + n * FRAMES_PER_UNIT)
+        beat = beat_features(act[span], n, FRAMES_PER_UNIT)
+        versions = [(0.0, frames)]
+        if rate == 1.0:
+            for semitones in pitches:
+                shifted = librosa.effects.pitch_shift(audio, sr=FEATURE_SR, n_steps=semitones, n_fft=VOCODER_FFT)
+                versions.append((semitones, song_frames(shifted, unit_count(len(shifted))[0])))
+        for semitones, fr in versions:
+            logmel, rhythm = unit_features({k: v[..., span] for k, v in fr.items()}, n)
+            music["logmel"].append(logmel)
+            music["rhythm"].append(rhythm)
+            music["beat"].append(beat)
+            music["rate"].append(np.full(n, rate, np.float32))
+            music["pitch"].append(np.full(n, semitones, np.float32))
+            music["unit"].append(np.arange(n))
+            music["dance_row"].append(n_dance_rows + np.stack([np.arange(n), n + np.arange(n)], axis=1))
+        for u in units:
+            dance_t["rot6d"].append(u.rot6d[:n])
+            dance_t["rhythm"].append(u.rhythm[:n])
+        n_dance_rows += 2 * n
+    out = {f"music_{k}": np.concatenate(v) for k, v in music.items()}
+    out.update({f"dance_{k}": np.concatenate(v) for k, v in dance_t.items()})
+    out["style"] = STYLES.index(folder.name.split("_")[1])
+    return out
+
+
+def build(folders: list[Path], jobs: int = 1) -> tuple[dict[str, np.ndarray], dict]:
+    """Both tables of every dance (each row with its dance's index) and the split."""
+    with ProcessPoolExecutor(jobs) if jobs > 1 else _Serial() as pool:
+        tables = list(pool.map(dance_tables, folders))
+    dance_offset = 0
+    parts = {k: [] for k in tables[0] if k != "style"}
+    music_dance, style_of_music = [], []
+    for k, t in enumerate(tables):
+        n_music, n_dance = len(t["music_unit"]), len(t["dance_rot6d"])
+        for key in parts:
+            value = t[key] + dance_offset if key == "music_dance_row" else t[key]
+            parts[key].append(value)
+        music_dance.append(np.full(n_music, k, np.int64))
+        style_of_music.append(np.full(n_music, t["style"], np.int64))
+        dance_offset += n_dance
+    data = {key: np.concatenate(v) for key, v in parts.items()}
+    data["dance_of_music"] = data.pop("music_dance_row").astype(np.int64)
+    data["music_dance"] = np.concatenate(music_dance)
+    data["music_style"] = np.concatenate(style_of_music)
+    names = [f.name for f in folders]
+    data["dance_names"] = np.array(names)
+    return data, stratified_split(names)
+
+
+class _Serial:
+    """A stand-in for a process pool that maps in this process (one job)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    @staticmethod
+    def map(fn, items):
+        return map(fn, items)
+
+
+def original_pairs(data: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The unaugmented pairs (rate 1, no pitch shift, not mirrored), one per unit, in the arrays the
+    evaluation of the encoders reads: music_logmel, music_rhythm, music_beat, dance_rot6d,
+    dance_rhythm, style, dance, unit and dance_names."""
+    rows = np.flatnonzero((data["music_rate"] == 1.0) & (data["music_pitch"] == 0.0))
+    dance_rows = data["dance_of_music"][rows, 0]
     return {
-        "music_logmel": logmel,
-        "music_rhythm": rhythm,
-        "music_beat": beat_features(bt.activation[span], n, FRAMES_PER_UNIT),
-        "dance_rot6d": units.rot6d[:n],
-        "dance_rhythm": units.rhythm[:n],
-        "style": np.full(n, STYLES.index(style), dtype=np.int64),
-        "unit": np.arange(n, dtype=np.int64),
+        "music_logmel": data["music_logmel"][rows],
+        "music_rhythm": data["music_rhythm"][rows],
+        "music_beat": data["music_beat"][rows],
+        "dance_rot6d": data["dance_rot6d"][dance_rows],
+        "dance_rhythm": data["dance_rhythm"][dance_rows],
+        "style": data["music_style"][rows],
+        "dance": data["music_dance"][rows],
+        "unit": data["music_unit"][rows],
+        "dance_names": data["dance_names"],
     }
 
 
+def load_pairs(pairs_path: Path, split_path: Path) -> tuple[dict, dict]:
+    """The pairs file and, per split of ``split_path``, a mask over its music rows (with the copies)."""
+    data = dict(np.load(pairs_path))
+    split = json.loads(Path(split_path).read_text())
+    names = data["dance_names"].tolist()
+    masks = {}
+    for part in ("train", "validation", "test"):
+        ids = [names.index(n) for n in split.get(part, []) if n in names]
+        masks[part] = np.isin(data["music_dance"], ids)
+    return data, masks
+
+
+def split_masks(data: dict, masks: dict) -> dict:
+    """The masks of ``load_pairs`` over the rows of ``original_pairs(data)``."""
+    rows = np.flatnonzero((data["music_rate"] == 1.0) & (data["music_pitch"] == 0.0))
+    return {part: mask[rows] for part, mask in masks.items()}
+
+
+def _draw(group: list[str], fraction: float, rng, minimum_group: int) -> set[str]:
+    """About ``fraction`` of a style's dances (at least one), none of a style with fewer than ``minimum_group``."""
+    if len(group) < minimum_group:
+        return set()
+    n = max(1, int(round(fraction * len(group))))
+    return set(rng.choice(group, n, replace=False).tolist())
+
+
 def stratified_split(names: list[str], seed: int = 0, test_fraction: float = TEST_FRACTION) -> dict:
-    """Whole dances per style: about ``test_fraction`` of each style held out (none of a style with one dance)."""
+    """Whole dances per style: about ``test_fraction`` of each style held out for the test (none of
+    a style with one dance), then about a fifth of each remaining style with at least three dances
+    for validation (a separate seeded draw). ``train`` excludes both."""
     rng = np.random.default_rng(seed)
-    train, test = [], []
+    test = []
     for style in STYLES:
         group = sorted(n for n in names if n.split("_")[1] == style)
-        n_test = int(round(test_fraction * len(group))) if len(group) > 1 else 0
-        if len(group) > 1:
-            n_test = max(n_test, 1)
-        chosen = set(rng.choice(group, n_test, replace=False).tolist()) if n_test else set()
-        test += sorted(chosen)
-        train += [g for g in group if g not in chosen]
-    return {"seed": seed, "test_fraction": test_fraction, "train": train, "test": test}
-
-
-def build(folders: list[Path], seed: int = 0) -> tuple[dict[str, np.ndarray], dict]:
-    """All pairs (with a 'dance' index per unit) and the split."""
-    parts, names = [], []
-    for k, folder in enumerate(folders):
-        pairs = dance_pairs(folder)
-        pairs["dance"] = np.full(len(pairs["unit"]), k, dtype=np.int64)
-        parts.append(pairs)
-        names.append(folder.name)
-    data = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
-    data["dance_names"] = np.array(names)
-    return data, stratified_split(names, seed)
+        test += sorted(_draw(group, test_fraction, rng, minimum_group=2))
+    rest = [n for n in sorted(names) if n not in test]
+    rng = np.random.default_rng(VALIDATION_SEED)
+    validation = []
+    for style in STYLES:
+        group = sorted(n for n in rest if n.split("_")[1] == style)
+        validation += sorted(_draw(group, VALIDATION_FRACTION, rng, minimum_group=3))
+    train = [n for n in rest if n not in validation]
+    return {
+        "seed": seed,
+        "test_fraction": test_fraction,
+        "validation_seed": VALIDATION_SEED,
+        "validation_fraction": VALIDATION_FRACTION,
+        "train": train,
+        "validation": validation,
+        "test": test,
+    }
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=REPO / "build" / "pairs.npz")
     parser.add_argument("--split", type=Path, default=REPO / "tools" / "split.json")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--jobs", type=int, default=2, help="dances processed in parallel")
     args = parser.parse_args(argv)
     folders = sorted(p for p in data_set("dance-with-melody").iterdir() if (p / "audio.mp3").exists())
-    data, split = build(folders, args.seed)
+    data, split = build(folders, args.jobs)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     np.savez(args.out, **data)
     args.split.write_text(json.dumps(split, indent=1) + "\n")
-    counts = np.bincount(data["style"], minlength=len(STYLES))
+    pairs = original_pairs(data)
+    counts = np.bincount(pairs["style"], minlength=len(STYLES))
     print(
-        f"{args.out}: {len(data['unit'])} unit pairs from {len(folders)} dances; per style "
-        f"{dict(zip(STYLES, counts.tolist(), strict=True))}"
+        f"{args.out}: {len(pairs['unit'])} unit pairs from {len(folders)} dances "
+        f"({len(data['music_unit'])} music and {len(data['dance_rot6d'])} dance units with the augmented copies); "
+        f"per style {dict(zip(STYLES, counts.tolist(), strict=True))}"
     )
-    print(f"{args.split}: {len(split['train'])} training dances, {len(split['test'])} held out: {split['test']}")
+    print(
+        f"{args.split}: {len(split['train'])} training, {len(split['validation'])} validation "
+        f"({split['validation']}), {len(split['test'])} test dances ({split['test']})"
+    )
 
 
 if __name__ == "__main__":

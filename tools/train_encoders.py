@@ -1,16 +1,25 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Train M2D-Align's encoders on the Dance with Melody pairs and export them to ONNX.
 
-    python -m tools.train_encoders [--pairs build/pairs.npz] [--split tools/split.json] [--epochs 40]
-        [--no-triplet] [--no-rhythm] [--out models] [--seed 0]
+    python -m tools.train_encoders [--pairs build/pairs.npz] [--split tools/split.json] [--epochs 60]
+        [--no-triplet] [--no-rhythm] [--seed 0] [--threads 1] [--out DIR] [--artifacts DIR] [--report F]
 
 Losses (paper eq. 4-9): paired L2 between music and dance style embeddings, cross-entropy of both
-through one shared style classifier (class-weighted: waltz dominates), a triplet loss with margin
-0.5 (anchor a music unit, positive its own dance unit, negative a dance unit of another style in
-the batch); for rhythm, cross-entropy of the fusion encoder on the concatenated rhythm embeddings
-against the 13 K-means pseudo-labels, plus the paired L2 between the two rhythm embeddings so
-that they live in one space the search can compare. Adam, batch 128, lr 1e-3; the epoch with the
-lowest held-out loss is kept.
+through one shared style classifier, a triplet loss with margin 0.5 (anchor a music unit, positive
+its own dance unit, negative a dance unit of another style in the batch); for rhythm,
+cross-entropy of the fusion encoder on the concatenated rhythm embeddings against the 13 K-means
+pseudo-labels, plus the paired L2 between the two rhythm embeddings so that they live in one space
+the search can compare. Adam, batch 128, lr 1e-3.
+
+Data (tools/paired_dataset.py): the training dances' music units with their augmented copies
+(time-stretch of both, pitch shift, the dance's mirror image), drawn by tools/training_batches.py:
+as many pairs an epoch as the training dances have original units, each style equally likely, a
+mirror image half the time, a gain of 0 to -6 dB on the music unit. The epoch with the lowest
+validation loss (the validation dances' original pairs, each style weighted equally) is kept. The test
+dances are read once, after training.
+
+Deterministic on one machine: the seed sets torch's and the sampler's generators and the K-means
+of the pseudo-labels; torch runs deterministic algorithms on ``--threads`` threads.
 """
 
 import argparse
@@ -23,28 +32,28 @@ import torch
 import torch.nn.functional as F
 
 from tools.encoder_models import DanceEncoder, Heads, MusicEncoder
+from tools.paired_dataset import STYLES, load_pairs, original_pairs, split_masks
 from tools.rhythm_labels import assign_labels, fit_centroids, save_centroids
-from tools.shared_data import ENCODER_ARTIFACTS, REPO
+from tools.shared_data import REPO
+from tools.training_batches import augmented_arrays, balanced_weights, draw_epoch
 
-STYLES = ("C", "R", "T", "W")
-
-
-def load_pairs(pairs_path: Path, split_path: Path):
-    data = dict(np.load(pairs_path))
-    split = json.loads(split_path.read_text())
-    names = data["dance_names"].tolist()
-    test_ids = [names.index(n) for n in split["test"]]
-    is_test = np.isin(data["dance"], test_ids)
-    return data, ~is_test, is_test
+BATCH = 128
 
 
-def tensors(data, mask, labels):
+def batch_tensors(data, music_rows, mirror, gain_db, labels):
+    """One training batch as tensors (tools/training_batches.augmented_arrays), with styles and pseudo-labels."""
+    arrays = augmented_arrays(data, music_rows, mirror, gain_db)
+    out = [torch.from_numpy(np.ascontiguousarray(a)).float() for a in arrays]
+    return out + [torch.from_numpy(data["music_style"][music_rows]), torch.from_numpy(labels[music_rows])]
+
+
+def pair_tensors(pairs, mask, labels):
     keys = ("music_logmel", "music_rhythm", "dance_rot6d", "dance_rhythm")
-    out = [torch.from_numpy(np.ascontiguousarray(data[k][mask])).float() for k in keys]
-    return out + [torch.from_numpy(data["style"][mask]), torch.from_numpy(labels[mask])]
+    out = [torch.from_numpy(np.ascontiguousarray(pairs[k][mask])).float() for k in keys]
+    return out + [torch.from_numpy(pairs["style"][mask]), torch.from_numpy(labels[mask])]
 
 
-def losses(music, dance, heads, batch, use_triplet: bool, use_rhythm: bool, class_weight):
+def losses(music, dance, heads, batch, use_triplet: bool, use_rhythm: bool, class_weight=None):
     logmel, mrhythm, rot6d, drhythm, style, plabel = batch
     ms, mr = music(logmel, mrhythm)
     ds, dr = dance(rot6d, drhythm)
@@ -70,10 +79,10 @@ def evaluate(music, dance, heads, batch):
     with torch.no_grad():
         ms, mr = music(batch[0], batch[1])
         ds, dr = dance(batch[2], batch[3])
-        music_pred = heads.style(ms).argmax(1).numpy()
+        music_prob = torch.softmax(heads.style(ms), dim=1).numpy()
         dance_pred = heads.style(ds).argmax(1).numpy()
     music.train(), dance.train(), heads.train()
-    return ms.numpy(), mr.numpy(), ds.numpy(), dr.numpy(), music_pred, dance_pred
+    return ms.numpy(), mr.numpy(), ds.numpy(), dr.numpy(), music_prob, dance_pred
 
 
 def accuracy_report(pred, truth):
@@ -89,81 +98,118 @@ def accuracy_report(pred, truth):
     }
 
 
-def retrieval(ms, mr, ds, dr):
-    """Rank of each music unit's own dance unit among all held-out dance units (style + rhythm distance)."""
+def retrieval_ranks(ms, mr, ds, dr) -> np.ndarray:
+    """Rank of each music unit's own dance unit among all test dance units (style + rhythm distance)."""
     from pcdance_addon.synthesis.costs import embedding_distance
 
     dist = embedding_distance(ms, ds) + embedding_distance(mr, dr)
-    ranks = (dist < np.diag(dist)[:, None]).sum(1) + 1
-    return {"median_rank": float(np.median(ranks)), "recall_at_10": float((ranks <= 10).mean()), "pool": len(ranks)}
+    return (dist < np.diag(dist)[:, None]).sum(1) + 1
+
+
+def song_majority(music_prob: np.ndarray, dance_ids: np.ndarray, truth: np.ndarray) -> dict:
+    """Per test dance: the style with the highest mean probability over its units, against its own."""
+    out = {}
+    for d in np.unique(dance_ids):
+        sel = dance_ids == d
+        out[int(d)] = {"truth": int(truth[sel][0]), "found": int(music_prob[sel].mean(axis=0).argmax())}
+    return out
 
 
 def train(args) -> dict:
     torch.manual_seed(args.seed)
-    np.random.seed(args.seed)
-    torch.set_num_threads(2)
-    data, train_mask, test_mask = load_pairs(args.pairs, args.split)
-    centroids = fit_centroids(data["music_beat"][train_mask], seed=args.seed)
-    labels = assign_labels(data["music_beat"], centroids)
-    train_t, test_t = tensors(data, train_mask, labels), tensors(data, test_mask, labels)
-    counts = np.bincount(data["style"][train_mask], minlength=4).astype(np.float64)
-    class_weight = torch.tensor(counts.sum() / np.maximum(counts, 1) / 4, dtype=torch.float32)
+    torch.set_num_threads(args.threads)
+    torch.use_deterministic_algorithms(True)
+    rng = np.random.default_rng(args.seed)
+    data, masks = load_pairs(args.pairs, args.split)
+    pairs = original_pairs(data)
+    pmask = split_masks(data, masks)
+    centroids = fit_centroids(pairs["music_beat"][pmask["train"]], seed=args.seed)
+    music_labels = assign_labels(data["music_beat"], centroids)
+    pair_labels = assign_labels(pairs["music_beat"], centroids)
+    val_t = pair_tensors(pairs, pmask["validation"], pair_labels)
+    test_t = pair_tensors(pairs, pmask["test"], pair_labels)
+    # The balanced sampler: every style equally likely, every row of a style equally likely.
+    train_rows = np.flatnonzero(masks["train"])
+    weight = balanced_weights(data["music_style"][train_rows])
+    per_epoch = int(pmask["train"].sum())
+    # The validation loss weighs each style equally, as the sampler does in training.
+    val_counts = np.bincount(pairs["style"][pmask["validation"]], minlength=len(STYLES)).astype(np.float64)
+    val_weight = torch.tensor(
+        np.where(val_counts > 0, val_counts.sum() / np.maximum(val_counts, 1) / (val_counts > 0).sum(), 0.0),
+        dtype=torch.float32,
+    )
     music, dance, heads = MusicEncoder(), DanceEncoder(), Heads()
     params = [*music.parameters(), *dance.parameters(), *heads.parameters()]
     opt = torch.optim.Adam(params, lr=1e-3)
-    n = len(train_t[0])
     best, history = (np.inf, None, 0), []
+    use = {"use_triplet": not args.no_triplet, "use_rhythm": not args.no_rhythm}
     start = time.perf_counter()
     for epoch in range(args.epochs):
-        perm = torch.randperm(n)
-        for i in range(0, n, 128):
-            batch = [t[perm[i : i + 128]] for t in train_t]
-            loss = sum(
-                losses(music, dance, heads, batch, not args.no_triplet, not args.no_rhythm, class_weight).values()
-            )
+        drawn, mirror, gain = draw_epoch(rng, train_rows, weight, per_epoch)
+        for i in range(0, per_epoch, BATCH):
+            sl = slice(i, i + BATCH)
+            batch = batch_tensors(data, drawn[sl], mirror[sl], gain[sl], music_labels)
+            loss = sum(losses(music, dance, heads, batch, **use).values())
             opt.zero_grad()
             loss.backward()
             opt.step()
         music.eval(), dance.eval(), heads.eval()
         with torch.no_grad():
-            val = losses(music, dance, heads, test_t, not args.no_triplet, not args.no_rhythm, class_weight)
-            val_loss = float(sum(val.values()))
+            val_loss = float(sum(losses(music, dance, heads, val_t, **use, class_weight=val_weight).values()))
         music.train(), dance.train(), heads.train()
         history.append(round(val_loss, 4))
         if val_loss < best[0]:
             state = [m.state_dict() for m in (music, dance, heads)]
             best = (val_loss, [{k: v.clone() for k, v in s.items()} for s in state], epoch + 1)
-        print(f"epoch {epoch + 1}: held-out loss {val_loss:.3f}", flush=True)
+        print(f"epoch {epoch + 1}: validation loss {val_loss:.3f}", flush=True)
     if best[1] is not None:  # with --epochs 0 the untrained (random) encoders are evaluated: the floor
         for module, state in zip((music, dance, heads), best[1], strict=True):
             module.load_state_dict(state)
-    ms, mr, ds, dr, music_pred, dance_pred = evaluate(music, dance, heads, test_t)
-    truth = test_t[4].numpy()
+    seconds = time.perf_counter() - start
     report = {
+        "seed": args.seed,
+        "threads": args.threads,
         "epochs_run": args.epochs,
         "best_epoch": best[2],
-        "held_out_loss": history,
-        "train_units": int(train_mask.sum()),
-        "test_units": int(test_mask.sum()),
-        "music_style_accuracy": accuracy_report(music_pred, truth),
-        "dance_style_accuracy": accuracy_report(dance_pred, truth),
-        "retrieval": retrieval(ms, mr, ds, dr),
-        "seconds": time.perf_counter() - start,
+        "validation_loss": history,
+        "train_units": int(pmask["train"].sum()),
+        "train_rows_with_augmentation": len(train_rows),
+        "validation_units": int(pmask["validation"].sum()),
+        "test_units": int(pmask["test"].sum()),
+        "seconds": seconds,
         "triplet": not args.no_triplet,
         "rhythm_alignment": not args.no_rhythm,
     }
+    for part, tensors, mask in (("validation", val_t, pmask["validation"]), ("test", test_t, pmask["test"])):
+        ms, mr, ds, dr, music_prob, dance_pred = evaluate(music, dance, heads, tensors)
+        truth = tensors[4].numpy()
+        music_pred = music_prob.argmax(1)
+        report[part] = {
+            "music_style_accuracy": accuracy_report(music_pred, truth),
+            "dance_style_accuracy": accuracy_report(dance_pred, truth),
+            "songs": song_majority(music_prob, pairs["dance"][mask], truth),
+            # Per unit, for intervals over the dances (tools/write_model_card.py).
+            "units": {
+                "dance": pairs["dance"][mask].tolist(),
+                "truth": truth.tolist(),
+                "music_pred": music_pred.tolist(),
+                "dance_pred": dance_pred.tolist(),
+                "rank": retrieval_ranks(ms, mr, ds, dr).tolist(),
+            },
+        }
     return {"report": report, "music": music, "dance": dance, "centroids": centroids, "test": test_t}
 
 
-def export(music, dance, test_t, out: Path) -> dict:
-    """Export both encoders (dynamic batch), check onnxruntime against PyTorch, save reference I/O."""
+def export(music, dance, example_t, out: Path, artifacts: Path | None) -> dict:
+    """Export both encoders (dynamic batch) into ``out``, check onnxruntime against PyTorch; with
+    ``artifacts``, save PyTorch's reference outputs there for the parity test."""
     import onnxruntime as ort
 
     out.mkdir(parents=True, exist_ok=True)
     music.eval(), dance.eval()
     specs = {
-        "music_encoder.onnx": (music, (test_t[0][:4], test_t[1][:4]), ["logmel", "rhythm"]),
-        "dance_encoder.onnx": (dance, (test_t[2][:4], test_t[3][:4]), ["rot6d", "rhythm"]),
+        "music_encoder.onnx": (music, (example_t[0][:4], example_t[1][:4]), ["logmel", "rhythm"]),
+        "dance_encoder.onnx": (dance, (example_t[2][:4], example_t[3][:4]), ["rot6d", "rhythm"]),
     }
     parity, reference = {}, {}
     for name, (module, example, inputs) in specs.items():
@@ -189,8 +235,9 @@ def export(music, dance, test_t, out: Path) -> dict:
         for k, v in feed.items():
             reference[f"{prefix}_{k}"] = v
         reference[f"{prefix}_style"], reference[f"{prefix}_rhythm_embedding"] = want
-    ENCODER_ARTIFACTS.mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(ENCODER_ARTIFACTS / "encoder_reference_io.npz", **reference)
+    if artifacts:
+        artifacts.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(artifacts / "encoder_reference_io.npz", **reference)
     return parity
 
 
@@ -198,24 +245,33 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pairs", type=Path, default=REPO / "build" / "pairs.npz")
     parser.add_argument("--split", type=Path, default=REPO / "tools" / "split.json")
-    parser.add_argument("--epochs", type=int, default=40)
+    parser.add_argument("--epochs", type=int, default=60)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--threads", type=int, default=1, help="torch threads (pinned: results depend on it)")
     parser.add_argument("--no-triplet", action="store_true")
     parser.add_argument("--no-rhythm", action="store_true")
-    parser.add_argument("--out", type=Path, default=None, help="export the ONNX models here (the full model only)")
+    parser.add_argument("--out", type=Path, default=None, help="export the ONNX models here")
+    parser.add_argument(
+        "--artifacts", type=Path, default=None, help="write the rhythm centroids and the parity reference here"
+    )
     parser.add_argument("--report", type=Path, default=None, help="write the figures as JSON")
     args = parser.parse_args(argv)
     result = train(args)
     report = result["report"]
     if args.out:
-        report["onnx_parity_max_abs"] = export(result["music"], result["dance"], result["test"], args.out)
+        parity = export(result["music"], result["dance"], result["test"], args.out, args.artifacts)
+        report["onnx_parity_max_abs"] = parity
+    if args.artifacts:
         save_centroids(
-            ENCODER_ARTIFACTS / "rhythm_centroids.npz", result["centroids"], f"K-means seed {args.seed}, training split"
+            args.artifacts / "rhythm_centroids.npz", result["centroids"], f"K-means seed {args.seed}, training split"
         )
     text = json.dumps(report, indent=1)
     if args.report:
+        args.report.parent.mkdir(parents=True, exist_ok=True)
         args.report.write_text(text + "\n")
-    print(text)
+    print(json.dumps({k: v for k, v in report.items() if k not in ("validation", "test")}, indent=1))
+    for part in ("validation", "test"):
+        print(part, json.dumps(report[part]["music_style_accuracy"]), json.dumps(report[part]["songs"]))
 
 
 if __name__ == "__main__":

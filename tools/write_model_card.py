@@ -1,25 +1,128 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Write models/encoders.md from the training reports in build/train (see `make train`)."""
+"""Write models/encoders.md from the training reports in build/train (see `make train`).
+
+Every figure is a mean over the training seeds with a 90 % bootstrap interval over the test
+dances: a resample draws the test dances with replacement, and the figure is computed for every
+seed on the same draw and averaged. A claim that one variant beats another is called "holds" only
+where the two intervals do not overlap.
+"""
 
 import hashlib
 import json
+import sys
 
+import numpy as np
+
+from tools.paired_dataset import STYLES
 from tools.shared_data import ENCODER_ARTIFACTS as ARTIFACTS
 from tools.shared_data import REPO
+from tools.train_seeds import SEEDS, run_dir
 
-TRAIN = REPO / "build" / "train"
 MODELS = REPO / "models"
+RESAMPLES = 2000
+LABELS = {
+    "full": "full",
+    "no_triplet": "without triplet",
+    "no_rhythm": "without rhythm alignment",
+    "untrained": "untrained (floor)",
+}
+NAMES = {"C": "cha-cha", "R": "rumba", "T": "tango", "W": "waltz"}
 
 
-def _acc(block):
-    per = ", ".join(f"{k} {100 * v:.1f} %" for k, v in block["per_class"].items())
-    return f"{100 * block['overall']:.1f} % overall, {100 * block['balanced']:.1f} % balanced ({per})"
+def _balanced(pred, truth) -> float:
+    return float(np.mean([np.mean(pred[truth == c] == c) for c in np.unique(truth)]))
 
 
-def main():
-    reports = {k: json.loads((TRAIN / f"{k}.json").read_text()) for k in ("full", "no_triplet", "no_rhythm", "random")}
+def unit_figures(units: dict, dances: np.ndarray) -> dict:
+    """The figures of one seed's test units, restricted to (a draw of) ``dances``, with repeats."""
+    d = np.asarray(units["dance"])
+    rows = np.concatenate([np.flatnonzero(d == k) for k in dances])
+    truth = np.asarray(units["truth"])[rows]
+    music, dance = np.asarray(units["music_pred"])[rows], np.asarray(units["dance_pred"])[rows]
+    rank = np.asarray(units["rank"])[rows]
+    return {
+        "music_balanced": _balanced(music, truth),
+        "music_overall": float(np.mean(music == truth)),
+        "dance_balanced": _balanced(dance, truth),
+        "median_rank": float(np.median(rank)),
+        "recall_at_10": float(np.mean(rank <= 10)),
+    }
+
+
+def songs_right(songs: dict, dances) -> float:
+    return float(np.mean([songs[str(k)]["truth"] == songs[str(k)]["found"] for k in dances]))
+
+
+def figures(reports: list[dict], resamples: int = RESAMPLES) -> dict:
+    """name -> (mean over seeds, (5th, 95th) percentile over the dance bootstrap, per-seed values)."""
+    dances = np.unique(reports[0]["test"]["units"]["dance"])
+
+    def all_of(draw):
+        per_seed = [
+            unit_figures(r["test"]["units"], draw) | {"songs": songs_right(r["test"]["songs"], draw)} for r in reports
+        ]
+        return {k: [p[k] for p in per_seed] for k in per_seed[0]}
+
+    whole = all_of(dances)
+    rng = np.random.default_rng(0)
+    draws = [all_of(rng.choice(dances, len(dances), replace=True)) for _ in range(resamples)]
+    out = {}
+    for key, values in whole.items():
+        means = np.array([np.mean(d[key]) for d in draws])
+        out[key] = (float(np.mean(values)), tuple(np.percentile(means, [5, 95]).tolist()), values)
+    for style in STYLES:
+        per = [r["test"]["music_style_accuracy"]["per_class"].get(style) for r in reports]
+        if per[0] is not None:
+            out[f"music_{style}"] = (float(np.mean(per)), None, per)
+    return out
+
+
+def _pct(fig, digits=1) -> str:
+    mean, interval, values = fig
+    text = f"{100 * mean:.{digits}f} %"
+    if interval is not None:
+        text += f" [{100 * interval[0]:.{digits}f}, {100 * interval[1]:.{digits}f}]"
+    elif len(values) > 1:
+        text += f" ({100 * min(values):.0f}-{100 * max(values):.0f})"
+    return text
+
+
+def _songs(fig, n: int) -> str:
+    """A share of songs as a count of ``n``: mean over seeds and [interval]."""
+    mean, interval, _ = fig
+    return f"{n * mean:.1f} of {n} [{n * interval[0]:.1f}, {n * interval[1]:.1f}]"
+
+
+def verdict(a, b, higher_is_better: bool = True) -> str:
+    """'holds' when a beats b with intervals apart, 'reversed' when b beats a so, else 'not shown'."""
+    (_, ia, _), (_, ib, _) = a, b
+    if ia[0] > ib[1]:
+        return "holds" if higher_is_better else "reversed"
+    if ia[1] < ib[0]:
+        return "reversed" if higher_is_better else "holds"
+    return "not shown (intervals overlap)"
+
+
+def load_reports(seeds=SEEDS) -> dict[str, list[dict]]:
+    out = {}
+    for variant in LABELS:
+        paths = [run_dir(variant, s) / "report.json" for s in seeds]
+        missing = [str(p) for p in paths if not p.exists()]
+        if missing:
+            raise SystemExit(f"error: training reports missing ({', '.join(missing)}): run python -m tools.train_seeds")
+        out[variant] = [json.loads(p.read_text()) for p in paths]
+    return out
+
+
+def card(reports: dict[str, list[dict]]) -> str:
     split = json.loads((REPO / "tools" / "split.json").read_text())
-    full = reports["full"]
+    full = reports["full"][0]
+    figs = {v: figures(r) for v, r in reports.items()}
+    seeds = [r["seed"] for r in reports["full"]]
+    epochs = [r["best_epoch"] for r in reports["full"]]
+    seconds = np.mean([r["seconds"] for r in reports["full"]])
+    f = figs["full"]
+    n_songs = len(full["test"]["songs"])
     lines = [
         "# M2D-Align encoders",
         "",
@@ -29,52 +132,77 @@ def main():
         "centroids, and `tools/encoder_artifacts/encoder_reference_io.npz`, PyTorch's outputs at export for the",
         "parity test.",
         "",
-        "- Data: Dance with Melody (Tang et al. 2018), the 39 dances with songs, paired per 2-s unit through",
-        "  `start_position` (tools/paired_dataset.py). The data itself never ships; these weights do.",
-        f"- Split (tools/split.json, seed {split['seed']}, whole dances, stratified by style): {len(split['train'])} "
-        f"training dances ({full['train_units']} units), {len(split['test'])} held out ({full['test_units']} units): "
-        f"{', '.join(split['test'])}.",
-        f"- Training: `make train`; Adam, batch 128, lr 1e-3, {full['epochs_run']} epochs, the epoch with the",
-        f"  lowest held-out loss kept (epoch {full['best_epoch']}); {full['seconds']:.0f} s on 2 CPU cores.",
-        "  The paper ran 1000 epochs.",
-        "- Losses: paired L2 + shared-classifier cross-entropy (class-weighted) + triplet (margin 0.5, hardest",
-        "  negative of another style in the batch); rhythm: fusion cross-entropy on the 13 pseudo-labels + paired L2.",
-        f"- ONNX parity at export (max abs difference to PyTorch): {full['onnx_parity_max_abs']}.",
+        "**What they were trained on, and what they are used on.** The encoders learned from ballroom dances",
+        "(cha-cha, rumba, tango, waltz) and their songs. The default database is CMU motion capture: salsa,",
+        "ballet and modern, animal-imitation and folk dances, none of them ballroom. The search compares a song's",
+        "embedding with the database's, so it matches a song to the database units that look most like the",
+        "ballroom style it hears; models/music_style_head.md tabulates which style the dance encoder gives each",
+        "CMU source.",
         "",
-        "## Held-out figures",
+        "- Data: Dance with Melody (Tang et al. 2018), the 39 dances with songs, paired per 2-s unit on the",
+        "  corrected clock with each dance's offset (tools/paired_dataset.py, tools/dance_with_melody_alignment.json).",
+        "  The data itself never ships; these weights do.",
+        "- Augmentation (training dances only): time-stretch of music and dance together (rates 0.92 and 1.08),",
+        "  pitch shift of the music (-2 and +2 semitones), the dance's mirror image, a gain of 0 to -6 dB on a",
+        "  music unit.",
+        f"- Split (tools/split.json, whole dances, stratified by style): {len(split['train'])} training dances "
+        f"({full['train_units']} units, {full['train_rows_with_augmentation']} music units with the copies), "
+        f"{len(split['validation'])} validation dances ({full['validation_units']} units: "
+        f"{', '.join(split['validation'])}), {len(split['test'])} test dances ({full['test_units']} units: "
+        f"{', '.join(split['test'])}). The test dances are read once per run, after training.",
+        f"- Training: `make train`; Adam, batch 128, lr 1e-3, {full['epochs_run']} epochs of "
+        f"{full['train_units']} drawn pairs,",
+        "  each style equally likely (a balanced sampler); the epoch with the lowest validation loss kept",
+        f"  (epochs {', '.join(map(str, epochs))} for seeds {', '.join(map(str, seeds))}); "
+        f"{seconds:.0f} s a run on one CPU thread, deterministic",
+        "  (seeded torch, sampler and K-means; deterministic algorithms; threads pinned). The paper ran 1000 epochs.",
+        "- Losses: paired L2 + shared-classifier cross-entropy + triplet (margin 0.5, hardest negative of another",
+        "  style in the batch); rhythm: fusion cross-entropy on the 13 pseudo-labels + paired L2.",
+        f"- Shipped: the full model of seed {seeds[0]} (fixed in advance, not picked by a figure). ONNX parity at",
+        f"  export (max abs difference to PyTorch): {full['onnx_parity_max_abs']}.",
         "",
-        f"- Music style accuracy: {_acc(full['music_style_accuracy'])}.",
-        f"- Dance style accuracy: {_acc(full['dance_style_accuracy'])}.",
-        "  (The held-out set has no tango: the only tango dance is in training.)",
-        "  The paper reports 74.1 % on its own data.",
+        f"## Test figures ({len(seeds)} seeds)",
         "",
-        "| model | median rank of own dance unit | recall at 10 | music style (balanced) | dance style (balanced) |",
-        "| --- | ---: | ---: | ---: | ---: |",
+        "A cell is the mean over the seeds and [its 90 % bootstrap interval over the test dances]. The test",
+        "split has one cha-cha and one rumba dance and no tango (the only tango dance trains), so a per-style",
+        "figure has no interval over dances: it is shown with its range over the seeds.",
+        "",
+        f"- Music style accuracy (full): {_pct(f['music_balanced'])} balanced, {_pct(f['music_overall'])} overall;",
+        "  per style "
+        + ", ".join(f"{NAMES[s]} {_pct(f[f'music_{s}'])}" for s in STYLES if f"music_{s}" in f)
+        + ". The paper reports 74.1 % overall on its own data.",
+        f"- The song's style (the style with the highest mean probability over a test song's units): "
+        f"{_songs(f['songs'], n_songs)} songs right.",
+        "",
+        "| model | music style (balanced) | songs right | dance style (balanced) | median rank of own dance unit "
+        "| recall at 10 |",
+        "| --- | ---: | ---: | ---: | ---: | ---: |",
     ]
-    for key, label in (
-        ("full", "full"),
-        ("no_triplet", "without triplet"),
-        ("no_rhythm", "without rhythm alignment"),
-        ("random", "untrained (floor)"),
-    ):
-        r = reports[key]
+    pool = len(full["test"]["units"]["rank"])
+    for variant, label in LABELS.items():
+        g = figs[variant]
+        rank = g["median_rank"]
         lines.append(
-            f"| {label} | {r['retrieval']['median_rank']:.0f} of {r['retrieval']['pool']} | "
-            f"{100 * r['retrieval']['recall_at_10']:.1f} % | {100 * r['music_style_accuracy']['balanced']:.1f} % | "
-            f"{100 * r['dance_style_accuracy']['balanced']:.1f} % |"
+            f"| {label} | {_pct(g['music_balanced'])} | {_songs(g['songs'], n_songs)} | {_pct(g['dance_balanced'])} | "
+            f"{rank[0]:.0f} [{rank[1][0]:.0f}, {rank[1][1]:.0f}] of {pool} | {_pct(g['recall_at_10'])} |"
         )
+    claims = [
+        ("the triplet loss improves retrieval (recall at 10)", "full", "no_triplet", "recall_at_10", True),
+        ("the triplet loss improves the music style accuracy", "full", "no_triplet", "music_balanced", True),
+        ("the rhythm alignment improves retrieval (recall at 10)", "full", "no_rhythm", "recall_at_10", True),
+        ("training beats the untrained floor at retrieval", "full", "untrained", "recall_at_10", True),
+        ("training beats the untrained floor at music style", "full", "untrained", "music_balanced", True),
+    ]
+    lines += ["", "## The paper's claims on this data", ""]
+    for text, a, b, key, higher in claims:
+        lines.append(f"- {text}: **{verdict(figs[a][key], figs[b][key], higher)}**.")
     lines += [
         "",
         "Caveats, measured here, not assumed:",
-        "- The epoch is chosen on the held-out dances' loss: there is no separate validation split yet, so the",
-        "  held-out figures are slightly optimistic.",
         "- Style and rhythm are separate networks, so with the same seed the run without rhythm alignment has",
-        "  exactly the full model's style figures; only its rhythm embeddings (untrained) differ.",
-        "- On this data the paper's ablation claims do not hold: without the triplet loss the music classifier is",
-        "  better balanced and retrieval is no worse, and the rhythm alignment does not improve retrieval. The",
-        "  pairs are matched through `start_position` at 25 fps; tools/check_dance_alignment.py later found the",
-        "  set's clock 1.4 % off (the dances lock to the beat at 24.65 fps), so these pairs drift by up to half a",
-        "  unit within an excerpt, which limits what a rhythm alignment can learn.",
+        "  the full model's style figures; only its rhythm embeddings (untrained) differ.",
+        "- Eight test dances, six of them waltz: the intervals are wide, and a figure for one style rests on one",
+        "  dance.",
         "",
         "## Files",
         "",
@@ -87,9 +215,16 @@ def main():
     ):
         where = folder.relative_to(REPO)
         lines.append(f"- `{where}/{name}`: SHA-256 `{hashlib.sha256((folder / name).read_bytes()).hexdigest()}`")
-    (MODELS / "encoders.md").write_text("\n".join(lines) + "\n")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> int:
+    text = card(load_reports())
+    (MODELS / "encoders.md").write_text(text)
+    print(text)
     print(f"wrote {MODELS / 'encoders.md'}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

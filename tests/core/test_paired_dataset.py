@@ -1,51 +1,122 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Pairing music and dance units, on a Dance with Melody-format folder the test writes itself."""
 
+import json
+
 import numpy as np
+import pytest
 import soundfile as sf
 
 from pcdance_addon.formats.bvh import load_bvh
 from pcdance_addon.rig.canonicalize import canonicalize
 from tests.core.test_dance_with_melody import _points_from_canonical, _write_dance
 from tests.core.test_music import click_track
-from tools.paired_dataset import build, dance_pairs, stratified_split
+from tools import paired_dataset
+from tools.paired_dataset import build, dance_tables, load_pairs, original_pairs, split_masks, stratified_split
+from tools.shared_data import REPO
+
+SCALE, OFFSET = 1.05, 0.25  # a clock correction and an offset large enough to change what pairs
 
 
-def _folder(tmp_path, salsa_bvh, name="DANCE_R_1", start=50):
+@pytest.fixture
+def aligned(monkeypatch):
+    monkeypatch.setattr(paired_dataset, "clock_alignment", lambda: (SCALE, {"DANCE_R_1": OFFSET}))
+
+
+def _folder(tmp_path, salsa_bvh, name="DANCE_R_1", start=50, frames=298, song_s=20.0):
     clip = canonicalize(load_bvh(salsa_bvh))
     folder = tmp_path / name
-    _write_dance(folder, _points_from_canonical(clip.motion.positions() * 100.0), start=start)
-    y = click_track(np.arange(0.5, 9.5, 0.5), 10.0)
+    points = _points_from_canonical(clip.motion.positions() * 100.0)[:frames]
+    _write_dance(folder, points, start=start)
+    y = click_track(np.arange(0.5, song_s - 0.5, 0.5), song_s)
     sf.write(folder / "audio.mp3", y, 44100, format="MP3")
     return folder
 
 
-def test_pairs_line_up_with_start_position(tmp_path, salsa_bvh):
-    folder = _folder(tmp_path, salsa_bvh, start=50)  # the dance starts 2.0 s into the song
-    pairs = dance_pairs(folder)
-    assert pairs["dance_rot6d"].shape[1:] == (6, 22, 60) and pairs["music_logmel"].shape[1:] == (1, 96, 200)
-    # The dance is 12 s (300 frames at 25 fps) but the song has only 8 s after the start: 4 pairs.
-    assert len(pairs["unit"]) == 4 and pairs["style"].tolist() == [1] * 4
-    # Music unit 0 is the song's 2.0-4.0 s: its onset curve peaks at the clicks of 2.5, 3.0, 3.5 s.
-    onset = pairs["music_rhythm"][0, 0]
-    peaks = np.sort(np.argsort(onset)[-4:])
-    assert any(abs(p - 50) <= 3 for p in peaks) and any(abs(p - 100) <= 3 for p in peaks)
+def _clicks_at(onset, frames, tolerance=3) -> bool:
+    """The onset curve peaks within ``tolerance`` frames of each of ``frames`` and is low halfway between."""
+    peaks = all(onset[max(0, f - tolerance) : f + tolerance + 1].max() > 0.5 for f in frames)
+    between = [(a + b) // 2 for a, b in zip(frames, frames[1:], strict=False)]
+    return peaks and all(onset[f] < 0.3 for f in between)
 
 
-def test_stratified_split_by_whole_dances():
-    names = [f"DANCE_W_{i}" for i in range(10)] + [f"DANCE_C_{i}" for i in range(5)] + ["DANCE_T_1"]
+def test_pairs_on_the_corrected_clock_and_offset(tmp_path, salsa_bvh, aligned):
+    tables = dance_tables(_folder(tmp_path, salsa_bvh))  # starts 2.0 s + 0.25 s offset into the song
+    original = (tables["music_rate"] == 1.0) & (tables["music_pitch"] == 0.0)
+    # 298 frames at 25 fps are 11.92 s: 5 units at 25 fps, 6 on the 1.05-times slower song clock.
+    assert original.sum() == 6 and tables["style"] == 1
+    # Music unit 0 is the song's 2.25-4.25 s: clicks 0.25, 0.75 and 1.25 s into it.
+    assert _clicks_at(tables["music_rhythm"][np.flatnonzero(original)[0], 0], [25, 75, 125])
+
+
+def test_time_stretch_keeps_a_pair_a_pair(tmp_path, salsa_bvh, aligned):
+    tables = dance_tables(_folder(tmp_path, salsa_bvh))
+    fast = np.flatnonzero(tables["music_rate"] == np.float32(1.08))
+    slow = np.flatnonzero(tables["music_rate"] == np.float32(0.92))
+    # The dance lasts 12.52 s on the song clock: 11.6 s played 8 % faster, 13.6 s played 8 % slower.
+    assert len(fast) == 5 and len(slow) == 6
+    # Played 8 % faster, the excerpt starts at 2.25 / 1.08 s and the clicks come every 0.463 s from 2.5 / 1.08.
+    assert _clicks_at(tables["music_rhythm"][fast[0], 0], [23, 69, 116, 162])
+    assert _clicks_at(tables["music_rhythm"][slow[0], 0], [27, 82, 136])  # every 0.543 s from 2.5 / 0.92
+    # Each copy's first dance unit starts on the dance's first frame, as the original's does.
+    first = {r: tables["dance_rot6d"][tables["music_dance_row"][rows[0], 0], ..., 0] for r, rows in
+             ((1.08, fast), (0.92, slow), (1.0, np.flatnonzero(tables["music_rate"] == 1.0)))}  # fmt: skip
+    np.testing.assert_allclose(first[1.08], first[1.0], atol=1e-5)
+    np.testing.assert_allclose(first[0.92], first[1.0], atol=1e-5)
+
+
+def test_pitch_copies_and_mirror_images_share_their_partners(tmp_path, salsa_bvh, aligned):
+    tables = dance_tables(_folder(tmp_path, salsa_bvh))
+    rate1 = tables["music_rate"] == 1.0
+    plain = np.flatnonzero(rate1 & (tables["music_pitch"] == 0.0))
+    for semitones in (-2.0, 2.0):
+        shifted = np.flatnonzero(rate1 & (tables["music_pitch"] == semitones))
+        # The same dance units under a pitch-shifted song: the same rows, other log-mel.
+        assert (tables["music_dance_row"][shifted] == tables["music_dance_row"][plain]).all()
+        assert np.abs(tables["music_logmel"][shifted] - tables["music_logmel"][plain]).mean() > 0.01
+    rows = tables["music_dance_row"][plain]
+    assert (rows[:, 1] != rows[:, 0]).all()
+    assert np.abs(tables["dance_rot6d"][rows[:, 1]] - tables["dance_rot6d"][rows[:, 0]]).mean() > 0.01
+
+
+def test_build_load_and_original_pairs(tmp_path, salsa_bvh, aligned):
+    folders = [_folder(tmp_path, salsa_bvh, "DANCE_R_1"), _folder(tmp_path, salsa_bvh, "DANCE_W_2", start=0)]
+    data, split = build(folders)
+    pairs = original_pairs(data)
+    # DANCE_W_2 has no offset: 11.92 s x 1.05 from the song's start, 6 units; DANCE_R_1 6 after its start.
+    assert pairs["dance"].tolist() == [0] * 6 + [1] * 6 and pairs["unit"].tolist() == list(range(6)) * 2
+    assert pairs["style"].tolist() == [1] * 6 + [3] * 6
+    # Dance rows point into the whole table: the second dance's rows come after the first's.
+    assert (
+        data["dance_of_music"][data["music_dance"] == 1].min()
+        >= (data["dance_of_music"][data["music_dance"] == 0]).max()
+    )
+    np.savez(tmp_path / "pairs.npz", **data)
+    (tmp_path / "split.json").write_text(json.dumps({"train": ["DANCE_W_2"], "validation": [], "test": ["DANCE_R_1"]}))
+    loaded, masks = load_pairs(tmp_path / "pairs.npz", tmp_path / "split.json")
+    assert (masks["train"] == (loaded["music_dance"] == 1)).all() and not masks["validation"].any()
+    pm = split_masks(loaded, masks)
+    assert pm["test"].tolist() == [True] * 6 + [False] * 6
+
+
+def test_three_splits_by_whole_dances():
+    names = [f"DANCE_W_{i}" for i in range(12)] + [f"DANCE_C_{i}" for i in range(5)] + ["DANCE_T_1", "DANCE_R_1"]
+    names += ["DANCE_R_2"]
     split = stratified_split(names, seed=3)
-    assert set(split["train"]) | set(split["test"]) == set(names)
-    assert not set(split["train"]) & set(split["test"])
+    parts = [set(split[k]) for k in ("train", "validation", "test")]
+    assert set().union(*parts) == set(names) and sum(map(len, parts)) == len(names)
     assert sum(n.startswith("DANCE_W") for n in split["test"]) == 2
-    assert sum(n.startswith("DANCE_C") for n in split["test"]) == 1
+    assert sum(n.startswith("DANCE_W") for n in split["validation"]) == 2
+    # Cha-cha: one test dance, then one of the four left for validation; rumba: two dances, one
+    # tested, the other too few to validate on; tango's single dance only trains.
+    assert sum(n.startswith("DANCE_C") for n in split["validation"]) == 1
+    assert not any(n.startswith(("DANCE_R", "DANCE_T")) for n in split["validation"])
     assert "DANCE_T_1" in split["train"]
     assert stratified_split(names, seed=3) == split
 
 
-def test_build_concatenates_dances(tmp_path, salsa_bvh):
-    folders = [_folder(tmp_path, salsa_bvh, "DANCE_R_1"), _folder(tmp_path, salsa_bvh, "DANCE_W_2", start=0)]
-    data, split = build(folders)
-    assert data["dance"].tolist() == [0] * 4 + [1] * 5
-    assert data["dance_names"].tolist() == ["DANCE_R_1", "DANCE_W_2"]
-    assert set(split["train"]) | set(split["test"]) == {"DANCE_R_1", "DANCE_W_2"}
+def test_the_split_file_is_what_the_split_function_draws():
+    """tools/split.json, which training and evaluation share, is the function's draw of its dances."""
+    stored = json.loads((REPO / "tools" / "split.json").read_text())
+    names = stored["train"] + stored["validation"] + stored["test"]
+    assert stratified_split(names, seed=stored["seed"]) == stored
