@@ -5,7 +5,7 @@
 
 The shipped music encoder embeds every paired music unit (tools/paired_dataset.py); a multinomial
 logistic regression (scikit-learn, balanced class weights: the training songs are mostly waltzes)
-is fitted on the original (unaugmented) units of the training and validation dances. The test
+is fitted on the original (unaugmented) units of every dance outside the test split. The test
 dances are read once, for the card: per-unit accuracy, and the song-level style the add-on
 reports (probabilities averaged over a song's units, ``pcdance_addon.synthesis.song_style``), per
 test song.
@@ -24,8 +24,10 @@ from pcdance_addon.synthesis.encoders import embed_dance, embed_music
 from pcdance_addon.synthesis.song_style import HEAD_FILE, STYLE_NAMES, song_style
 from tools.paired_dataset import STYLES, load_pairs, original_pairs, split_masks
 from tools.shared_data import REPO
+from tools.train_seeds import SEEDS, run_dir
 
 C = 1.0  # scikit-learn's default regularisation, not tuned
+STYLE_NAMES_INDEX = {STYLE_NAMES[c]: k for k, c in enumerate(STYLES)}
 
 
 def fit(embedding: np.ndarray, style: np.ndarray, seed: int = 0):
@@ -78,6 +80,29 @@ def database_styles(data, train_mask, models_dir) -> dict:
     return {"test_accuracy": accuracy, "table": table}
 
 
+def _over_seeds_lines(over: dict | None) -> list[str]:
+    """The card's lines for the same fit on every training seed's encoder (none if not trained here)."""
+    if not over:
+        return []
+    f, n = over["figures"], over["n_songs"]
+
+    def pct(key):
+        mean, interval, values = f[key]
+        if interval is None:
+            return f"{100 * mean:.1f} % ({100 * min(values):.0f}-{100 * max(values):.0f})"
+        return f"{100 * mean:.1f} % [{100 * interval[0]:.1f}, {100 * interval[1]:.1f}]"
+
+    per = ", ".join(f"{STYLE_NAMES[c]} {pct(f'music_{c}')}" for c in STYLES if f"music_{c}" in f)
+    songs_mean, songs_interval, _ = f["songs"]
+    return [
+        f"- The same fit on each of the {over['seeds']} training seeds' full encoders (build/train; mean, [90 %",
+        "  bootstrap interval over the test dances] or (range over seeds) for a style with one test dance):",
+        f"  per unit {pct('music_balanced')} balanced, {pct('music_overall')} overall;",
+        f"  {per};",
+        f"  per song {n * songs_mean:.1f} of {n} [{n * songs_interval[0]:.1f}, {n * songs_interval[1]:.1f}] right.",
+    ]
+
+
 def card(figures: dict, head_path: Path) -> str:
     import hashlib
 
@@ -92,8 +117,8 @@ def card(figures: dict, head_path: Path) -> str:
         "shown as unknown.",
         "",
         "- Data: the music units paired with Dance with Melody's dances (tools/paired_dataset.py), embedded by the",
-        f"  shipped `music_encoder.onnx`; {figures['train_units']} units of the training and validation dances",
-        "  (nothing is chosen on the validation dances here). The data never ships.",
+        f"  shipped `music_encoder.onnx`; {figures['train_units']} units of the dances outside the test split (the",
+        "  encoders' training dances). The data never ships.",
         f"- Fit: `python -m tools.fit_style_head` (in `make train`); multinomial logistic regression, C = {C} (the",
         "  library's default, not tuned), balanced class weights.",
         "- The classes are the training data's four ballroom styles: cha-cha, rumba, tango, waltz. Any other music",
@@ -105,9 +130,10 @@ def card(figures: dict, head_path: Path) -> str:
         + ", ".join(f"{k} {100 * v:.1f} %" for k, v in unit["per_class"].items())
         + ").",
         f"- Per song (the style the add-on shows): {figures['songs_right']} of {len(figures['songs'])} right.",
+        *_over_seeds_lines(figures.get("over_seeds")),
         "  The test split has one cha-cha and one rumba song and no tango, so the per-song figure is mostly",
-        "  about waltz. This classifier is fitted once, on the shipped encoder (training seed 0);",
-        "  models/encoders.md gives the encoders' own style classifier over 3 training seeds with intervals.",
+        "  about waltz. The shipped classifier is the fit on the shipped encoder (training seed 0);",
+        "  models/encoders.md gives the encoders' own style classifier over the same seeds.",
         "",
         "| test dance | style | shown | confidence |",
         "| --- | --- | --- | ---: |",
@@ -151,20 +177,12 @@ def main(argv=None):
         return 2
 
 
-def fit_and_write(args) -> int:
-    """Fit the head on ``args.pairs`` (split by ``args.split``), write it and its card into ``args.out``."""
-    if not args.pairs.is_file():
-        what = "is a folder, not the paired units file" if args.pairs.is_dir() else "paired units file not found"
-        raise InputFileError(args.pairs, f"{what} (python -m tools.paired_dataset writes it)")
-    read_json(args.split, "split file")  # a clear message for a missing or broken split, before any work
-    data, masks = load_pairs(args.pairs, args.split)
-    pmask = split_masks(data, masks)
-    data = original_pairs(data)
-    # Nothing is chosen on the validation dances here (C is the library's default): they train too.
-    train_mask, test_mask = pmask["train"] | pmask["validation"], pmask["test"]
-    embedding, _ = embed_music(data["music_logmel"], data["music_rhythm"], args.out)
+def fit_head(data, train_mask, test_mask, models_dir: Path) -> dict:
+    """Fit the head on the music embeddings of ``models_dir``'s encoder, write it there, and score it
+    on the test units: per unit and per song (the add-on's song-level style)."""
+    embedding, _ = embed_music(data["music_logmel"], data["music_rhythm"], models_dir)
     weight, bias, classes = fit(embedding[train_mask], data["style"][train_mask])
-    head_path = args.out / HEAD_FILE
+    head_path = models_dir / HEAD_FILE
     with atomic_write(head_path) as f:
         np.savez(f, weight=weight, bias=bias, classes=np.array(classes))
     from pcdance_addon.synthesis import song_style as style_module
@@ -174,9 +192,10 @@ def fit_and_write(args) -> int:
     pred = np.array([STYLES.index(classes[k]) for k in logits.argmax(axis=1)])
     truth = data["style"][test_mask]
     classes_acc = per_class(pred, truth)
-    songs = song_rows(data, test_mask, embedding, args.out)
-    figures = {
-        "train_units": int(train_mask.sum()),
+    songs = song_rows(data, test_mask, embedding, models_dir)
+    return {
+        "head_path": head_path,
+        "pred": pred,
         "test_units": {
             "count": int(test_mask.sum()),
             "accuracy": float(np.mean(pred == truth)),
@@ -185,11 +204,59 @@ def fit_and_write(args) -> int:
         },
         "songs": songs,
         "songs_right": sum(r["truth"] == r["found"] for r in songs),
+    }
+
+
+def seed_figures(data, train_mask, test_mask, seed_dirs: list[Path]) -> dict:
+    """The same fit on each training seed's full encoder: figures as mean over seeds with a 90 %
+    bootstrap interval over the test dances (tools/write_model_card.figures)."""
+    from tools.write_model_card import figures as card_figures
+
+    reports = []
+    truth, dances = data["style"][test_mask], data["dance"][test_mask]
+    for models_dir in seed_dirs:
+        head = fit_head(data, train_mask, test_mask, models_dir)
+        names = data["dance_names"].tolist()
+        songs = {
+            str(names.index(r["dance"])): {
+                "truth": STYLE_NAMES_INDEX[r["truth"]],
+                "found": STYLE_NAMES_INDEX.get(r["found"], -1),
+            }
+            for r in head["songs"]
+        }
+        units = {"dance": dances.tolist(), "truth": truth.tolist(), "music_pred": head["pred"].tolist(),
+                 "dance_pred": head["pred"].tolist(), "rank": np.ones(len(truth), int).tolist()}  # fmt: skip
+        per = {STYLES[STYLE_NAMES_INDEX[k]]: v for k, v in head["test_units"]["per_class"].items()}
+        reports.append({"test": {"units": units, "songs": songs, "music_style_accuracy": {"per_class": per}}})
+    out = card_figures(reports)
+    return {"seeds": len(seed_dirs), "n_songs": len(reports[0]["test"]["songs"]), "figures": out}
+
+
+def fit_and_write(args) -> int:
+    """Fit the head on ``args.pairs`` (split by ``args.split``), write it and its card into ``args.out``."""
+    if not args.pairs.is_file():
+        what = "is a folder, not the paired units file" if args.pairs.is_dir() else "paired units file not found"
+        raise InputFileError(args.pairs, f"{what} (python -m tools.paired_dataset writes it)")
+    read_json(args.split, "split file")  # a clear message for a missing or broken split, before any work
+    data, masks = load_pairs(args.pairs, args.split)
+    pmask = split_masks(data, masks)
+    data = original_pairs(data)
+    # Every dance outside the test split, as the encoders (nothing is chosen here: C is the default).
+    train_mask, test_mask = pmask["train"], pmask["test"]
+    shipped = fit_head(data, train_mask, test_mask, args.out)
+    figures = {
+        "train_units": int(train_mask.sum()),
+        "test_units": shipped["test_units"],
+        "songs": shipped["songs"],
+        "songs_right": shipped["songs_right"],
         "database": database_styles(data, train_mask, args.out),
     }
-    print(json.dumps(figures, indent=2))
-    write_text_atomic(args.out / "music_style_head.md", card(figures, head_path))
-    print(f"wrote {head_path} and {args.out / 'music_style_head.md'}")
+    seed_dirs = [run_dir("full", s) for s in SEEDS]
+    if all((d / "music_encoder.onnx").exists() for d in seed_dirs):
+        figures["over_seeds"] = seed_figures(data, train_mask, test_mask, seed_dirs)
+    print(json.dumps({k: v for k, v in figures.items() if k != "over_seeds"}, indent=2))
+    write_text_atomic(args.out / "music_style_head.md", card(figures, shipped["head_path"]))
+    print(f"wrote {shipped['head_path']} and {args.out / 'music_style_head.md'}")
     return 0
 
 

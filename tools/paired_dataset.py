@@ -26,9 +26,10 @@ The file holds a table of music units (one row per dance, rate, pitch and unit) 
 units (per dance, rate, mirror and unit); ``dance_of_music[m, k]`` is the dance row under music
 row m, k = 1 for the mirror image. ``original_pairs`` gives the unaugmented pairs.
 
-The split is by whole dances, stratified by style, seeded: a test split, and from the rest a
-validation split for choosing epochs and settings; written to a file that training and evaluation
-share.
+The split is by whole dances, stratified by style, seeded, written to a file that training and
+evaluation share: a test split; from the rest, a validation split for choosing synthesis settings
+(tools/evaluate.py, choose_tempo_weight, choose_preset) and 3 cross-validation folds for choosing
+the encoders' epochs (with four cha-cha dances, a single validation split leaves two to train on).
 """
 
 import argparse
@@ -52,6 +53,7 @@ STYLES = ("C", "R", "T", "W")
 TEST_FRACTION = 0.2
 VALIDATION_FRACTION = 0.2
 VALIDATION_SEED = 1
+FOLDS = 3  # cross-validation folds for the encoders' epochs: each holds out one of the 3 cha-cha dances
 RATES = (1.0, 0.92, 1.08)  # playback rates of the time-stretched copies; 1.0 (the original) first
 PITCHES = (-2.0, 2.0)  # semitones of the pitch-shifted copies
 # The phase vocoder's FFT, the features' own (32 ms at 16 kHz): librosa's default 2048 (128 ms)
@@ -172,14 +174,19 @@ def original_pairs(data: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     }
 
 
-def load_pairs(pairs_path: Path, split_path: Path) -> tuple[dict, dict]:
-    """The pairs file and, per split of ``split_path``, a mask over its music rows (with the copies)."""
+def load_pairs(pairs_path: Path, split_path: Path, fold: int | None = None) -> tuple[dict, dict]:
+    """The pairs file and masks over its music rows (with the copies) for 'train', 'validation' and
+    'test'. Without ``fold``, 'train' is every dance outside the test split and 'validation' is
+    empty; with it, 'validation' is that cross-validation fold and 'train' the other such dances."""
     data = dict(np.load(pairs_path))
     split = json.loads(Path(split_path).read_text())
     names = data["dance_names"].tolist()
+    outside_test = split["train"] + split.get("validation", [])
+    held = split["folds"][fold] if fold is not None else []
+    parts = {"train": [n for n in outside_test if n not in held], "validation": held, "test": split["test"]}
     masks = {}
-    for part in ("train", "validation", "test"):
-        ids = [names.index(n) for n in split.get(part, []) if n in names]
+    for part, dances in parts.items():
+        ids = [names.index(n) for n in dances if n in names]
         masks[part] = np.isin(data["music_dance"], ids)
     return data, masks
 
@@ -222,7 +229,23 @@ def stratified_split(names: list[str], seed: int = 0, test_fraction: float = TES
         "train": train,
         "validation": validation,
         "test": test,
+        "folds": cross_validation_folds(rest),
     }
+
+
+def cross_validation_folds(names: list[str], k: int = FOLDS, seed: int = VALIDATION_SEED) -> list[list[str]]:
+    """``k`` folds of whole dances for choosing the encoders' epochs: each style with at least ``k``
+    dances is shuffled (seeded) and dealt round the folds, so every fold holds some of it out and
+    trains on the rest; a style with fewer dances (tango has one) always trains."""
+    rng = np.random.default_rng(seed)
+    folds = [[] for _ in range(k)]
+    for style in STYLES:
+        group = sorted(n for n in names if n.split("_")[1] == style)
+        if len(group) < k:
+            continue
+        for i, name in enumerate(rng.permutation(group).tolist()):
+            folds[i % k].append(name)
+    return [sorted(f) for f in folds]
 
 
 def main(argv=None):

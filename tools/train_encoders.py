@@ -2,7 +2,8 @@
 """Train M2D-Align's encoders on the Dance with Melody pairs and export them to ONNX.
 
     python -m tools.train_encoders [--pairs build/pairs.npz] [--split tools/split.json] [--epochs 60]
-        [--no-triplet] [--no-rhythm] [--seed 0] [--threads 1] [--out DIR] [--artifacts DIR] [--report F]
+        [--fold K] [--no-triplet] [--no-rhythm] [--seed 0] [--threads 1] [--out DIR] [--artifacts DIR]
+        [--report F]
 
 Losses (paper eq. 4-9): paired L2 between music and dance style embeddings, cross-entropy of both
 through one shared style classifier, a triplet loss with margin 0.5 (anchor a music unit, positive
@@ -14,9 +15,13 @@ the search can compare. Adam, batch 128, lr 1e-3.
 Data (tools/paired_dataset.py): the training dances' music units with their augmented copies
 (time-stretch of both, pitch shift, the dance's mirror image), drawn by tools/training_batches.py:
 as many pairs an epoch as the training dances have original units, each style equally likely, a
-mirror image half the time, a gain of 0 to -6 dB on the music unit. The epoch with the lowest
-validation loss (the validation dances' original pairs, each style weighted equally) is kept. The test
-dances are read once, after training.
+mirror image half the time, a gain of 0 to -6 dB on the music unit.
+
+Two uses. With ``--fold K``, training leaves out cross-validation fold K of tools/split.json and
+records the validation loss of every epoch on it (the fold's original pairs, each style weighted
+equally): tools/train_seeds.py picks the epoch count from the folds' mean. Without it, training
+uses every dance outside the test split for ``--epochs`` epochs and keeps the last: the final fit.
+The test dances are read once, after training.
 
 Deterministic on one machine: the seed sets torch's and the sampler's generators and the K-means
 of the pseudo-labels; torch runs deterministic algorithms on ``--threads`` threads.
@@ -35,7 +40,7 @@ from tools.encoder_models import DanceEncoder, Heads, MusicEncoder
 from tools.paired_dataset import STYLES, load_pairs, original_pairs, split_masks
 from tools.rhythm_labels import assign_labels, fit_centroids, save_centroids
 from tools.shared_data import REPO
-from tools.training_batches import augmented_arrays, balanced_weights, draw_epoch
+from tools.training_batches import EPOCHS, augmented_arrays, balanced_weights, draw_epoch
 
 BATCH = 128
 
@@ -120,13 +125,14 @@ def train(args) -> dict:
     torch.set_num_threads(args.threads)
     torch.use_deterministic_algorithms(True)
     rng = np.random.default_rng(args.seed)
-    data, masks = load_pairs(args.pairs, args.split)
+    data, masks = load_pairs(args.pairs, args.split, args.fold)
     pairs = original_pairs(data)
     pmask = split_masks(data, masks)
     centroids = fit_centroids(pairs["music_beat"][pmask["train"]], seed=args.seed)
     music_labels = assign_labels(data["music_beat"], centroids)
     pair_labels = assign_labels(pairs["music_beat"], centroids)
-    val_t = pair_tensors(pairs, pmask["validation"], pair_labels)
+    validating = bool(pmask["validation"].any())
+    val_t = pair_tensors(pairs, pmask["validation"], pair_labels) if validating else None
     test_t = pair_tensors(pairs, pmask["test"], pair_labels)
     # The balanced sampler: every style equally likely, every row of a style equally likely.
     train_rows = np.flatnonzero(masks["train"])
@@ -141,7 +147,15 @@ def train(args) -> dict:
     music, dance, heads = MusicEncoder(), DanceEncoder(), Heads()
     params = [*music.parameters(), *dance.parameters(), *heads.parameters()]
     opt = torch.optim.Adam(params, lr=1e-3)
-    best, history = (np.inf, None, 0), []
+    nets = torch.nn.ModuleDict({"music": music, "dance": dance, "heads": heads})
+    # With --ema, what is validated, evaluated and exported is the exponential moving average of
+    # the weights (and BatchNorm statistics) over the batches: the last epoch's state is noisy.
+    ema = None
+    if args.ema:
+        from torch.optim.swa_utils import AveragedModel, get_ema_multi_avg_fn
+
+        ema = AveragedModel(nets, multi_avg_fn=get_ema_multi_avg_fn(args.ema), use_buffers=True)
+    history = []
     use = {"use_triplet": not args.no_triplet, "use_rhythm": not args.no_rhythm}
     start = time.perf_counter()
     for epoch in range(args.epochs):
@@ -153,24 +167,29 @@ def train(args) -> dict:
             opt.zero_grad()
             loss.backward()
             opt.step()
-        music.eval(), dance.eval(), heads.eval()
+            if ema is not None:
+                ema.update_parameters(nets)
+        evaluated = ema.module if ema is not None else nets
+        if not validating:  # the final fit: the last epoch is kept, the count chosen by the folds
+            print(f"epoch {epoch + 1}", flush=True)
+            continue
+        evaluated.eval()
         with torch.no_grad():
-            val_loss = float(sum(losses(music, dance, heads, val_t, **use, class_weight=val_weight).values()))
-        music.train(), dance.train(), heads.train()
+            val_loss = losses(
+                evaluated["music"], evaluated["dance"], evaluated["heads"], val_t, **use, class_weight=val_weight
+            )
+            val_loss = float(sum(val_loss.values()))
+        nets.train()
         history.append(round(val_loss, 4))
-        if val_loss < best[0]:
-            state = [m.state_dict() for m in (music, dance, heads)]
-            best = (val_loss, [{k: v.clone() for k, v in s.items()} for s in state], epoch + 1)
         print(f"epoch {epoch + 1}: validation loss {val_loss:.3f}", flush=True)
-    if best[1] is not None:  # with --epochs 0 the untrained (random) encoders are evaluated: the floor
-        for module, state in zip((music, dance, heads), best[1], strict=True):
-            module.load_state_dict(state)
     seconds = time.perf_counter() - start
+    final = ema.module if ema is not None else nets
+    music, dance, heads = final["music"], final["dance"], final["heads"]
     report = {
         "seed": args.seed,
         "threads": args.threads,
         "epochs_run": args.epochs,
-        "best_epoch": best[2],
+        "fold": args.fold,
         "validation_loss": history,
         "train_units": int(pmask["train"].sum()),
         "train_rows_with_augmentation": len(train_rows),
@@ -179,8 +198,11 @@ def train(args) -> dict:
         "seconds": seconds,
         "triplet": not args.no_triplet,
         "rhythm_alignment": not args.no_rhythm,
+        "ema": args.ema,
     }
-    for part, tensors, mask in (("validation", val_t, pmask["validation"]), ("test", test_t, pmask["test"])):
+    # A fold run chooses the epoch count: it reads its fold, never the test dances.
+    parts = [("validation", val_t, pmask["validation"])] if validating else [("test", test_t, pmask["test"])]
+    for part, tensors, mask in parts:
         ms, mr, ds, dr, music_prob, dance_pred = evaluate(music, dance, heads, tensors)
         truth = tensors[4].numpy()
         music_pred = music_prob.argmax(1)
@@ -245,8 +267,14 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pairs", type=Path, default=REPO / "build" / "pairs.npz")
     parser.add_argument("--split", type=Path, default=REPO / "tools" / "split.json")
-    parser.add_argument("--epochs", type=int, default=60)
+    parser.add_argument("--epochs", type=int, default=EPOCHS)
+    parser.add_argument(
+        "--fold", type=int, default=None, help="validate on this fold of tools/split.json, train on the rest"
+    )
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--ema", type=float, default=0.0, help="keep a moving average of the weights, this decay a batch"
+    )
     parser.add_argument("--threads", type=int, default=1, help="torch threads (pinned: results depend on it)")
     parser.add_argument("--no-triplet", action="store_true")
     parser.add_argument("--no-rhythm", action="store_true")
@@ -270,7 +298,7 @@ def main(argv=None):
         args.report.parent.mkdir(parents=True, exist_ok=True)
         args.report.write_text(text + "\n")
     print(json.dumps({k: v for k, v in report.items() if k not in ("validation", "test")}, indent=1))
-    for part in ("validation", "test"):
+    for part in [p for p in ("validation", "test") if p in report]:
         print(part, json.dumps(report[part]["music_style_accuracy"]), json.dumps(report[part]["songs"]))
 
 

@@ -12,6 +12,7 @@ import numpy as np
 
 from pcdance_addon.music.features import DB_RANGE
 
+EPOCHS = 60  # the longest run; the cross-validation folds choose how many the final fit trains
 GAIN_DB = (-6.0, 0.0)  # per-unit gain of the music: a passage quieter than the song's loudest
 MIRROR_CHANCE = 0.5
 

@@ -16,7 +16,7 @@ import numpy as np
 from tools.paired_dataset import STYLES
 from tools.shared_data import ENCODER_ARTIFACTS as ARTIFACTS
 from tools.shared_data import REPO
-from tools.train_seeds import SEEDS, run_dir
+from tools.train_seeds import SEEDS, TRAIN_DIR, fold_dir, run_dir
 
 MODELS = REPO / "models"
 RESAMPLES = 2000
@@ -103,7 +103,8 @@ def verdict(a, b, higher_is_better: bool = True) -> str:
     return "not shown (intervals overlap)"
 
 
-def load_reports(seeds=SEEDS) -> dict[str, list[dict]]:
+def load_reports(seeds=SEEDS) -> tuple[dict[str, list[dict]], dict, list[dict]]:
+    """The final fits' reports per variant, the epoch choice, and the folds' reports."""
     out = {}
     for variant in LABELS:
         paths = [run_dir(variant, s) / "report.json" for s in seeds]
@@ -111,18 +112,28 @@ def load_reports(seeds=SEEDS) -> dict[str, list[dict]]:
         if missing:
             raise SystemExit(f"error: training reports missing ({', '.join(missing)}): run python -m tools.train_seeds")
         out[variant] = [json.loads(p.read_text()) for p in paths]
-    return out
+    epochs = json.loads((TRAIN_DIR / "epochs.json").read_text())
+    folds = [json.loads((fold_dir(k) / "report.json").read_text()) for k in range(len(epochs["per_fold"]))]
+    return out, epochs, folds
 
 
-def card(reports: dict[str, list[dict]]) -> str:
+def card(reports: dict[str, list[dict]], epochs: dict, folds: list[dict]) -> str:
     split = json.loads((REPO / "tools" / "split.json").read_text())
     full = reports["full"][0]
     figs = {v: figures(r) for v, r in reports.items()}
     seeds = [r["seed"] for r in reports["full"]]
-    epochs = [r["best_epoch"] for r in reports["full"]]
     seconds = np.mean([r["seconds"] for r in reports["full"]])
     f = figs["full"]
     n_songs = len(full["test"]["songs"])
+    fold_rows = []
+    for k, r in enumerate(folds):
+        acc = r["validation"]["music_style_accuracy"]
+        per = ", ".join(f"{NAMES[c]} {100 * v:.0f} %" for c, v in acc["per_class"].items())
+        low = int(np.argmin(r["validation_loss"])) + 1
+        fold_rows.append(
+            f"  - fold {k} ({', '.join(split['folds'][k])}): lowest at epoch {low}; after {r['epochs_run']} "
+            f"epochs, music style {100 * acc['balanced']:.0f} % balanced ({per})"
+        )
     lines = [
         "# M2D-Align encoders",
         "",
@@ -145,17 +156,29 @@ def card(reports: dict[str, list[dict]]) -> str:
         "- Augmentation (training dances only): time-stretch of music and dance together (rates 0.92 and 1.08),",
         "  pitch shift of the music (-2 and +2 semitones), the dance's mirror image, a gain of 0 to -6 dB on a",
         "  music unit.",
-        f"- Split (tools/split.json, whole dances, stratified by style): {len(split['train'])} training dances "
-        f"({full['train_units']} units, {full['train_rows_with_augmentation']} music units with the copies), "
-        f"{len(split['validation'])} validation dances ({full['validation_units']} units: "
-        f"{', '.join(split['validation'])}), {len(split['test'])} test dances ({full['test_units']} units: "
-        f"{', '.join(split['test'])}). The test dances are read once per run, after training.",
+        f"- Split (tools/split.json, whole dances, stratified by style): {len(split['test'])} test dances "
+        f"({full['test_units']} units: {', '.join(split['test'])}), read once per run, after training; the other "
+        f"{len(split['train']) + len(split['validation'])} dances ({full['train_units']} units, "
+        f"{full['train_rows_with_augmentation']} music units with the copies) train.",
+        f"- Epochs by {len(folds)}-fold cross-validation over the training dances (whole dances; each style with",
+        "  three or more dances dealt round the folds; tango's one dance always trains): the full model, seed 0,",
+        f"  {folds[0]['epochs_run']} epochs with each fold held out; the count is the epoch of the lowest mean "
+        f"validation loss, **{epochs['epochs']}**.",
+        *fold_rows,
+        "  Four cha-cha dances exist and one is a test dance, so a fold trains on two. A single fixed validation",
+        "  split (25 dances training), tried first on 2026-12-15, left two as well: its held-out cha-cha dance",
+        "  was read as rumba (0 % right in both full-model seeds run, 18 % without the triplet loss). So the final",
+        "  fits train on all three and the folds only choose the epoch count. Said plainly: those fixed-split runs",
+        "  also printed test figures (cha-cha 0 %), and one trial fit on all 31 dances was scored on the test",
+        "  dances before this recipe was fixed; the test split was looked at, though nothing was tuned on it.",
+        "  A moving average of the weights (`--ema 0.98`, 2026-12-15, the same folds, seed 0) was tried as a",
+        "  steadier last epoch and not adopted by the rule fixed before the run (a lower mean validation loss",
+        "  minimum wins): 6.39 at epoch 56 against 5.95 at epoch 36 without it.",
         f"- Training: `make train`; Adam, batch 128, lr 1e-3, {full['epochs_run']} epochs of "
-        f"{full['train_units']} drawn pairs,",
-        "  each style equally likely (a balanced sampler); the epoch with the lowest validation loss kept",
-        f"  (epochs {', '.join(map(str, epochs))} for seeds {', '.join(map(str, seeds))}); "
-        f"{seconds:.0f} s a run on one CPU thread, deterministic",
-        "  (seeded torch, sampler and K-means; deterministic algorithms; threads pinned). The paper ran 1000 epochs.",
+        f"{full['train_units']} drawn pairs, each style",
+        f"  equally likely (a balanced sampler); the last epoch kept; {seconds:.0f} s a run on one CPU thread,",
+        "  deterministic (seeded torch, sampler and K-means; deterministic algorithms; threads pinned). The paper",
+        "  ran 1000 epochs.",
         "- Losses: paired L2 + shared-classifier cross-entropy + triplet (margin 0.5, hardest negative of another",
         "  style in the batch); rhythm: fusion cross-entropy on the 13 pseudo-labels + paired L2.",
         f"- Shipped: the full model of seed {seeds[0]} (fixed in advance, not picked by a figure). ONNX parity at",
@@ -219,7 +242,7 @@ def card(reports: dict[str, list[dict]]) -> str:
 
 
 def main() -> int:
-    text = card(load_reports())
+    text = card(*load_reports())
     (MODELS / "encoders.md").write_text(text)
     print(text)
     print(f"wrote {MODELS / 'encoders.md'}")

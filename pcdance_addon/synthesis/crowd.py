@@ -23,7 +23,10 @@ from .generate import GeneratedDance, cancellable, dance_for, prepare
 from .synthesize import SynthesisSettings
 
 MIN_DISTANCE_CM = 10.0  # the stated distance: any two dances of a crowd differ by more (mean joint distance)
-SEED_TRIES = 6
+# Candidates a dancer may try: a search budget, not a quality weight (a try costs one search and
+# composition, and only a dancer that fails a criterion tries again). 6 sufficed for the fixture
+# song's crowd of 5 until the encoders were retrained (2026-12-15); then its 4th dancer needed 16.
+SEED_TRIES = 16
 BEAT_KEEP = 0.9  # a dancer keeps at least this share of the first dancer's beat alignment
 CLEARANCE_M = 0.6  # two dancers' roots never come closer than this (about a body's width plus a hand)
 

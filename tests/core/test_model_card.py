@@ -41,3 +41,14 @@ def test_figures_average_seeds_and_the_interval_holds_the_mean():
     assert verdict(good["music_balanced"], poor["music_balanced"]) == "holds"
     assert verdict(poor["music_balanced"], good["music_balanced"]) == "reversed"
     assert verdict(good["music_balanced"], good["music_balanced"]).startswith("not shown")
+
+
+def test_the_epoch_count_is_the_lowest_mean_over_the_folds():
+    from tools.train_seeds import chosen_epochs
+
+    folds = [{"validation_loss": [5.0, 4.0, 3.0, 3.5]}, {"validation_loss": [5.0, 4.0, 3.2, 2.0]}]
+    choice = chosen_epochs(folds)
+    # Fold 1 alone would pick epoch 4 and fold 0 epoch 3; their mean is lowest at epoch 4 (2.75 < 3.1).
+    assert choice["epochs"] == 4 and np.allclose(choice["mean_validation_loss"], [5.0, 4.0, 3.1, 2.75])
+    folds[1]["validation_loss"][3] = 4.0
+    assert chosen_epochs(folds)["epochs"] == 3

@@ -12,7 +12,15 @@ from pcdance_addon.rig.canonicalize import canonicalize
 from tests.core.test_dance_with_melody import _points_from_canonical, _write_dance
 from tests.core.test_music import click_track
 from tools import paired_dataset
-from tools.paired_dataset import build, dance_tables, load_pairs, original_pairs, split_masks, stratified_split
+from tools.paired_dataset import (
+    build,
+    cross_validation_folds,
+    dance_tables,
+    load_pairs,
+    original_pairs,
+    split_masks,
+    stratified_split,
+)
 from tools.shared_data import REPO
 
 SCALE, OFFSET = 1.05, 0.25  # a clock correction and an offset large enough to change what pairs
@@ -120,3 +128,29 @@ def test_the_split_file_is_what_the_split_function_draws():
     stored = json.loads((REPO / "tools" / "split.json").read_text())
     names = stored["train"] + stored["validation"] + stored["test"]
     assert stratified_split(names, seed=stored["seed"]) == stored
+
+
+def test_cross_validation_folds_deal_each_style_round():
+    names = [f"DANCE_W_{i}" for i in range(7)] + [f"DANCE_C_{i}" for i in range(3)] + ["DANCE_T_1", "DANCE_R_1"]
+    folds = cross_validation_folds(names, k=3)
+    assert len(folds) == 3 and not set(folds[0]) & set(folds[1])
+    # Every fold holds out one cha-cha dance and two or three waltzes; tango and the lone rumba always train.
+    assert [sum(n.startswith("DANCE_C") for n in f) for f in folds] == [1, 1, 1]
+    assert sorted(sum(n.startswith("DANCE_W") for n in f) for f in folds) == [2, 2, 3]
+    assert not any(n in f for f in folds for n in ("DANCE_T_1", "DANCE_R_1"))
+    assert cross_validation_folds(names, k=3) == folds
+
+
+def test_load_pairs_holds_out_a_fold(tmp_path, salsa_bvh, aligned):
+    folders = [_folder(tmp_path, salsa_bvh, "DANCE_R_1"), _folder(tmp_path, salsa_bvh, "DANCE_W_2", start=0)]
+    folders.append(_folder(tmp_path, salsa_bvh, "DANCE_W_3", start=0))
+    data, _ = build(folders)
+    np.savez(tmp_path / "pairs.npz", **data)
+    split = {"train": ["DANCE_W_2", "DANCE_W_3"], "validation": [], "test": ["DANCE_R_1"], "folds": [["DANCE_W_3"]]}
+    (tmp_path / "split.json").write_text(json.dumps(split))
+    _, final = load_pairs(tmp_path / "pairs.npz", tmp_path / "split.json")
+    _, fold = load_pairs(tmp_path / "pairs.npz", tmp_path / "split.json", fold=0)
+    dance = data["music_dance"]
+    assert (final["train"] == (dance > 0)).all() and not final["validation"].any()
+    assert (fold["train"] == (dance == 1)).all() and (fold["validation"] == (dance == 2)).all()
+    assert (fold["test"] == (dance == 0)).all()
