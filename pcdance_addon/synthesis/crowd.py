@@ -7,8 +7,8 @@ Dancer k takes the seed ``settings.seed + k``, so with seed 0 the first dancer d
 A dance that comes within ``MIN_DISTANCE_CM`` of an earlier dancer's, or lands on the song's beats
 less well than ``BEAT_KEEP`` of the first dancer's dance (the add-on's own beat alignment: its
 motion beats against its tracker's beats), is searched again with the next unused seed, up to
-``SEED_TRIES`` candidates; of those, the best aligned one far enough from the others is kept. The
-result says how far apart the closest two are.
+``SEED_TRIES`` candidates; of those, the best aligned one far enough from the others is kept (the
+farthest one when none is far enough). The result says how far apart the closest two are.
 
 Formation (for dancers created here, as batch mode does): slots on a grid or an arc spaced so that no
 two root trajectories come within ``CLEARANCE_M``, checked on the trajectories themselves.
@@ -97,7 +97,9 @@ def generate_crowd(
             if nearest > MIN_DISTANCE_CM and (reference is None or aligned >= BEAT_KEEP * reference):
                 break
             seed, next_spare = next_spare, next_spare + 1
-        far, aligned, nearest, seed, dance, pos = max(candidates, key=lambda c: (c[0], c[1]))
+        # Among the candidates far enough from the others, the best aligned; if none is, the farthest:
+        # a near-copy of another dancer is the worse flaw in a crowd.
+        far, aligned, nearest, seed, dance, pos = max(candidates, key=lambda c: (c[0], c[1] if c[0] else c[2]))
         if not far:
             warnings.append(f"dancer {k + 1} stays within {nearest:.1f} cm of another: raise Variation")
         elif reference is not None and aligned < BEAT_KEEP * reference:
