@@ -28,7 +28,7 @@ METRICS = ("FID_k", "FID_g", "BAS", "Style acc", "Skating (cm/s)")
 def figures(h: Harness, dances, reference, resamples: int) -> dict:
     """metric -> (value over all songs, 5th and 95th percentile over the songs' bootstrap)."""
     whole = aggregate([dance_record(h, d) for d in dances], reference)
-    spread = song_intervals(h, dances, reference, resamples)
+    spread = song_intervals(h, [dances], reference, resamples)
     return {m: (whole[m], *spread[m]) for m in METRICS}
 
 

@@ -191,9 +191,10 @@ def card(reports: dict[str, list[dict]], epochs: dict, folds: list[dict]) -> str
         "figure has no interval over dances: it is shown with its range over the seeds.",
         "",
         f"- Music style accuracy (full): {_pct(f['music_balanced'])} balanced, {_pct(f['music_overall'])} overall;",
-        "  per style "
-        + ", ".join(f"{NAMES[s]} {_pct(f[f'music_{s}'])}" for s in STYLES if f"music_{s}" in f)
-        + ". The paper reports 74.1 % overall on its own data.",
+        "  per style " + ", ".join(f"{NAMES[s]} {_pct(f[f'music_{s}'])}" for s in STYLES if f"music_{s}" in f) + ".",
+        "  The paper reports 74.1 % overall on its own data. These figures are the networks' own style",
+        "  classifier (training only); the style the add-on shows comes from a linear classifier fitted on",
+        "  these embeddings, with its own figures over the same seeds in models/music_style_head.md.",
         f"- The song's style (the style with the highest mean probability over a test song's units): "
         f"{_songs(f['songs'], n_songs)} songs right.",
         "",
