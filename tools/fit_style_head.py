@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pcdance_addon.errors import InputFileError, PCDanceError
-from pcdance_addon.files import atomic_write, read_json, write_text_atomic
+from pcdance_addon.errors import PCDanceError
+from pcdance_addon.files import atomic_write, write_text_atomic
 from pcdance_addon.synthesis.encoders import embed_dance, embed_music
 from pcdance_addon.synthesis.song_style import HEAD_FILE, STYLE_NAMES, song_style
 from tools.paired_dataset import STYLES, load_pairs, original_pairs, split_masks
@@ -234,11 +234,7 @@ def seed_figures(data, train_mask, test_mask, seed_dirs: list[Path]) -> dict:
 
 def fit_and_write(args) -> int:
     """Fit the head on ``args.pairs`` (split by ``args.split``), write it and its card into ``args.out``."""
-    if not args.pairs.is_file():
-        what = "is a folder, not the paired units file" if args.pairs.is_dir() else "paired units file not found"
-        raise InputFileError(args.pairs, f"{what} (python -m tools.paired_dataset writes it)")
-    read_json(args.split, "split file")  # a clear message for a missing or broken split, before any work
-    data, masks = load_pairs(args.pairs, args.split)
+    data, masks = load_pairs(args.pairs, args.split)  # names a missing or broken file, before any work
     pmask = split_masks(data, masks)
     data = original_pairs(data)
     # Every dance outside the test split, as the encoders (nothing is chosen here: C is the default).

@@ -39,6 +39,8 @@ from pathlib import Path
 
 import numpy as np
 
+from pcdance_addon.errors import InputFileError, SettingError
+from pcdance_addon.files import read_json
 from pcdance_addon.motion.mirror import mirrored
 from pcdance_addon.motion.units import cut_units
 from pcdance_addon.music.beats import BEAT_RATES, beat_features, track
@@ -178,11 +180,27 @@ def load_pairs(pairs_path: Path, split_path: Path, fold: int | None = None) -> t
     """The pairs file and masks over its music rows (with the copies) for 'train', 'validation' and
     'test'. Without ``fold``, 'train' is every dance outside the test split and 'validation' is
     empty; with it, 'validation' is that cross-validation fold and 'train' the other such dances."""
-    data = dict(np.load(pairs_path))
-    split = json.loads(Path(split_path).read_text())
+    pairs_path = Path(pairs_path)
+    if not pairs_path.is_file():
+        what = "is a folder, not the paired units file" if pairs_path.is_dir() else "paired units file not found"
+        raise InputFileError(pairs_path, f"{what} (python -m tools.paired_dataset writes it)")
+    try:
+        data = dict(np.load(pairs_path))
+    except (OSError, ValueError) as exc:
+        raise InputFileError(pairs_path, f"not a paired units file ({exc})") from None
+    if "dance_of_music" not in data:
+        raise InputFileError(pairs_path, "a paired units file of an older layout: run python -m tools.paired_dataset")
+    split = read_json(split_path, "split file")
+    if not all(isinstance(split.get(k), list) for k in ("train", "test")):
+        raise InputFileError(split_path, "a split file needs 'train' and 'test' lists of dance names")
+    folds = split.get("folds", [])
+    if fold is not None and not 0 <= fold < len(folds):
+        raise SettingError(
+            "fold", f"{fold}: {split_path} has {len(folds)} cross-validation folds (0 to {len(folds) - 1})"
+        )
     names = data["dance_names"].tolist()
     outside_test = split["train"] + split.get("validation", [])
-    held = split["folds"][fold] if fold is not None else []
+    held = folds[fold] if fold is not None else []
     parts = {"train": [n for n in outside_test if n not in held], "validation": held, "test": split["test"]}
     masks = {}
     for part, dances in parts.items():

@@ -29,6 +29,7 @@ of the pseudo-labels; torch runs deterministic algorithms on ``--threads`` threa
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -36,6 +37,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from pcdance_addon.errors import PCDanceError
 from tools.encoder_models import DanceEncoder, Heads, MusicEncoder
 from tools.paired_dataset import STYLES, load_pairs, original_pairs, split_masks
 from tools.rhythm_labels import assign_labels, fit_centroids, save_centroids
@@ -284,7 +286,11 @@ def main(argv=None):
     )
     parser.add_argument("--report", type=Path, default=None, help="write the figures as JSON")
     args = parser.parse_args(argv)
-    result = train(args)
+    try:
+        result = train(args)
+    except PCDanceError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     report = result["report"]
     if args.out:
         parity = export(result["music"], result["dance"], result["test"], args.out, args.artifacts)
@@ -300,7 +306,8 @@ def main(argv=None):
     print(json.dumps({k: v for k, v in report.items() if k not in ("validation", "test")}, indent=1))
     for part in [p for p in ("validation", "test") if p in report]:
         print(part, json.dumps(report[part]["music_style_accuracy"]), json.dumps(report[part]["songs"]))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

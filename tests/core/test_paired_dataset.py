@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 import soundfile as sf
 
+from pcdance_addon.errors import InputFileError, SettingError
 from pcdance_addon.formats.bvh import load_bvh
 from pcdance_addon.rig.canonicalize import canonicalize
 from tests.core.test_dance_with_melody import _points_from_canonical, _write_dance
@@ -154,3 +155,27 @@ def test_load_pairs_holds_out_a_fold(tmp_path, salsa_bvh, aligned):
     assert (final["train"] == (dance > 0)).all() and not final["validation"].any()
     assert (fold["train"] == (dance == 1)).all() and (fold["validation"] == (dance == 2)).all()
     assert (fold["test"] == (dance == 0)).all()
+
+
+def test_bad_pairs_and_split_files_are_named(tmp_path):
+    split = tmp_path / "split.json"
+    split.write_text(json.dumps({"train": [], "test": [], "folds": [[]]}))
+    with pytest.raises(InputFileError, match="paired units file not found"):
+        load_pairs(tmp_path / "missing.npz", split)
+    with pytest.raises(InputFileError, match="is a folder"):
+        load_pairs(tmp_path, split)
+    (tmp_path / "junk.npz").write_bytes(b"not numpy")
+    with pytest.raises(InputFileError, match="not a paired units file"):
+        load_pairs(tmp_path / "junk.npz", split)
+    np.savez(tmp_path / "old.npz", music_logmel=np.zeros((1, 1, 96, 200)), dance_names=np.array(["DANCE_W_1"]))
+    with pytest.raises(InputFileError, match="older layout"):
+        load_pairs(tmp_path / "old.npz", split)
+    np.savez(tmp_path / "new.npz", dance_of_music=np.zeros((0, 2), int), dance_names=np.array(["DANCE_W_1"]),
+             music_dance=np.zeros(0, int))  # fmt: skip
+    with pytest.raises(InputFileError, match="split file not found"):
+        load_pairs(tmp_path / "new.npz", tmp_path / "nope.json")
+    (tmp_path / "bad.json").write_text(json.dumps({"train": "DANCE_W_1"}))
+    with pytest.raises(InputFileError, match="'train' and 'test' lists"):
+        load_pairs(tmp_path / "new.npz", tmp_path / "bad.json")
+    with pytest.raises(SettingError, match="fold.*1 cross-validation folds"):
+        load_pairs(tmp_path / "new.npz", split, fold=3)
