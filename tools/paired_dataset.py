@@ -121,8 +121,11 @@ def dance_tables(folder: Path, rates=RATES, pitches=PITCHES) -> dict[str, np.nda
 
 def build(folders: list[Path], jobs: int = 1) -> tuple[dict[str, np.ndarray], dict]:
     """Both tables of every dance (each row with its dance's index) and the split."""
-    with ProcessPoolExecutor(jobs) if jobs > 1 else _Serial() as pool:
-        tables = list(pool.map(dance_tables, folders))
+    if jobs > 1:
+        with ProcessPoolExecutor(jobs) as pool:
+            tables = list(pool.map(dance_tables, folders))
+    else:
+        tables = [dance_tables(f) for f in folders]
     dance_offset = 0
     parts = {k: [] for k in tables[0] if k != "style"}
     music_dance, style_of_music = [], []
@@ -141,20 +144,6 @@ def build(folders: list[Path], jobs: int = 1) -> tuple[dict[str, np.ndarray], di
     names = [f.name for f in folders]
     data["dance_names"] = np.array(names)
     return data, stratified_split(names)
-
-
-class _Serial:
-    """A stand-in for a process pool that maps in this process (one job)."""
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False
-
-    @staticmethod
-    def map(fn, items):
-        return map(fn, items)
 
 
 def original_pairs(data: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
