@@ -146,11 +146,16 @@ def build(folders: list[Path], jobs: int = 1) -> tuple[dict[str, np.ndarray], di
     return data, stratified_split(names)
 
 
+def original_rows(data: dict[str, np.ndarray]) -> np.ndarray:
+    """The music rows of the unaugmented pairs: rate 1, no pitch shift."""
+    return np.flatnonzero((data["music_rate"] == 1.0) & (data["music_pitch"] == 0.0))
+
+
 def original_pairs(data: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """The unaugmented pairs (rate 1, no pitch shift, not mirrored), one per unit, in the arrays the
     evaluation of the encoders reads: music_logmel, music_rhythm, music_beat, dance_rot6d,
     dance_rhythm, style, dance, unit and dance_names."""
-    rows = np.flatnonzero((data["music_rate"] == 1.0) & (data["music_pitch"] == 0.0))
+    rows = original_rows(data)
     dance_rows = data["dance_of_music"][rows, 0]
     return {
         "music_logmel": data["music_logmel"][rows],
@@ -200,7 +205,7 @@ def load_pairs(pairs_path: Path, split_path: Path, fold: int | None = None) -> t
 
 def split_masks(data: dict, masks: dict) -> dict:
     """The masks of ``load_pairs`` over the rows of ``original_pairs(data)``."""
-    rows = np.flatnonzero((data["music_rate"] == 1.0) & (data["music_pitch"] == 0.0))
+    rows = original_rows(data)
     return {part: mask[rows] for part, mask in masks.items()}
 
 
