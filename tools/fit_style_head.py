@@ -214,9 +214,9 @@ def seed_figures(data, train_mask, test_mask, seed_dirs: list[Path]) -> dict:
 
     reports = []
     truth, dances = data["style"][test_mask], data["dance"][test_mask]
+    names = data["dance_names"].tolist()
     for models_dir in seed_dirs:
         head = fit_head(data, train_mask, test_mask, models_dir)
-        names = data["dance_names"].tolist()
         songs = {
             str(names.index(r["dance"])): {
                 "truth": STYLE_NAMES_INDEX[r["truth"]],
@@ -224,8 +224,7 @@ def seed_figures(data, train_mask, test_mask, seed_dirs: list[Path]) -> dict:
             }
             for r in head["songs"]
         }
-        units = {"dance": dances.tolist(), "truth": truth.tolist(), "music_pred": head["pred"].tolist(),
-                 "dance_pred": head["pred"].tolist(), "rank": np.ones(len(truth), int).tolist()}  # fmt: skip
+        units = {"dance": dances.tolist(), "truth": truth.tolist(), "music_pred": head["pred"].tolist()}
         per = {STYLES[STYLE_NAMES_INDEX[k]]: v for k, v in head["test_units"]["per_class"].items()}
         reports.append({"test": {"units": units, "songs": songs, "music_style_accuracy": {"per_class": per}}})
     out = card_figures(reports)

@@ -34,19 +34,19 @@ def _balanced(pred, truth) -> float:
 
 
 def unit_figures(units: dict, dances: np.ndarray) -> dict:
-    """The figures of one seed's test units, restricted to (a draw of) ``dances``, with repeats."""
+    """The figures of one seed's test units, restricted to (a draw of) ``dances``, with repeats; the
+    dance-style and retrieval figures only where the units carry ``dance_pred`` and ``rank``."""
     d = np.asarray(units["dance"])
     rows = np.concatenate([np.flatnonzero(d == k) for k in dances])
     truth = np.asarray(units["truth"])[rows]
-    music, dance = np.asarray(units["music_pred"])[rows], np.asarray(units["dance_pred"])[rows]
-    rank = np.asarray(units["rank"])[rows]
-    return {
-        "music_balanced": _balanced(music, truth),
-        "music_overall": float(np.mean(music == truth)),
-        "dance_balanced": _balanced(dance, truth),
-        "median_rank": float(np.median(rank)),
-        "recall_at_10": float(np.mean(rank <= 10)),
-    }
+    music = np.asarray(units["music_pred"])[rows]
+    out = {"music_balanced": _balanced(music, truth), "music_overall": float(np.mean(music == truth))}
+    if "dance_pred" in units:
+        out["dance_balanced"] = _balanced(np.asarray(units["dance_pred"])[rows], truth)
+    if "rank" in units:
+        rank = np.asarray(units["rank"])[rows]
+        out["median_rank"], out["recall_at_10"] = float(np.median(rank)), float(np.mean(rank <= 10))
+    return out
 
 
 def songs_right(songs: dict, dances) -> float:

@@ -52,3 +52,10 @@ def test_the_epoch_count_is_the_lowest_mean_over_the_folds():
     assert choice["epochs"] == 4 and np.allclose(choice["mean_validation_loss"], [5.0, 4.0, 3.1, 2.75])
     folds[1]["validation_loss"][3] = 4.0
     assert chosen_epochs(folds)["epochs"] == 3
+
+
+def test_units_without_dance_predictions_or_ranks_give_the_music_figures_only():
+    units = dict(_report(0, 1.0)["test"]["units"])
+    del units["dance_pred"], units["rank"]
+    f = unit_figures(units, np.arange(4))
+    assert set(f) == {"music_balanced", "music_overall"} and f["music_balanced"] == 1.0
