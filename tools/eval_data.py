@@ -54,16 +54,18 @@ class TestSong:
 
 
 def split(limit_train: int | None = None, limit_test: int | None = None) -> tuple[list[str], list[str]]:
-    """The evaluation's database dances (every dance outside the test split: the encoders' training
-    and validation dances) and the test dances, from tools/split.json."""
+    """The evaluation's database dances (every dance outside the test split, which are also the
+    encoders' training dances) and the test dances, from tools/split.json."""
     data = json.loads(SPLIT.read_text())
     return sorted(data["train"] + data.get("validation", []))[:limit_train], data["test"][:limit_test]
 
 
 def validation_split() -> tuple[list[str], list[str]]:
-    """The encoders' training dances and the validation dances (tools/split.json), for choosing
-    encoder epochs and synthesis settings without the test dances: the database is made of the
-    training dances, the validation dances are the songs. The encoders never trained on these."""
+    """The dances outside the test split, split once more (tools/split.json: 'train' and
+    'validation'), for choosing synthesis settings without the test dances: the database is made of
+    the 'train' dances, the validation dances are the songs. The encoders trained on both (their
+    epochs come from cross-validation folds), so a figure here is a choice's evidence, not a
+    held-out score."""
     data = json.loads(SPLIT.read_text())
     return data["train"], data["validation"]
 
