@@ -12,7 +12,9 @@ import numpy as np
 
 from pcdance_addon.music.features import DB_RANGE
 
-EPOCHS = 60  # the longest run; the cross-validation folds choose how many the final fit trains
+# The longest run; the cross-validation folds choose how many the final fit trains. 60 because an
+# 80-epoch run on a validation split (seed 0, 2026-12-15) had flattened out by epoch 35 to 60.
+EPOCHS = 60
 GAIN_DB = (-6.0, 0.0)  # per-unit gain of the music: a passage quieter than the song's loudest
 MIRROR_CHANCE = 0.5
 

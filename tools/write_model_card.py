@@ -13,7 +13,7 @@ import sys
 
 import numpy as np
 
-from tools.paired_dataset import STYLES
+from tools.paired_dataset import FOLDS, STYLES
 from tools.shared_data import ENCODER_ARTIFACTS as ARTIFACTS
 from tools.shared_data import REPO
 from tools.train_seeds import SEEDS, TRAIN_DIR, fold_dir, run_dir
@@ -105,15 +105,15 @@ def verdict(a, b, higher_is_better: bool = True) -> str:
 
 def load_reports(seeds=SEEDS) -> tuple[dict[str, list[dict]], dict, list[dict]]:
     """The final fits' reports per variant, the epoch choice, and the folds' reports."""
-    out = {}
-    for variant in LABELS:
-        paths = [run_dir(variant, s) / "report.json" for s in seeds]
-        missing = [str(p) for p in paths if not p.exists()]
-        if missing:
-            raise SystemExit(f"error: training reports missing ({', '.join(missing)}): run python -m tools.train_seeds")
-        out[variant] = [json.loads(p.read_text()) for p in paths]
+    paths = {v: [run_dir(v, s) / "report.json" for s in seeds] for v in LABELS}
+    needed = [p for ps in paths.values() for p in ps] + [TRAIN_DIR / "epochs.json"]
+    needed += [fold_dir(k) / "report.json" for k in range(FOLDS)]
+    missing = [str(p) for p in needed if not p.is_file()]
+    if missing:
+        raise SystemExit(f"error: training reports missing ({', '.join(missing)}): run python -m tools.train_seeds")
+    out = {v: [json.loads(p.read_text()) for p in ps] for v, ps in paths.items()}
     epochs = json.loads((TRAIN_DIR / "epochs.json").read_text())
-    folds = [json.loads((fold_dir(k) / "report.json").read_text()) for k in range(len(epochs["per_fold"]))]
+    folds = [json.loads((fold_dir(k) / "report.json").read_text()) for k in range(FOLDS)]
     return out, epochs, folds
 
 
