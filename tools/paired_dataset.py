@@ -34,6 +34,7 @@ the encoders' epochs (with four cha-cha dances, a single validation split leaves
 
 import argparse
 import json
+import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
@@ -266,6 +267,10 @@ def main(argv=None):
     parser.add_argument("--split", type=Path, default=REPO / "tools" / "split.json")
     parser.add_argument("--jobs", type=int, default=2, help="dances processed in parallel")
     args = parser.parse_args(argv)
+    for path, what in ((args.out, "pairs file"), (args.split, "split file")):
+        if path.is_dir():  # said before the minutes of work, not after
+            print(f"error: {path}: is a folder, not a {what} to write", file=sys.stderr)
+            return 2
     folders = sorted(p for p in data_set("dance-with-melody").iterdir() if (p / "audio.mp3").exists())
     data, split = build(folders, args.jobs)
     args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -282,7 +287,8 @@ def main(argv=None):
         f"{args.split}: {len(split['train'])} training, {len(split['validation'])} validation "
         f"({split['validation']}), {len(split['test'])} test dances ({split['test']})"
     )
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
