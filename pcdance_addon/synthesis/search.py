@@ -86,35 +86,35 @@ def viterbi(
     gap32 = gap.astype(np.float32)
     # Position over the floor as a complex number x + iz, heading as a unit complex number: playing
     # unit j from position P and heading H ends at P + conj(H) D_j, heading H T_j, and the range
-    # after it is |P H + D_j|.
+    # after it is |P H + D_j|. The kernel carries R = P H alone (see search_kernel).
     disp = displacement[:, 0].astype(np.float64) + 1j * displacement[:, 1].astype(np.float64)
     disp_abs = np.abs(disp)
     turn_c = np.exp(1j * np.asarray(turn, dtype=np.float64))
     cost_rows = np.asarray(node_cost, dtype=np.float64)
 
-    acc = np.full((n_nodes, k_states), np.inf)
-    acc[:, 0] = cost_rows[0] + w.lambda6 * disp_abs
-    pos = np.zeros((n_nodes, k_states), complex)
-    head = np.ones((n_nodes, k_states), complex)
-    pos[:, 0], head[:, 0] = disp, turn_c
-    history = np.full((n_nodes, k_states, p), -1, dtype=node_type)
+    record = search_kernel.HISTORY + p
+    states = np.full((n_nodes, k_states, record), -1.0)
+    states[:, :, search_kernel.COST] = np.inf
+    states[:, 0, search_kernel.COST] = cost_rows[0] + w.lambda6 * disp_abs
+    rot = disp * turn_c
+    states[:, 0, search_kernel.ROT_X], states[:, 0, search_kernel.ROT_Z] = rot.real, rot.imag
     if p:
-        history[:, 0, -1] = np.arange(n_nodes)
-    back = np.full((n_steps, n_nodes, k_states), -1, dtype=node_type)
-    spare = (np.empty_like(acc), np.empty_like(pos), np.empty_like(head), np.empty_like(history))
-    step_back = np.empty((n_nodes, k_states), dtype=np.int64)
-    work = (np.empty(len(src), np.float32), np.empty((n_nodes, k_states, 3)), np.empty((n_nodes, 3), np.float32))
+        states[:, 0, -1] = np.arange(n_nodes)
+    # The kernel fills every destination of an edge at every step; a node nothing leads to stays
+    # empty. (np.empty: filling the whole table first would cost a pass over 0.5 GB at 10M edges.)
+    unreached = np.setdiff1d(np.arange(n_nodes), seg_node)
+    back = np.empty((n_steps, n_nodes, k_states), dtype=node_type)
+    back[:, unreached] = -1
+    spare = np.empty_like(states)
+    # Prefetch hints pay only where the states are far larger than the caches (see HINT_BYTES).
+    hint = states.nbytes > search_kernel.HINT_BYTES
+    work = (np.empty(len(src), np.float32), np.empty((n_nodes, 4), np.float32), np.empty(len(seg_node), np.int64))
     for t in range(1, n_steps):
         if on_step is not None:
             on_step(t / n_steps)
-        new_acc, new_pos, new_head, new_history = spare
-        new_acc.fill(np.inf)
-        step_back.fill(-1)
+        spare[unreached, :, search_kernel.COST] = np.inf
         search_kernel.step(
-            acc,
-            pos,
-            head,
-            history,
+            states,
             seg_start,
             seg_node,
             src,
@@ -128,16 +128,13 @@ def viterbi(
             float(w.lambda6),
             float(w.lambda7 * w.alpha),
             bool(prune),
-            new_acc,
-            step_back,
-            new_pos,
-            new_head,
-            new_history,
+            hint,
+            spare,
+            back[t],
             *work,
         )
-        back[t] = step_back
-        spare = (acc, pos, head, history)
-        acc, pos, head, history = new_acc, new_pos, new_head, new_history
+        states, spare = spare, states
+    acc = states[:, :, search_kernel.COST]
     path = _backtrack(back, acc)
     cost, terms = path_cost(graph, path, node_cost, displacement, turn, w)
     return SearchResult(path, cost, terms)

@@ -206,6 +206,28 @@ def test_the_pruning_changes_nothing(seed, states):
     assert np.array_equal(pruned.path, full.path) and pruned.cost == pytest.approx(full.cost)
 
 
+@pytest.mark.parametrize("window", [1, 8])
+def test_prefetch_hints_and_unreached_nodes_change_nothing(monkeypatch, window):
+    """The prefetch hints run only on graphs far larger than a test's (search_kernel.HINT_BYTES), so
+    here they are forced on and compared with the unpruned search. Two nodes have no incoming edge:
+    a path may start on them and never reach them again."""
+    from pcdance_addon.synthesis import search_kernel
+
+    rng = np.random.default_rng(21)
+    graph = random_graph(rng, 50, 0.3)
+    keep = (graph.dst != 7) & (graph.dst != 30)
+    graph = MotionGraph(50, graph.src[keep], graph.dst[keep], graph.gap[keep], graph.natural[keep])
+    node_cost = rng.uniform(0, 50, (12, 50))
+    node_cost[0, [7, 30]] = -100.0  # so that the best path starts on one of them
+    disp, turn = rng.normal(0, 1.0, (50, 2)), rng.uniform(-np.pi, np.pi, 50)
+    weights = SearchWeights(window=window)
+    full = viterbi(graph, node_cost, disp, turn, weights, prune=False)
+    monkeypatch.setattr(search_kernel, "HINT_BYTES", 0)
+    hinted = viterbi(graph, node_cost, disp, turn, weights)
+    assert np.array_equal(hinted.path, full.path) and hinted.cost == pytest.approx(full.cost)
+    assert hinted.path[0] in (7, 30) and not np.isin(hinted.path[1:], [7, 30]).any()
+
+
 def test_the_search_does_not_depend_on_the_edge_order():
     """Equal costs go by the candidate's number, not by the order the kernel meets the edges in."""
     rng = np.random.default_rng(11)
