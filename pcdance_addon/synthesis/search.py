@@ -108,7 +108,14 @@ def viterbi(
     spare = np.empty_like(states)
     # Prefetch hints pay only where the states are far larger than the caches (see HINT_BYTES).
     hint = states.nbytes > search_kernel.HINT_BYTES
-    work = (np.empty(len(src), np.float32), np.empty((n_nodes, 4), np.float32), np.empty(len(seg_node), np.int64))
+    reach = float(disp_abs.max()) if n_nodes else 0.0
+    work = (
+        np.empty(len(src), np.float32),
+        reach,
+        np.empty(n_nodes, np.float32),
+        np.empty((n_nodes, 2), np.float32),
+        np.empty(len(seg_node), np.int64),
+    )
     for t in range(1, n_steps):
         if on_step is not None:
             on_step(t / n_steps)

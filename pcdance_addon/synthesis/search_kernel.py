@@ -18,12 +18,15 @@ hints for the records pass 2 may read. On the 10M-edge bench graph (2026-12-15, 
 median step went from about 0.19 s to 0.15 s with the one record, the in-kernel initialisation and
 the hints together.
 
-Pruning is exact. Per destination, pass 1 reads every edge once and bounds all its candidates
-from below: the source's cheapest carried cost plus the gap, plus lambda6 times how far |D_j| lies
-outside the range of the source states' |R| (the reverse triangle inequality on the range term; the
-repetition term is >= 0). Pass 2 first offers the states of the edge with the lowest bound, then
-skips every edge whose bound is above the K-th best so far, and every state whose carried cost, or
-whose cost without the repetition term, is. Ties are let through and broken by the candidate's
+Pruning is exact. Per destination, pass 1 reads every edge once and bounds all its candidates from
+below: the gap plus the source's floor, the least over its states of the carried cost plus lambda6
+(|R| - reach), where reach is the longest |D| of any unit (the reverse triangle inequality on the
+range term, |R + D_j| >= |R| - |D_j|; the repetition term is >= 0). The floor is one float per node,
+read at random places by pass 1. The bound with |D_j| itself skipped 13 % more edges on the bench
+graphs but needs three floats per node; without it the step is 8 to 10 % faster at 100k and 1M edges
+and the same at 10M (2026-12-15). Pass 2 first offers the states of the edge with the lowest bound,
+then skips every edge whose bound is above the K-th best so far, and every state whose carried cost,
+or whose cost without the repetition term, is. Ties are let through and broken by the candidate's
 number, so the pruned and the unpruned search agree exactly (tested, ties included).
 
 numba because the step is a loop over edges with a small sorted insert per destination, which numpy
@@ -72,7 +75,9 @@ def _step(
     new_states,  # outputs: the new records (their costs filled with inf by the caller) ...
     best_from,  # ... and [n, K] the state each extends, source node * K + source state (filled with -1)
     edge_bound,  # work space, allocated once per search: [E] float32, pass 1's bound per edge,
-    lead,  # [n, 4] float32, what pass 1 reads of each node,
+    reach,  # the longest |D| of any unit
+    floor,  # [n] float32, pass 1's bound on each node's candidates before the gap,
+    ceiling_of,  # [n, 2] float32, what the prefetch hints read of a seed,
     seed_edge,  # [segments] int64, pass 1's edge of lowest bound per destination
 ):
     """One music unit of the search: from each node's K states, the K cheapest extensions into
@@ -83,20 +88,20 @@ def _step(
     last = n_states - 1
     record = states.shape[2]
     p = record - HISTORY
-    # Pass 1 reads, for every edge, a summary of its source's states in 32 bits (16 bytes a node,
-    # so that a large graph's nearly fit the core's cache): the cheapest and the dearest state's
-    # carried cost (the dearest only if all K states are filled), and the least and the most |R|
-    # (= |P|) over the states. Pass 1 only chooses the seed, skips edges with a margin
-    # (SKIP_MARGIN) and gives prefetch hints, so its rounding costs nothing.
+    # Per node, in 32 bits: the floor pass 1 reads for every edge, and for the prefetch hints the
+    # dearest state's carried cost (only if all K states are filled) and the most |R| (= |P|).
+    # Pass 1 only chooses the seed, skips edges with a margin (SKIP_MARGIN) and gives hints, so its
+    # rounding costs nothing.
     for i in prange(states.shape[0]):
-        lead[i, 0] = lambda3 * states[i, 0, COST] if states[i, 0, COST] < np.inf else np.inf
-        lead[i, 3] = lambda3 * states[i, last, COST] if states[i, last, COST] < np.inf else np.inf
-        least, most = np.inf, 0.0
+        lowest, most = np.inf, 0.0
         for k in range(n_states):
             if states[i, k, COST] < np.inf:
                 radius = np.sqrt(states[i, k, ROT_X] ** 2 + states[i, k, ROT_Z] ** 2)
-                least, most = min(least, radius), max(most, radius)
-        lead[i, 1], lead[i, 2] = least, most
+                lowest = min(lowest, lambda3 * states[i, k, COST] + lambda6 * max(radius - reach, 0.0))
+                most = max(most, radius)
+        floor[i] = lowest
+        ceiling_of[i, 0] = lambda3 * states[i, last, COST] if states[i, last, COST] < np.inf else np.inf
+        ceiling_of[i, 1] = most
     # Destinations go in blocks: pass 1 runs over a whole block first and hints the records its
     # edges will read, so that by the time pass 2 reaches a destination they are on their way.
     n_segments = len(seg_node)
@@ -107,17 +112,13 @@ def _step(
             start, end = seg_start[s], seg_start[s + 1]
             lowest_edge = -1
             if prune:
-                # Pass 1: a lower bound on every candidate of each edge, kept for pass 2: the cheapest
-                # state's carried cost plus the gap, plus lambda6 times how far |D_j| lies outside the
-                # range of its states' |R| (the reverse triangle inequality on the range term). The
-                # edge with the lowest bound has its states offered first, so that the K-th best is
-                # tight from the start of pass 2. A plain minimum, without branches: this pass reads
-                # every edge.
+                # Pass 1: a lower bound on every candidate of each edge, kept for pass 2: its
+                # source's floor plus the gap. The edge with the lowest bound has its states
+                # offered first, so that the K-th best is tight from the start of pass 2. A plain
+                # minimum, without branches: this pass reads every edge.
                 lowest = np.inf
                 for e in range(start, end):
-                    i = src[e]
-                    outside = max(lead[i, 1] - disp_abs[j], disp_abs[j] - lead[i, 2], 0.0)
-                    bound = lead[i, 0] + gap32[e] + lambda6 * outside
+                    bound = floor[src[e]] + gap32[e]
                     edge_bound[e] = bound
                     better = bound < lowest
                     lowest = min(bound, lowest)
@@ -125,10 +126,11 @@ def _step(
             seed_edge[s] = lowest_edge
             if hint and prune and lowest_edge >= 0:
                 # The records pass 2 may read: the seed's, and those of every edge whose bound is
-                # below what the seed alone guarantees (its dearest state's cost with the range at
-                # its most), the K-th best of pass 2 being at most that.
+                # below the seed's dearest state's cost with the range at its most, which the K-th
+                # best of pass 2 cannot exceed but by the repetition term (a hint: a guess costs
+                # time, never a result).
                 i = src[lowest_edge]
-                ceiling = lead[i, 3] + gap32[lowest_edge] + lambda6 * (lead[i, 2] + disp_abs[j])
+                ceiling = ceiling_of[i, 0] + gap32[lowest_edge] + lambda6 * (ceiling_of[i, 1] + disp_abs[j])
                 for e in range(start, end):
                     if e == lowest_edge or edge_bound[e] <= ceiling:
                         for line in range(0, n_states * record, LINE):
