@@ -40,6 +40,13 @@ def admissible(row: dict, baseline: dict) -> bool:
     return row["Style acc"][0] >= baseline["Style acc"][0] - 0.02
 
 
+def choose(results: dict) -> str | None:
+    """The admissible row (beside "beat sync off", the baseline) with the highest BAS, or None."""
+    baseline = results["beat sync off"]
+    chosen = [n for n in results if n != "beat sync off" and admissible(results[n], baseline)]
+    return max(chosen, key=lambda n: results[n]["BAS"][0]) if chosen else None
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--weights", type=float, nargs="+", default=[0.0, 3.0, 10.0, 30.0, 100.0])
@@ -64,12 +71,8 @@ def main(argv=None) -> int:
         )
         print(f"{name:15s}{cells}  {ok}")
         sys.stdout.flush()
-    chosen = [n for n in results if n != "beat sync off" and admissible(results[n], results["beat sync off"])]
-    if chosen:
-        best = max(chosen, key=lambda n: results[n]["BAS"][0])
-        print(f"chosen: {best} (highest BAS of the admissible weights)")
-    else:
-        print("chosen: none admissible")
+    best = choose(results)
+    print(f"chosen: {best} (highest BAS of the admissible weights)" if best else "chosen: none admissible")
     return 0
 
 
