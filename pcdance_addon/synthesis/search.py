@@ -111,7 +111,6 @@ def viterbi(
     reach = float(disp_abs.max()) if n_nodes else 0.0
     work = (
         np.empty(len(src), np.float32),
-        reach,
         np.empty(n_nodes, np.float32),
         np.empty((n_nodes, 2), np.float32),
         np.empty(len(seg_node), np.int64),
@@ -134,6 +133,7 @@ def viterbi(
             float(w.lambda3),
             float(w.lambda6),
             float(w.lambda7 * w.alpha),
+            reach,
             bool(prune),
             hint,
             spare,

@@ -70,12 +70,12 @@ def _step(
     lambda3,
     lambda6,
     repeat_weight,
+    reach,  # the longest |D| of any unit
     prune,
     hint,  # give prefetch hints (worth it only where the records do not fit the cache)
-    new_states,  # outputs: the new records (their costs filled with inf by the caller) ...
-    best_from,  # ... and [n, K] the state each extends, source node * K + source state (filled with -1)
+    new_states,  # outputs, written here for every destination of an edge: the new records ...
+    best_from,  # ... and [n, K] the state each extends, source node * K + source state (-1: none)
     edge_bound,  # work space, allocated once per search: [E] float32, pass 1's bound per edge,
-    reach,  # the longest |D| of any unit
     floor,  # [n] float32, pass 1's bound on each node's candidates before the gap,
     ceiling_of,  # [n, 2] float32, what the prefetch hints read of a seed,
     seed_edge,  # [segments] int64, pass 1's edge of lowest bound per destination
