@@ -6,7 +6,7 @@ Rotation matrices act on column vectors (v_world = R @ v_local). Quaternions are
 """
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
+from scipy.spatial.transform import Rotation
 
 
 def matrix_to_6d(rot: np.ndarray) -> np.ndarray:
@@ -98,13 +98,22 @@ def resample_rotations(rot: np.ndarray, src_fps: float, dst_fps: float) -> np.nd
 
 
 def resample_rotations_at(rot: np.ndarray, src_fps: float, times: np.ndarray) -> np.ndarray:
-    """Local rotation matrices [T, J, 3, 3] at ``src_fps`` sampled by slerp at ``times`` (s, within the clip)."""
-    n_src, n_joints = rot.shape[:2]
-    src_t = np.arange(n_src) / src_fps
-    out = np.empty((len(times), n_joints, 3, 3))
-    for j in range(n_joints):
-        out[:, j] = Slerp(src_t, Rotation.from_matrix(rot[:, j]))(times).as_matrix()
-    return out
+    """Local rotation matrices [T, J, 3, 3] at ``src_fps`` sampled by slerp at ``times`` (s, within the clip).
+
+    Slerp between frames i and i + 1 at fraction u is R_i exp(u log(R_i^T R_(i+1))), as scipy's Slerp
+    computes it, here for every joint and time in one call rather than one Slerp per joint."""
+    n_src = rot.shape[0]
+    times = np.asarray(times, dtype=np.float64)
+    if n_src < 2:
+        raise ValueError("slerp needs at least two frames")
+    if len(times) and (times.min() < 0.0 or times.max() > (n_src - 1) / src_fps):
+        raise ValueError(f"resampling times must lie within the clip's {(n_src - 1) / src_fps:.3f} s")
+    position = times * src_fps
+    first = np.clip(np.floor(position).astype(int), 0, n_src - 2)
+    fraction = position - first
+    a, b = rot[first], rot[first + 1]  # [T, J, 3, 3]
+    step = Rotation.from_matrix(np.swapaxes(a, -1, -2) @ b).as_rotvec()  # [T, J, 3]
+    return a @ Rotation.from_rotvec(fraction[:, None, None] * step).as_matrix()
 
 
 def resample_times(n_src: int, src_fps: float, dst_fps: float) -> np.ndarray:

@@ -13,7 +13,7 @@ linearly for the root height.
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
+from scipy.spatial.transform import Rotation
 
 from ..formats.database import MotionDatabase
 from ..motion.canonical import CanonicalMotion
@@ -81,13 +81,10 @@ def _smooth_cut(local: np.ndarray, root: np.ndarray, cut: int, width: int) -> No
     a, b = cut - 1, cut
     before = np.arange(a, max(a - width, -1), -1)
     after = np.arange(b, min(b + width, len(local)))
-    ends = Rotation.from_matrix(local[[a, b]].reshape(-1, 3, 3))
-    n_joints = local.shape[1]
-    mids = [Slerp([0.0, 1.0], ends[[j, n_joints + j]])([0.5])[0] for j in range(n_joints)]
-    for anchor, frames in ((a, before), (b, after)):
-        offsets = np.array(
-            [(Rotation.from_matrix(local[anchor, j]).inv() * mids[j]).as_rotvec() for j in range(n_joints)]
-        )
+    # The midpoint of each joint's two boundary rotations A and B is A exp(h), h = log(A^-1 B) / 2
+    # (slerp at one half), so the offsets that turn A and B onto it are h and -h.
+    half = 0.5 * (Rotation.from_matrix(local[a]).inv() * Rotation.from_matrix(local[b])).as_rotvec()
+    for frames, offsets in ((before, half), (after, -half)):
         blend_offsets(local, frames, np.arange(len(frames)), offsets, width)
     mid_y = 0.5 * (root[a, 1] + root[b, 1])
     for anchor, step in ((a, -1), (b, 1)):

@@ -59,6 +59,19 @@ def test_cuts_continue_position_and_heading_and_are_smoothed(db):
     assert np.isfinite(forward_kinematics(smooth.motion.local_rot, smooth.motion.root_pos)).all()
 
 
+def test_both_sides_of_a_cut_meet_at_the_slerp_midpoint_of_their_poses(db):
+    """The frames either side of a cut are turned onto the midpoint of their two poses (scipy's
+    Slerp at one half, joint by joint)."""
+    from scipy.spatial.transform import Rotation, Slerp
+
+    raw = compose(db, [0, 100], blend_frames=0).motion.local_rot
+    smooth = compose(db, [0, 100], blend_frames=4).motion.local_rot
+    for j in range(raw.shape[1]):
+        ends = Rotation.from_matrix(raw[[59, 60], j])
+        mid = Slerp([0.0, 1.0], ends)([0.5]).as_matrix()[0]
+        assert np.abs(smooth[59, j] - mid).max() < 1e-9 and np.abs(smooth[60, j] - mid).max() < 1e-9
+
+
 def test_empty_path_is_refused(db):
     with pytest.raises(ValueError, match="empty path"):
         compose(db, [])

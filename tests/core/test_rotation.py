@@ -1,10 +1,12 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 import numpy as np
-from scipy.spatial.transform import Rotation
+import pytest
+from scipy.spatial.transform import Rotation, Slerp
 
 from pcdance_addon.motion.rotation import (
     matrix_to_6d,
     resample_rotations,
+    resample_rotations_at,
     sixd_to_matrix,
     swing_between,
     triad,
@@ -48,6 +50,24 @@ def test_slerp_resampling_keeps_endpoints_and_interpolates_angle():
     assert out.shape == (31, 1, 3, 3)
     got = Rotation.from_matrix(out[:, 0]).as_euler("xyz", degrees=True)[:, 2]
     assert np.allclose(got, np.linspace(0, 90, 31), atol=1e-9)
+
+
+def test_resampling_is_scipys_slerp_for_every_joint_at_any_time():
+    """The one-call resampling against scipy's Slerp run joint by joint, at random times, the clip's
+    ends included; a time outside the clip is refused, as Slerp refuses it."""
+    rng = np.random.default_rng(4)
+    steps = Rotation.from_rotvec(rng.normal(0.0, 0.3, (40 * 5, 3))).as_matrix().reshape(40, 5, 3, 3)
+    rot = np.empty_like(steps)
+    rot[0] = Rotation.random(5, random_state=5).as_matrix()
+    for t in range(1, 40):
+        rot[t] = rot[t - 1] @ steps[t]
+    times = np.r_[0.0, np.sort(rng.uniform(0, 39 / 30, 200)), 39 / 30]
+    want = np.stack(
+        [Slerp(np.arange(40) / 30, Rotation.from_matrix(rot[:, j]))(times).as_matrix() for j in range(5)], 1
+    )
+    assert np.abs(resample_rotations_at(rot, 30.0, times) - want).max() < 1e-12
+    with pytest.raises(ValueError, match="within the clip"):
+        resample_rotations_at(rot, 30.0, np.array([39 / 30 + 0.01]))
 
 
 def test_yaw_round_trip():
