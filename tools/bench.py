@@ -351,7 +351,8 @@ def crowd_once(n: int) -> None:
     analyze_cached(song)
     t0 = time.perf_counter()
     crowd = generate_crowd(song, n)
-    print(json.dumps({"time": time.perf_counter() - t0, "peak_mb": peak_mb(), "closest_cm": crowd.closest_cm}))
+    elapsed = time.perf_counter() - t0
+    print(json.dumps({"time": elapsed, "peak_mb": peak_mb(), "closest_cm": crowd.closest_cm, "tries": crowd.tries}))
 
 
 def bench_crowd() -> None:
@@ -369,14 +370,19 @@ def bench_crowd() -> None:
         r = rows[n]
         print(
             f"crowd of {n:2d} on the 12-s fixture song: {r['time']:6.2f} s ({r['time'] / n:.3f} s per dancer), "
-            f"peak {r['peak_mb']:.0f} MB" + (f", closest two {r['closest_cm']:.0f} cm apart" if n > 1 else "")
+            f"peak {r['peak_mb']:.0f} MB, {sum(r['tries'])} searches ({sum(r['tries']) / n:.2f} per dancer)"
+            + (f", closest two {r['closest_cm']:.0f} cm apart" if n > 1 else "")
         )
     per_one = rows[1]["time"]
     for n in CROWD_SIZES[1:]:
         ratio = rows[n]["time"] / (n * per_one)
         verdict = "linear or better" if ratio <= 1.1 else "WORSE than linear"
         extra = (rows[n]["time"] - per_one) / (n - 1)
-        print(f"  time for {n} / ({n} x time for 1): {ratio:.2f} ({verdict}); each dancer past the first {extra:.3f} s")
+        per_search = (rows[n]["time"] - per_one) / max(sum(rows[n]["tries"]) - 1, 1)
+        print(
+            f"  time for {n} / ({n} x time for 1): {ratio:.2f} ({verdict}); each dancer past the first {extra:.3f} s, "
+            f"each search past the first {per_search:.3f} s"
+        )
     last = CROWD_SIZES[-1]
     grow = rows[last]["peak_mb"] - rows[1]["peak_mb"]
     print(f"  peak memory grows {grow:.0f} MB from 1 to {last} dancers ({grow / (last - 1):.1f} MB per dancer)")

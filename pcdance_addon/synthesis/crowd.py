@@ -38,6 +38,7 @@ class Crowd:
     closest_cm: float  # the smallest mean joint distance between two dancers (inf for one dancer)
     db: object
     warnings: list = field(default_factory=list)
+    tries: list = field(default_factory=list)  # searches (candidate seeds) each dancer took
 
 
 def mean_joint_distance_cm(a: np.ndarray, b: np.ndarray) -> float:
@@ -78,7 +79,7 @@ def generate_crowd(
         raise SettingError("anchors", f"{len(per_dancer)} anchor lists for {n_dancers} dancers")
     report = cancellable(progress, cancel)
     setup = prepare(song, db_path, settings.delta, report, cache_dir, settings.beat_tracker)
-    dances, seeds, positions, warnings = [], [], [], []
+    dances, seeds, positions, warnings, tries = [], [], [], [], []
     next_spare = settings.seed + n_dancers
     reference = None  # the first dancer's beat alignment
     for k in range(n_dancers):
@@ -108,11 +109,12 @@ def generate_crowd(
         dances.append(dance)
         seeds.append(seed)
         positions.append(pos)
+        tries.append(len(candidates))
     closest = min(
         (mean_joint_distance_cm(positions[i], positions[j]) for i in range(n_dancers) for j in range(i)),
         default=float("inf"),
     )
-    return Crowd(dances, seeds, closest, setup.db, warnings)
+    return Crowd(dances, seeds, closest, setup.db, warnings, tries)
 
 
 def beat_alignment(dance: GeneratedDance, positions: np.ndarray) -> float:

@@ -8,6 +8,7 @@ from pcdance_addon.errors import SettingError
 from pcdance_addon.synthesis.crowd import (
     CLEARANCE_M,
     MIN_DISTANCE_CM,
+    SEED_TRIES,
     closest_approach,
     formation,
     generate_crowd,
@@ -31,6 +32,9 @@ def test_five_dancers_differ_pairwise_by_more_than_the_stated_distance(crowd):
     distances = [mean_joint_distance_cm(positions[i], positions[j]) for i in range(5) for j in range(i)]
     assert min(distances) > MIN_DISTANCE_CM and crowd.closest_cm == pytest.approx(min(distances))
     assert len(set(crowd.seeds)) == 5 and crowd.seeds[0] == 0 and not crowd.warnings
+    # Every dancer took at least its own seed's search; one that took only that keeps its own seed.
+    assert len(crowd.tries) == 5 and all(1 <= t <= SEED_TRIES for t in crowd.tries)
+    assert all(crowd.seeds[k] == k for k in range(5) if crowd.tries[k] == 1)
     # Dancer 1 with seed 0 is the best dance, the one Generate makes.
     from pcdance_addon.synthesis.generate import generate
 
