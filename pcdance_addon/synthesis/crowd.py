@@ -2,8 +2,11 @@
 """A crowd: one song, many dancers, each dancing something different, all from one analysis and graph.
 
 The song is analysed, embedded and its motion graph loaded once (``generate.prepare``); each dancer
-is one more search and composition with its own seed (PC-Dance's variation, see ``synthesize``).
-Dancer k takes the seed ``settings.seed + k``, so with seed 0 the first dancer dances the best dance.
+is one more search and composition with its own seed (PC-Dance's variation, see ``synthesize``),
+which also pays, at every song unit, for the units the earlier dancers play there (``avoid``, scaled
+by Variation like the seed's noise), so that each dancer looks for a dance of its own rather than
+landing near one already taken. Dancer k takes the seed ``settings.seed + k``, so with seed 0 the
+first dancer dances the best dance.
 A dance that comes within ``MIN_DISTANCE_CM`` of an earlier dancer's, or lands on the song's beats
 less well than ``BEAT_KEEP`` of the first dancer's dance (the add-on's own beat alignment: its
 motion beats against its tracker's beats), is searched again with the next unused seed, up to
@@ -90,7 +93,8 @@ def generate_crowd(
 
         candidates = []
         for _ in range(SEED_TRIES):
-            dance = dance_for(setup, song, replace(settings, seed=seed), per_dancer[k], dancer_report)
+            avoid = [d.result.path for d in dances]
+            dance = dance_for(setup, song, replace(settings, seed=seed), per_dancer[k], dancer_report, avoid)
             pos = dance.result.motion.positions()
             nearest = min((mean_joint_distance_cm(pos, p) for p in positions), default=np.inf)
             aligned = beat_alignment(dance, pos)

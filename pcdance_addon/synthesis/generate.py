@@ -112,14 +112,15 @@ def prepare(
     return SongSetup(db, db_path, analysis, music_style, music_rhythm, dance_style, dance_rhythm, graph, timings)
 
 
-def dance_for(setup: SongSetup, song, settings: SynthesisSettings, anchors=(), report=None) -> GeneratedDance:
-    """One dance from a prepared song: the search and composition only."""
+def dance_for(setup: SongSetup, song, settings: SynthesisSettings, anchors=(), report=None, avoid=()) -> GeneratedDance:
+    """One dance from a prepared song: the search and composition only. ``avoid``: paths of dances
+    this one should differ from (see ``synthesize``)."""
     report = report or cancellable()
     t0 = time.perf_counter()
     s = setup
     result = synthesize(
         s.db, s.graph, s.music_style, s.music_rhythm, s.dance_style, s.dance_rhythm, list(anchors), settings,
-        s.analysis.beats, report,
+        s.analysis.beats, report, avoid,
     )  # fmt: skip
     report("compose", 1.0)
     timings = dict(s.timings, search_compose=time.perf_counter() - t0)

@@ -124,8 +124,13 @@ def synthesize(
     settings: SynthesisSettings | None = None,
     music_beats: np.ndarray | None = None,
     progress=None,
+    avoid=(),
 ) -> SynthesisResult:
     """One dance as long as the song (one database unit per song unit).
+
+    ``avoid``: paths (database unit per song unit) of dances this one should differ from, a crowd's
+    earlier dancers: the search pays the node costs' typical spread for a unit at the song unit one of
+    them plays it (the reported cost and variation are the true ones, without it).
 
     ``progress(stage, fraction)`` is called per music unit in the search and per unit in the
     composition ("search", "compose"); raising from it (a cancel) stops the work there.
@@ -160,6 +165,8 @@ def synthesize(
     travel, turn = (v[nodes] for v in unit_travel(db))
     travel = travel / max(float(np.median(np.linalg.norm(travel, axis=1))), 1e-3)
     graph_searched, searched = _varied(sub, node_cost, unit_keys(db.positions[nodes]) if s.seed else None, s)
+    if len(avoid) and s.variation:
+        searched = _avoided(searched, nodes, avoid, s.variation)
     if s.alternative:
         found = alternatives(graph_searched, searched, travel, turn, s.alternative + 1, s.search)
         # A small graph may have fewer distinct paths than asked for: take the last one found.
@@ -242,6 +249,23 @@ def _varied(
         sub.n_nodes, sub.src, sub.dst, sub.gap + gap_noise * s.variation * spread(sub.gap), sub.natural
     )
     return varied, node_cost + node_noise
+
+
+def _avoided(node_cost: np.ndarray, nodes: np.ndarray, avoid, variation: float) -> np.ndarray:
+    """``node_cost`` [song units, nodes] with each (song unit, unit) of the ``avoid`` paths made dearer
+    by ``variation`` times the costs' typical spread (the median over song units of their standard
+    deviation), the scale of ``_varied``'s noise: Variation sets how far from the best both may go."""
+    finite = np.where(np.isfinite(node_cost), node_cost, np.nan)
+    spread_ = float(np.nanmedian(np.nanstd(finite, axis=1)))
+    penalty = variation * (spread_ if spread_ > 0 else 1.0)
+    column = np.full(int(nodes.max()) + 1, -1)
+    column[nodes] = np.arange(len(nodes))
+    out = np.array(node_cost, dtype=np.float64)
+    for path in avoid:
+        steps = np.arange(min(len(path), len(out)))
+        kept = column[np.asarray(path)[steps]]
+        out[steps[kept >= 0], kept[kept >= 0]] += penalty
+    return out
 
 
 def unit_keys(positions: np.ndarray) -> np.ndarray:

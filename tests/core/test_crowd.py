@@ -79,3 +79,20 @@ def test_the_formation_keeps_every_two_roots_apart(crowd, shape):
     assert closest_approach(tracks, np.zeros_like(slots)) < CLEARANCE_M
     with pytest.raises(SettingError, match="'circle'"):
         formation(tracks, "circle")
+
+
+def test_a_dancer_avoids_the_units_the_earlier_dancers_play_scaled_by_variation():
+    """The avoidance is what keeps a crowd's dancers apart with few searches: with Variation on, a
+    dance told to avoid the best dance's path shares few of its units with it; with Variation 0 it
+    is the best dance again (Variation 0 means no variation at all)."""
+    from pcdance_addon.synthesis.generate import dance_for, prepare
+
+    setup = prepare(SONG)
+    best = dance_for(setup, SONG, SynthesisSettings()).result
+    n = len(best.path)
+    other = dance_for(setup, SONG, SynthesisSettings(seed=0, variation=0.25), avoid=[best.path]).result
+    shared = np.mean(other.path[:n] == best.path[: len(other.path)][:n])
+    assert shared < 0.5, shared
+    assert other.variation["percent_above_best"] > 0
+    same = dance_for(setup, SONG, SynthesisSettings(seed=0, variation=0.0), avoid=[best.path]).result
+    assert np.array_equal(same.path, best.path)
