@@ -50,7 +50,8 @@ def test_every_dancer_follows_the_beat_by_the_independent_check(crowd):
     The check's own ratio is 2. It held with madmom's beats (187 bpm, as librosa hears this clip);
     BeatNet, the default tracker, hears the clip at half that tempo (94 bpm), so the dancers step on
     every other beat of the check's: the crowd's mean ratio was 1.87 with the encoders before, 1.50
-    with the retrained ones (both measured 2026-12-15). Its absolute floor (0.30 for every dancer) is
+    with the retrained ones, 1.75 with the avoidance of earlier dancers' units (all measured
+    2026-12-15). Its absolute floor (0.30 for every dancer) is
     not met on this 12-s clip either; see the README."""
     rows = [measure_dance(SONG, d) for d in crowd.dances]
     for k, row in enumerate(rows):
