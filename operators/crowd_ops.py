@@ -71,9 +71,11 @@ def apply_crowd(context, crowd: CrowdRequest, result, seconds: float) -> str:
         return f"Armature(s) {', '.join(missing)} were deleted while generating: nothing was written"
     for request, dance in zip(crowd.requests, result.dances, strict=True):
         apply_result(context, request, dance, seconds)
+    costs = result.percent_above_best
     text = (
         f"{len(result.dances)} dancers (seeds {', '.join(map(str, result.seeds))}), the closest two "
-        f"{result.closest_cm:.0f} cm apart, {seconds:.1f} s"
+        f"{result.closest_cm:.0f} cm apart, costs {min(costs):+.1f} to {max(costs):+.1f} % against the best "
+        f"dance, {seconds:.1f} s"
     )
     if result.warnings:
         text += "; " + "; ".join(result.warnings)

@@ -43,6 +43,11 @@ class Crowd:
     warnings: list = field(default_factory=list)
     tries: list = field(default_factory=list)  # searches (candidate seeds) each dancer took
 
+    @property
+    def percent_above_best(self) -> list:
+        """Each dancer's cost against the search's best dance, in percent (0 for the best dance)."""
+        return [d.result.variation.get("percent_above_best", 0.0) for d in self.dances]
+
 
 def mean_joint_distance_cm(a: np.ndarray, b: np.ndarray) -> float:
     """Mean distance (cm) between the same joints of two dances' positions [T, J, 3], frame by frame.

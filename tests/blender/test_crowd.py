@@ -69,6 +69,8 @@ def test_a_crowd_of_five_dances_five_different_dances_that_do_not_collide(fresh_
     assert all(o.animation_data and o.animation_data.action for o in dancers)
     assert len({o.animation_data.action.name for o in dancers}) == 5
     assert "5 dancers" in scene.pcdance.last_report
+    # The report gives how far the dancers' costs are from the best dance (dancer 1 dances it).
+    assert "+0.0 to +" in scene.pcdance.last_report and "% against the best dance" in scene.pcdance.last_report
     heads = _world_heads(dancers)
     assert min(_pairwise_cm(heads)) > MIN_DISTANCE_CM
     assert _closest_roots_m(heads) > CLEARANCE_M

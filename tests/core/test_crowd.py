@@ -35,6 +35,8 @@ def test_five_dancers_differ_pairwise_by_more_than_the_stated_distance(crowd):
     # Every dancer took at least its own seed's search; one that took only that keeps its own seed.
     assert len(crowd.tries) == 5 and all(1 <= t <= SEED_TRIES for t in crowd.tries)
     assert all(crowd.seeds[k] == k for k in range(5) if crowd.tries[k] == 1)
+    costs = crowd.percent_above_best
+    assert len(costs) == 5 and costs[0] == 0.0 and max(costs) > 0.0
     # Dancer 1 with seed 0 is the best dance, the one Generate makes.
     from pcdance_addon.synthesis.generate import generate
 
