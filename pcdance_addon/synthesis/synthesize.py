@@ -129,8 +129,9 @@ def synthesize(
     """One dance as long as the song (one database unit per song unit).
 
     ``avoid``: paths (database unit per song unit) of dances this one should differ from, a crowd's
-    earlier dancers: the search pays the node costs' typical spread for a unit at the song unit one of
-    them plays it (the reported cost and variation are the true ones, without it).
+    earlier dancers: the search pays Variation times the node costs' typical spread for a unit at a
+    song unit where one of them plays it (the reported cost and variation are the true ones, without
+    it). With Variation 0 nothing is avoided.
 
     ``progress(stage, fraction)`` is called per music unit in the search and per unit in the
     composition ("search", "compose"); raising from it (a cancel) stops the work there.
@@ -166,7 +167,9 @@ def synthesize(
     travel = travel / max(float(np.median(np.linalg.norm(travel, axis=1))), 1e-3)
     graph_searched, searched = _varied(sub, node_cost, unit_keys(db.positions[nodes]) if s.seed else None, s)
     if len(avoid) and s.variation:
-        searched = _avoided(searched, nodes, avoid, s.variation)
+        # Variation times the same spread as the seed's noise: Variation sets how far from the best
+        # both may take the dance.
+        searched = _avoided(searched, s.variation * _node_spread(node_cost), nodes, db.n_units, avoid)
     if s.alternative:
         found = alternatives(graph_searched, searched, travel, turn, s.alternative + 1, s.search)
         # A small graph may have fewer distinct paths than asked for: take the last one found.
@@ -240,10 +243,8 @@ def _varied(
     """
     if not s.seed or not s.variation:
         return sub, node_cost
-    finite = np.where(np.isfinite(node_cost), node_cost, np.nan)
-    node_spread = float(np.nanmedian(np.nanstd(finite, axis=1)))
     steps = np.arange(len(node_cost), dtype=np.uint64)[:, None]
-    node_noise = hashed_normal(s.seed, keys[None, :], steps) * s.variation * (node_spread if node_spread > 0 else 1.0)
+    node_noise = hashed_normal(s.seed, keys[None, :], steps) * s.variation * _node_spread(node_cost)
     gap_noise = hashed_normal(s.seed, keys[sub.src], keys[sub.dst] ^ np.uint64(0x9E3779B97F4A7C15))
     varied = MotionGraph(
         sub.n_nodes, sub.src, sub.dst, sub.gap + gap_noise * s.variation * spread(sub.gap), sub.natural
@@ -251,16 +252,20 @@ def _varied(
     return varied, node_cost + node_noise
 
 
-def _avoided(node_cost: np.ndarray, nodes: np.ndarray, avoid, variation: float) -> np.ndarray:
-    """``node_cost`` [song units, nodes] with each (song unit, unit) of the ``avoid`` paths made dearer
-    by ``variation`` times the costs' typical spread (the median over song units of their standard
-    deviation), the scale of ``_varied``'s noise: Variation sets how far from the best both may go."""
+def _node_spread(node_cost: np.ndarray) -> float:
+    """The node costs' typical spread over the units: the median over song units of their standard
+    deviation (1 where they do not vary), the scale of the variation's noise and the avoidance."""
     finite = np.where(np.isfinite(node_cost), node_cost, np.nan)
-    spread_ = float(np.nanmedian(np.nanstd(finite, axis=1)))
-    penalty = variation * (spread_ if spread_ > 0 else 1.0)
-    column = np.full(int(nodes.max()) + 1, -1)
+    typical = float(np.nanmedian(np.nanstd(finite, axis=1)))
+    return typical if typical > 0 else 1.0
+
+
+def _avoided(searched: np.ndarray, penalty: float, nodes: np.ndarray, n_units: int, avoid) -> np.ndarray:
+    """``searched`` [song units, nodes] with ``penalty`` added for each (song unit, unit) that one of
+    the ``avoid`` paths (database unit per song unit) plays; units outside ``nodes`` are skipped."""
+    column = np.full(n_units, -1)
     column[nodes] = np.arange(len(nodes))
-    out = np.array(node_cost, dtype=np.float64)
+    out = np.array(searched, dtype=np.float64)
     for path in avoid:
         steps = np.arange(min(len(path), len(out)))
         kept = column[np.asarray(path)[steps]]

@@ -99,3 +99,15 @@ def test_a_dancer_avoids_the_units_the_earlier_dancers_play_scaled_by_variation(
     assert other.variation["percent_above_best"] > 0
     same = dance_for(setup, SONG, SynthesisSettings(seed=0, variation=0.0), avoid=[best.path]).result
     assert np.array_equal(same.path, best.path)
+
+
+def test_the_avoided_units_pay_the_penalty_and_units_outside_the_song_s_nodes_are_skipped():
+    """An earlier dancer (with anchors of its own, say) may play units this dancer's search does not
+    hold; those are skipped, and each (song unit, unit) pays once per dancer that played it."""
+    from pcdance_addon.synthesis.synthesize import _avoided
+
+    nodes = np.array([2, 5, 7])  # database units 2, 5 and 7 of 9 are this song's nodes
+    searched = np.zeros((3, 3))
+    out = _avoided(searched, 1.5, nodes, 9, [np.array([5, 8, 2, 7]), np.array([5, 0, 7])])
+    assert out.tolist() == [[0.0, 3.0, 0.0], [0.0, 0.0, 0.0], [1.5, 0.0, 1.5]]
+    assert searched.sum() == 0.0  # the search's costs are not changed in place
