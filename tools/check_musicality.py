@@ -2,6 +2,8 @@
 """Does the music drive the dance? BAS on songs the project never tuned on, against its chance level.
 
     python -m tools.check_musicality [--songs SONG ...] [--db DB] [--seed N]    (make check-musicality)
+    python -m tools.check_musicality --seeds N    (the same over seeds 0 .. N-1, with their spread)
+    python -m tools.check_musicality --crowd N    (a crowd of N per song, every dancer checked)
 
 For every song that ``../shared/data/get-music.sh`` unpacks (or the ``--songs`` given), a dance is
 generated with the default database, with beat sync on and off. The check is independent of the
@@ -152,12 +154,88 @@ def check_crowds(songs, n: int, db=None) -> int:
     return 0
 
 
+def seed_summary(rows: list[dict]) -> dict:
+    """One song's figures over several seeds: ``rows`` are measure()'s, beat sync on and off for the
+    same seeds. The means, the range over seeds, how many seeds pass the rule against librosa's and
+    essentia's beats, and the paired differences (on minus off, seed by seed) of skating and jerk."""
+    on = sorted((r for r in rows if r["beat_sync"]), key=lambda r: r["seed"])
+    off = sorted((r for r in rows if not r["beat_sync"]), key=lambda r: r["seed"])
+    bas = np.array([r["bas"] for r in on])
+    skating = np.array([a["skating_cm_s"] - b["skating_cm_s"] for a, b in zip(on, off, strict=True)])
+    jerk_diff = np.array([a["jerk_at_cuts"] - b["jerk_at_cuts"] for a, b in zip(on, off, strict=True)])
+    essentia = [r for r in on if r["bas_essentia"] is not None]
+    return {
+        "song": on[0]["song"],
+        "seeds": len(on),
+        "bas": float(bas.mean()),
+        "bas_range": (float(bas.min()), float(bas.max())),
+        "bas_shifted": float(np.mean([r["bas_shifted"] for r in on])),
+        "passed": sum(on_the_beat(r) for r in on),
+        "passed_essentia": sum(
+            r["bas_essentia"] >= 0.30 and r["bas_essentia"] >= 2 * r["bas_essentia_shifted"] for r in essentia
+        )
+        if essentia
+        else None,
+        "skating_on": float(np.mean([r["skating_cm_s"] for r in on])),
+        "skating_off": float(np.mean([r["skating_cm_s"] for r in off])),
+        "skating_diff": (float(skating.mean()), float(skating.min()), float(skating.max())),
+        "jerk_on": float(np.mean([r["jerk_at_cuts"] for r in on])),
+        "jerk_off": float(np.mean([r["jerk_at_cuts"] for r in off])),
+        "jerk_diff": (float(jerk_diff.mean()), float(jerk_diff.min()), float(jerk_diff.max())),
+    }
+
+
+def check_seeds(songs, seeds: int, db=None) -> int:
+    """Every song with seeds 0 .. seeds-1, beat sync on and off: a song's figures with their spread
+    over seeds, since one seed's skating or jerk moves by more than beat sync's effect on some songs."""
+    summaries = []
+    print(
+        "song          seeds  BAS (range)            shifted  pass librosa  pass essentia"
+        "  | skating on  off  on-off (range)       | jerk at cuts on  off  on-off (range)"
+    )
+    for song in songs:
+        rows = []
+        for seed in range(seeds):
+            for beat_sync in (True, False):
+                try:
+                    rows.append(measure(song, beat_sync, db, seed) | {"seed": seed})
+                except PCDanceError as exc:
+                    print(f"error: {exc}", file=sys.stderr)
+                    return 2
+        s = seed_summary(rows)
+        summaries.append(s)
+        sk, jk = s["skating_diff"], s["jerk_diff"]
+        ess = f"{s['passed_essentia']}/{seeds}" if s["passed_essentia"] is not None else "-"
+        print(
+            f"{s['song']:13s} {seeds:5d}  {s['bas']:.3f} ({s['bas_range'][0]:.3f} to {s['bas_range'][1]:.3f})  "
+            f"{s['bas_shifted']:7.3f}  {s['passed']:>5d}/{seeds:<6d} {ess:>13s}  | {s['skating_on']:10.2f} "
+            f"{s['skating_off']:4.2f}  {sk[0]:+.2f} ({sk[1]:+.2f} to {sk[2]:+.2f})  | {s['jerk_on']:15.0f} "
+            f"{s['jerk_off']:4.0f}  {jk[0]:+4.0f} ({jk[1]:+.0f} to {jk[2]:+.0f})"
+        )
+        sys.stdout.flush()
+    n = len(summaries) * seeds
+    print(f"beat sync on: {sum(s['passed'] for s in summaries)} of {n} dances (songs x seeds) pass against librosa")
+    if summaries and summaries[0]["passed_essentia"] is not None:
+        print(f"  against essentia's beats: {sum(s['passed_essentia'] for s in summaries)} of {n}")
+    for name, key in (("skating", "skating_diff"), ("jerk at cuts", "jerk_diff")):
+        worse = [s["song"] for s in summaries if s[key][1] > 0]
+        better = [s["song"] for s in summaries if s[key][2] < 0]
+        print(
+            f"  {name} with beat sync on: higher on every seed on {len(worse)} songs ({', '.join(worse) or 'none'}), "
+            f"lower on every seed on {len(better)}"
+        )
+    return 0
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--songs", nargs="*", type=Path, help="songs (default: the get-music.sh tracks)")
     parser.add_argument("--db", default=None, help="motion database (default: the one that ships)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--crowd", type=int, default=0, help="instead: a crowd of N per song, every dancer checked")
+    parser.add_argument(
+        "--seeds", type=int, default=0, help="instead: seeds 0 .. N-1 per song, each song's figures with their spread"
+    )
     args = parser.parse_args(argv)
     if args.songs:
         songs = args.songs
@@ -167,6 +245,8 @@ def main(argv=None) -> int:
         songs = xmoto_tracks()
     if args.crowd:
         return check_crowds(songs, args.crowd, args.db)
+    if args.seeds:
+        return check_seeds(songs, args.seeds, args.db)
     lag = librosa_click_lag()
     print(f"librosa's beats come {1000 * lag:+.0f} ms after the clicks of click tracks (90, 120, 150 bpm)")
     header = (

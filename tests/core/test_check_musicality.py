@@ -1,0 +1,39 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""check_musicality's summary over seeds: paired differences are taken seed by seed, and the pass
+counts follow the rule (BAS 0.30 and twice the shifted score)."""
+
+import pytest
+
+from tools.check_musicality import seed_summary
+
+
+def row(seed, beat_sync, bas, shifted, skating, jerk, essentia=None):
+    return {
+        "song": "song",
+        "seed": seed,
+        "beat_sync": beat_sync,
+        "bas": bas,
+        "bas_shifted": shifted,
+        "skating_cm_s": skating,
+        "jerk_at_cuts": jerk,
+        "bas_essentia": essentia,
+        "bas_essentia_shifted": 0.1 if essentia is not None else None,
+    }
+
+
+def test_differences_pair_each_seed_with_its_own_beat_sync_off_dance():
+    rows = [
+        row(1, False, 0.2, 0.2, 6.0, 300),
+        row(0, True, 0.40, 0.10, 5.0, 200, essentia=0.35),
+        row(1, True, 0.31, 0.20, 7.0, 500, essentia=0.15),
+        row(0, False, 0.2, 0.2, 4.0, 400),
+    ]
+    s = seed_summary(rows)
+    assert s["seeds"] == 2
+    # seed 0: 5.0 - 4.0 = +1; seed 1: 7.0 - 6.0 = +1. Paired wrongly (sorted by value) it would differ.
+    assert s["skating_diff"] == pytest.approx((1.0, 1.0, 1.0))
+    assert s["jerk_diff"] == pytest.approx((0.0, -200.0, 200.0))
+    assert s["bas"] == pytest.approx(0.355) and s["bas_range"] == pytest.approx((0.31, 0.40))
+    # seed 0 passes (0.40 >= 0.30 and >= 0.20); seed 1 does not (0.31 < 2 x 0.20).
+    assert s["passed"] == 1
+    assert s["passed_essentia"] == 1
