@@ -16,6 +16,8 @@ Options:
   --crowd N           a crowd: N armatures each with its own dance for the song (the matched ones,
                       or N new dancers in formation when the scene has no armature)
   --formation SHAPE   grid (default) or arc, for the dancers --crowd creates
+  --unison START-END  with --crowd: song seconds where every dancer dances the first dancer's dance,
+                      each from its own place (repeat for more ranges; they replace the scene's)
   --bone-map FILE     the armature's bone map (JSON {canonical joint: bone name}), instead of the one
                       stored on it or detected from its bone names
   --anchors FILE      anchor poses (JSON: scene frames or song times, and pose-bone rotations by bone
@@ -65,6 +67,7 @@ def _arguments(argv):
     parser.add_argument("--armature", action="append", default=[])
     parser.add_argument("--crowd", type=int, default=0)
     parser.add_argument("--formation", default="grid", choices=("grid", "arc"))
+    parser.add_argument("--unison", action="append", default=[], type=_unison_range, metavar="START-END")
     parser.add_argument("--bone-map")
     parser.add_argument("--anchors")
     parser.add_argument("--db")
@@ -94,6 +97,16 @@ def _resolution(text: str) -> tuple[int, int]:
     if not (16 <= width <= 8192 and 16 <= height <= 8192):
         raise argparse.ArgumentTypeError(f"'{text}': width and height must be 16 to 8192 pixels")
     return width, height
+
+
+def _unison_range(text: str) -> tuple[float, float]:
+    try:
+        start, end = (float(v) for v in text.split("-"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not START-END in song seconds, e.g. 4-8") from None
+    if not end > start:
+        raise argparse.ArgumentTypeError(f"'{text}': the range ends before it starts")
+    return start, end
 
 
 def load_addon():
@@ -180,6 +193,8 @@ def run(argv) -> int:
             bpy.ops.object.mode_set(mode="OBJECT")
         if args.crowd < 0 or args.crowd == 1:
             raise ValueError(f"--crowd {args.crowd}: a crowd is 2 dancers or more")
+        if args.unison and not args.crowd:
+            raise ValueError("--unison is for a crowd: give --crowd N too")
         created = False
         if args.crowd:
             rigs, created = _crowd_armatures(bpy, args.armature, args.crowd)
@@ -223,6 +238,8 @@ def run(argv) -> int:
         settings.beat_sync = not args.no_beat_sync
         settings.beat_markers, settings.push_to_nla = args.beat_markers, args.nla
         settings.song_to_sequencer = False  # placed below in any case, replacing an earlier song's strip
+        if args.unison:
+            _set_unison(pkg, context.scene, args.unison)
         if args.crowd:
             dances, db, report = _crowd(bpy, pkg, rigs, created, args.formation, cli._progress_bar(), started)
         else:
@@ -330,7 +347,9 @@ def _crowd(bpy, pkg, rigs, created: bool, shape: str, progress, started):
     crowd_ops = importlib.import_module(f"{pkg}.operators.crowd_ops")
     crowd_core = importlib.import_module(f"{pkg}.pcdance_addon.synthesis.crowd")
     context = bpy.context
-    crowd = crowd_ops.CrowdRequest([generate_ops.gather(context, rig) for rig in rigs])
+    crowd = crowd_ops.CrowdRequest(
+        [generate_ops.gather(context, rig) for rig in rigs], crowd_ops.unison_of(context.scene)
+    )
     print(f"PC-Dance: a crowd of {len(rigs)} for {Path(crowd.song).name}", file=sys.stderr)
     result = crowd_ops.run_crowd(crowd, progress=progress)
     report = crowd_ops.apply_crowd(context, crowd, result, time.perf_counter() - started)
@@ -343,6 +362,16 @@ def _crowd(bpy, pkg, rigs, created: bool, shape: str, progress, started):
             rig.location = (float(slot[0] - start[0]), float(-(slot[1] - start[2])), 0.0)
         report += f"; placed on a {shape}, no two roots closer than {crowd_core.closest_approach(tracks, slots):.2f} m"
     return result.dances, result.db, report
+
+
+def _set_unison(pkg, scene, ranges):
+    """Replace the scene's unison ranges with ``ranges`` (song seconds), as scene frames."""
+    timing = importlib.import_module(f"{pkg}.pcdance_addon.timing")
+    fps = importlib.import_module(f"{pkg}.scene.timeline").scene_fps(scene)
+    scene.pcdance.unison_ranges.clear()
+    for start, end in ranges:
+        item = scene.pcdance.unison_ranges.add()
+        item.start, item.end = timing.song_frame(start, fps), timing.song_frame(end, fps)
 
 
 def _load_anchors(anchor_file, path, obj, fps):

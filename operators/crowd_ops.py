@@ -5,7 +5,8 @@ The song's analysis and graph are shared (``synthesis.crowd``); each dancer gets
 the dances differ pairwise by more than ``crowd.MIN_DISTANCE_CM``. Anchors are each armature's own,
 or the active armature's for everyone (*Crowd Anchors*). The work runs on the worker like Generate,
 progress per dancer, and the actions are written only once every dance is made, in one undo step:
-a cancel leaves every dancer as it was.
+a cancel leaves every dancer as it was. *Unison* ranges (scene frames) are where every dancer dances
+the first dancer's (the active armature's) dance, each from its own place.
 """
 
 import time
@@ -13,14 +14,20 @@ from dataclasses import dataclass
 
 import bpy
 
+from ..pcdance_addon.timing import SONG_START_FRAME, song_seconds
+from ..scene.timeline import scene_fps
 from .generate_ops import UserError, WorkerOperator, apply_result, gather, job_failure
+
+UNISON_DEFAULT_SECONDS = 4.0  # a new unison range's length: two bars at 120 bpm
 
 
 @dataclass
 class CrowdRequest:
-    """One Request per dancer (the first is the active armature's when it is selected)."""
+    """One Request per dancer (the first is the active armature's when it is selected), and the
+    unison ranges in song seconds."""
 
     requests: list
+    unison: tuple = ()
 
     @property
     def song(self) -> str:
@@ -44,7 +51,26 @@ def gather_crowd(context) -> CrowdRequest:
         raise UserError("Select two or more armatures for a crowd (Generate Dance makes one dance)")
     shared = context.scene.pcdance.crowd_anchors == "SHARED"
     active = context.active_object if context.active_object in rigs else rigs[0]
-    return CrowdRequest([gather(context, obj, anchors_from=active if shared else None) for obj in rigs])
+    requests = [gather(context, obj, anchors_from=active if shared else None) for obj in rigs]
+    return CrowdRequest(requests, unison_of(context.scene))
+
+
+def unison_of(scene) -> tuple:
+    """The scene's enabled unison ranges in song seconds; raises UserError naming a range that is
+    not a range of the song's frames (the core checks them against the song's length)."""
+    fps = scene_fps(scene)
+    out = []
+    for k, item in enumerate(scene.pcdance.unison_ranges, start=1):
+        if not item.enabled:
+            continue
+        if item.start < SONG_START_FRAME:
+            raise UserError(
+                f"Unison range {k} starts at frame {item.start}, before the song (frame {SONG_START_FRAME})"
+            )
+        if item.end <= item.start:
+            raise UserError(f"Unison range {k} (frames {item.start} to {item.end}) ends before it starts")
+        out.append((song_seconds(item.start, fps), song_seconds(item.end, fps)))
+    return tuple(out)
 
 
 def run_crowd(crowd: CrowdRequest, progress=None, cancel=None):
@@ -61,6 +87,7 @@ def run_crowd(crowd: CrowdRequest, progress=None, cancel=None):
         progress=progress,
         cancel=cancel,
         cache_dir=first.cache_dir,
+        unison=crowd.unison,
     )
 
 
@@ -77,6 +104,9 @@ def apply_crowd(context, crowd: CrowdRequest, result, seconds: float) -> str:
         f"{result.closest_cm:.0f} cm apart, costs {min(costs):+.1f} to {max(costs):+.1f} % against the best "
         f"dance, {seconds:.1f} s"
     )
+    if result.unison:
+        spans = ", ".join(f"{a:.1f} to {b:.1f} s" for a, b in result.unison)
+        text += f"; in unison over {spans}"
     if result.warnings:
         text += "; " + "; ".join(result.warnings)
     context.scene.pcdance.last_report = text
@@ -109,4 +139,38 @@ class PCDANCE_OT_generate_crowd(WorkerOperator, bpy.types.Operator):
         return "Select two or more armatures" if len(selected_armatures(context)) < 2 else None
 
 
-classes = (PCDANCE_OT_generate_crowd,)
+class PCDANCE_OT_add_unison_range(bpy.types.Operator):
+    """Add a unison range from the current frame: there every dancer of the crowd dances the active
+    armature's dance"""
+
+    bl_idname = "pcdance.add_unison_range"
+    bl_label = "Add Unison Range"
+    bl_options = {"REGISTER", "UNDO"}
+
+    def execute(self, context):
+        scene = context.scene
+        item = scene.pcdance.unison_ranges.add()
+        item.start = max(scene.frame_current, SONG_START_FRAME)
+        item.end = item.start + int(round(UNISON_DEFAULT_SECONDS * scene_fps(scene)))
+        return {"FINISHED"}
+
+
+class PCDANCE_OT_remove_unison_range(bpy.types.Operator):
+    """Remove this unison range"""
+
+    bl_idname = "pcdance.remove_unison_range"
+    bl_label = "Remove Unison Range"
+    bl_options = {"REGISTER", "UNDO"}
+
+    index: bpy.props.IntProperty(default=0)
+
+    def execute(self, context):
+        ranges = context.scene.pcdance.unison_ranges
+        if not 0 <= self.index < len(ranges):
+            self.report({"ERROR"}, f"No unison range {self.index + 1}")
+            return {"CANCELLED"}
+        ranges.remove(self.index)
+        return {"FINISHED"}
+
+
+classes = (PCDANCE_OT_generate_crowd, PCDANCE_OT_add_unison_range, PCDANCE_OT_remove_unison_range)

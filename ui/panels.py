@@ -42,6 +42,24 @@ class PCDANCE_PT_main(_PCDancePanel, bpy.types.Panel):
             layout.label(text=settings.last_report, icon="INFO")
 
 
+class PCDANCE_PT_crowd(_PCDancePanel, bpy.types.Panel):
+    bl_label = "Crowd"
+    bl_parent_id = "PCDANCE_PT_main"
+    bl_options = {"DEFAULT_CLOSED"}
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.scene.pcdance
+        layout.label(text="Generate for Selected Armatures: unison ranges (frames)")
+        for k, item in enumerate(settings.unison_ranges):
+            row = layout.row(align=True)
+            row.prop(item, "enabled", text="")
+            row.prop(item, "start")
+            row.prop(item, "end")
+            row.operator("pcdance.remove_unison_range", text="", icon="X").index = k
+        layout.operator("pcdance.add_unison_range", icon="ADD")
+
+
 class PCDANCE_PT_song(_PCDancePanel, bpy.types.Panel):
     bl_label = "Song"
     bl_parent_id = "PCDANCE_PT_main"
@@ -189,6 +207,7 @@ classes = (
     PCDANCE_PT_main,
     PCDANCE_PT_song,
     PCDANCE_PT_anchors,
+    PCDANCE_PT_crowd,
     PCDANCE_PT_advanced,
     PCDANCE_PT_database,
     PCDANCE_PT_dancer,

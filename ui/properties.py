@@ -56,6 +56,16 @@ class PCDanceAnchor(bpy.types.PropertyGroup):
     bones: bpy.props.CollectionProperty(type=PCDanceAnchorBone)
 
 
+class PCDanceUnisonRange(bpy.types.PropertyGroup):
+    """A stretch of the song (scene frames, end not included) where a crowd dances in unison."""
+
+    enabled: bpy.props.BoolProperty(name="Enabled", description="Dance this range in unison", default=True)
+    start: bpy.props.IntProperty(
+        name="Start", description="First scene frame where every dancer dances the first dancer's dance", default=1
+    )
+    end: bpy.props.IntProperty(name="End", description="The scene frame where the unison ends", default=121)
+
+
 _PRESET_ITEMS = []  # Blender needs the enum items kept alive while they are shown
 
 
@@ -290,6 +300,11 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         ),
         default="OWN",
     )
+    unison_ranges: bpy.props.CollectionProperty(
+        type=PCDanceUnisonRange,
+        name="Unison",
+        description="Generate for Selected Armatures: where every dancer dances the active armature's dance",
+    )
     # State for the panel: a generation running, what the last one did.
     running: bpy.props.BoolProperty(default=False, options={"SKIP_SAVE"})
     last_report: bpy.props.StringProperty(name="Last Result", default="")
@@ -345,7 +360,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         )
 
 
-classes = (PCDanceBoneMapItem, PCDanceAnchorBone, PCDanceAnchor, PCDanceSettings)
+classes = (PCDanceBoneMapItem, PCDanceAnchorBone, PCDanceAnchor, PCDanceUnisonRange, PCDanceSettings)
 
 
 def register():

@@ -13,6 +13,9 @@ motion beats against its tracker's beats), is searched again with the next unuse
 ``SEED_TRIES`` candidates; of those, the best aligned one far enough from the others is kept (the
 farthest one when none is far enough). The result says how far apart the closest two are.
 
+Unison ranges (optional, song seconds): inside them every dancer dances the first dancer's dance,
+each from its own place (``unison.py``); the distance between dancers is measured outside them.
+
 Formation (for dancers created here, as batch mode does): slots on a grid or an arc spaced so that no
 two root trajectories come within ``CLEARANCE_M``, checked on the trajectories themselves.
 """
@@ -24,6 +27,7 @@ import numpy as np
 from ..motion.beats import beat_alignment_score, motion_beats
 from .generate import GeneratedDance, cancellable, dance_for, prepare
 from .synthesize import SynthesisSettings
+from .unison import dance_in_unison, unison_mask, unison_ranges
 
 MIN_DISTANCE_CM = 10.0  # the stated distance: any two dances of a crowd differ by more (mean joint distance)
 # Candidates a dancer may try: a search budget, not a quality weight (a try costs one search and
@@ -42,6 +46,7 @@ class Crowd:
     db: object
     warnings: list = field(default_factory=list)
     tries: list = field(default_factory=list)  # searches (candidate seeds) each dancer took
+    unison: list = field(default_factory=list)  # (start, end) song s where everyone dances dancer 1's dance
 
     @property
     def percent_above_best(self) -> list:
@@ -49,16 +54,20 @@ class Crowd:
         return [d.result.variation.get("percent_above_best", 0.0) for d in self.dances]
 
 
-def mean_joint_distance_cm(a: np.ndarray, b: np.ndarray) -> float:
+def mean_joint_distance_cm(a: np.ndarray, b: np.ndarray, compare: np.ndarray | None = None) -> float:
     """Mean distance (cm) between the same joints of two dances' positions [T, J, 3], frame by frame.
 
     Each dance is moved so that its root starts at the origin on the floor: two dancers doing the
-    same thing in different places are the same dance. The shorter length is compared.
+    same thing in different places are the same dance. The shorter length is compared, and of it only
+    the frames where ``compare`` (a mask, default all) is True: a crowd's unison ranges are left out.
     """
     n = min(len(a), len(b))
     a = a[:n] - a[0, 0] * np.array([1.0, 0.0, 1.0])
     b = b[:n] - b[0, 0] * np.array([1.0, 0.0, 1.0])
-    return 100.0 * float(np.linalg.norm(a - b, axis=-1).mean())
+    distance = np.linalg.norm(a - b, axis=-1).mean(axis=1)
+    if compare is not None:
+        distance = distance[np.asarray(compare[:n], dtype=bool)]
+    return 100.0 * float(distance.mean()) if len(distance) else 0.0
 
 
 def generate_crowd(
@@ -70,8 +79,10 @@ def generate_crowd(
     progress=None,
     cancel=None,
     cache_dir=None,
+    unison=(),
 ) -> Crowd:
     """``n_dancers`` dances for ``song``. ``anchors``: one list for everyone, or a list of lists, one per dancer.
+    ``unison``: (start, end) song seconds where everyone dances the first dancer's dance.
 
     ``progress(stage, fraction)`` reports the shared preparation, then "dancer k/n"; ``cancel()``
     stops it with Cancelled before anything is returned.
@@ -87,7 +98,12 @@ def generate_crowd(
         raise SettingError("anchors", f"{len(per_dancer)} anchor lists for {n_dancers} dancers")
     report = cancellable(progress, cancel)
     setup = prepare(song, db_path, settings.delta, report, cache_dir, settings.beat_tracker)
-    dances, seeds, positions, warnings, tries = [], [], [], [], []
+    ranges, warnings = unison_ranges(unison, setup.analysis.duration)
+    _check_unison_anchors(ranges, per_dancer)
+    if ranges and n_dancers == 1:
+        warnings.append("unison needs two dancers or more: one dancer dances alone")
+    dances, seeds, positions, tries = [], [], [], []
+    compare = None
     next_spare = settings.seed + n_dancers
     reference = None  # the first dancer's beat alignment
     for k in range(n_dancers):
@@ -100,8 +116,13 @@ def generate_crowd(
         for _ in range(SEED_TRIES):
             avoid = [d.result.path for d in dances]
             dance = dance_for(setup, song, replace(settings, seed=seed), per_dancer[k], dancer_report, avoid)
+            if ranges and dances:
+                joined = dance_in_unison(dance.result.motion, dances[0].result.motion, ranges)
+                dance = replace(dance, result=replace(dance.result, motion=joined))
             pos = dance.result.motion.positions()
-            nearest = min((mean_joint_distance_cm(pos, p) for p in positions), default=np.inf)
+            if ranges and compare is None:
+                compare = ~unison_mask(ranges, len(pos), dance.result.motion.fps)
+            nearest = min((mean_joint_distance_cm(pos, p, compare) for p in positions), default=np.inf)
             aligned = beat_alignment(dance, pos)
             candidates.append((nearest > MIN_DISTANCE_CM, aligned, nearest, seed, dance, pos))
             if nearest > MIN_DISTANCE_CM and (reference is None or aligned >= BEAT_KEEP * reference):
@@ -120,10 +141,40 @@ def generate_crowd(
         positions.append(pos)
         tries.append(len(candidates))
     closest = min(
-        (mean_joint_distance_cm(positions[i], positions[j]) for i in range(n_dancers) for j in range(i)),
+        (mean_joint_distance_cm(positions[i], positions[j], compare) for i in range(n_dancers) for j in range(i)),
         default=float("inf"),
     )
-    return Crowd(dances, seeds, closest, setup.db, warnings, tries)
+    return Crowd(dances, seeds, closest, setup.db, warnings, tries, ranges)
+
+
+def _check_unison_anchors(ranges, per_dancer) -> None:
+    """Raise SettingError when a dancer other than the first has an anchor of its own inside a unison
+    range: there it dances the first dancer's dance, so its pose could not be met. Shared anchors
+    (the same for everyone) are the first dancer's and are met by all."""
+    from ..errors import SettingError
+
+    if not ranges or len(per_dancer) < 2:
+        return
+
+    def shared(anchor) -> bool:
+        return any(
+            abs(a.time - anchor.time) < 1e-6 and np.allclose(a.local_rot, anchor.local_rot, atol=1e-6)
+            for a in per_dancer[0]
+        )
+
+    for k, anchors in enumerate(per_dancer[1:], start=2):
+        for anchor in anchors:
+            if shared(anchor):
+                continue
+            inside = [r for r in ranges if r[0] <= anchor.time < r[1]]
+            if inside:
+                start, end = inside[0]
+                raise SettingError(
+                    "unison",
+                    f"dancer {k}'s anchor {anchor.label or f'at {anchor.time:.2f} s'} falls inside the unison "
+                    f"range {start:g} to {end:g} s, where dancer {k} dances dancer 1's dance: move the anchor "
+                    "or the range, or share the anchors",
+                )
 
 
 def beat_alignment(dance: GeneratedDance, positions: np.ndarray) -> float:

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import bpy
 import numpy as np
+import pytest
 
 from tests.conftest import FIXTURES
 
@@ -151,3 +152,44 @@ def test_batch_crowd_creates_dancers_in_formation_that_never_collide(installed, 
     assert min(_pairwise_cm(heads)) > MIN_DISTANCE_CM
     assert _closest_roots_m(heads) > CLEARANCE_M
     bpy.ops.wm.read_homefile(use_empty=True)
+
+
+def test_a_unison_range_gives_every_dancer_the_active_armatures_dance_there(fresh_scene):
+    """Measured on what Blender evaluates: inside the range (song seconds 4 to 8 of the 12-s clip, in
+    the scene's frames) the dancers' bones move alike, each from its own place; outside it they differ
+    by more than the stated distance."""
+    dancers = _dancers(3)
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    fps = scene.render.fps / scene.render.fps_base
+    first, last = 1 + int(round(4.0 * fps)), 1 + int(round(8.0 * fps))  # the song starts at frame 1
+    scene.frame_set(first)
+    assert bpy.ops.pcdance.add_unison_range() == {"FINISHED"}
+    item = scene.pcdance.unison_ranges[0]
+    assert (item.start, item.end) == (first, last)  # a new range lasts 4 s
+    assert bpy.ops.pcdance.generate_crowd() == {"FINISHED"}
+    assert "in unison over 4.0 to 8.0 s" in scene.pcdance.last_report
+    heads = _world_heads(dancers, step=2)
+    frames = np.arange(scene.frame_start, scene.frame_end + 1, 2)
+    inside = (frames >= first) & (frames < last)
+    # The same moves from each dancer's own place: bones relative to the root alike to 0.5 mm.
+    relative = heads - heads[:, :, :1]
+    for d in (1, 2):
+        assert np.abs(relative[d, inside] - relative[0, inside]).max() < 5e-4
+        step = heads[d, inside, 0] - heads[0, inside, 0]
+        assert np.abs(step - step[0]).max() < 5e-4
+    outside = heads[:, ~inside]
+    assert min(_pairwise_cm(outside)) > MIN_DISTANCE_CM
+
+
+def test_a_unison_range_that_is_not_a_range_is_named(fresh_scene):
+    _dancers(2)
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    item = scene.pcdance.unison_ranges.add()
+    item.start, item.end = 200, 150
+    with pytest.raises(RuntimeError, match=r"Unison range 1 \(frames 200 to 150\) ends before it starts"):
+        bpy.ops.pcdance.generate_crowd()
+    assert all(o.animation_data is None for o in bpy.data.objects if o.type == "ARMATURE")
+    assert bpy.ops.pcdance.remove_unison_range(index=0) == {"FINISHED"}
+    assert len(scene.pcdance.unison_ranges) == 0
