@@ -14,7 +14,8 @@ motion beats against its tracker's beats), is searched again with the next unuse
 farthest one when none is far enough). The result says how far apart the closest two are.
 
 Unison ranges (optional, song seconds): inside them every dancer dances the first dancer's dance,
-each from its own place (``unison.py``); the distance between dancers is measured outside them.
+each from its own place (``unison.py``); the distance between dancers is measured outside them and
+the crossfades around them.
 
 Formation (for dancers created here, as batch mode does): slots on a grid or an arc spaced so that no
 two root trajectories come within ``CLEARANCE_M``, checked on the trajectories themselves.
@@ -121,7 +122,9 @@ def generate_crowd(
                 dance = replace(dance, result=replace(dance.result, motion=joined))
             pos = dance.result.motion.positions()
             if ranges and compare is None:
-                compare = ~unison_mask(ranges, len(pos), dance.result.motion.fps)
+                # The stated distance holds where each dances its own dance: not inside a range
+                # nor in the crossfades around it, where dancers converge by design.
+                compare = ~unison_mask(ranges, len(pos), dance.result.motion.fps, blends=True)
             nearest = min((mean_joint_distance_cm(pos, p, compare) for p in positions), default=np.inf)
             aligned = beat_alignment(dance, pos)
             candidates.append((nearest > MIN_DISTANCE_CM, aligned, nearest, seed, dance, pos))

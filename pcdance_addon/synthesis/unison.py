@@ -53,12 +53,15 @@ def unison_ranges(ranges, song_seconds: float) -> tuple[list[tuple[float, float]
     return merged, warnings
 
 
-def unison_mask(ranges, n_frames: int, fps: float) -> np.ndarray:
-    """[n_frames] True on the frames inside the unison ranges (song s)."""
+def unison_mask(ranges, n_frames: int, fps: float, blends: bool = False) -> np.ndarray:
+    """[n_frames] True on the frames inside the unison ranges (song s), and with ``blends`` also on
+    the crossfades into and out of them (``BLEND_SECONDS`` each side), where a dancer is partly the
+    leader: what is left are the frames each dancer dances all its own."""
     t = np.arange(n_frames) / fps
+    margin = BLEND_SECONDS if blends else 0.0
     mask = np.zeros(n_frames, dtype=bool)
     for start, end in ranges:
-        mask |= (t >= start) & (t < end)
+        mask |= (t >= start - margin) & (t < end + margin)
     return mask
 
 

@@ -139,17 +139,26 @@ def test_batch_crowd_creates_dancers_in_formation_that_never_collide(installed, 
     out, bvh = tmp_path / "crowd.blend", tmp_path / "crowd.bvh"
     run = subprocess.run(
         [sys.executable, "-m", "batch", "--audio", str(SONG), "--crowd", "4", "--formation", "arc",
-         "--out", str(out), "--bvh", str(bvh)],
+         "--unison", "4-8", "--out", str(out), "--bvh", str(bvh)],
         cwd=folder, env=dict(os.environ), capture_output=True, text=True, timeout=600,
     )  # fmt: skip
     assert run.returncode == 0, run.stderr[-2000:]
     assert "a crowd of 4" in run.stderr and "placed on a arc" in run.stderr
+    assert "in unison over 4.0 to 8.0 s" in run.stderr
     assert sorted(p.name for p in tmp_path.glob("crowd_*.bvh")) == [f"crowd_{k}.bvh" for k in range(1, 5)]
     bpy.ops.wm.open_mainfile(filepath=str(out))
     dancers = sorted((o for o in bpy.data.objects if o.type == "ARMATURE"), key=lambda o: o.name)
     assert [o.name for o in dancers] == [f"PC-Dance Dancer {k}" for k in range(1, 5)]
+    scene = bpy.context.scene
+    fps = scene.render.fps / scene.render.fps_base
+    # The range is saved with the scene, in its frames (the song starts at frame 1).
+    ranges = [(r.start, r.end) for r in scene.pcdance.unison_ranges]
+    assert ranges == [(1 + round(4.0 * fps), 1 + round(8.0 * fps))]
     heads = _world_heads(dancers)
-    assert min(_pairwise_cm(heads)) > MIN_DISTANCE_CM
+    frames = np.arange(scene.frame_start, scene.frame_end + 1, 4)
+    # Outside the range and the half-second crossfades around it, where each dances its own dance.
+    outside = (frames < 1 + 3.5 * fps) | (frames >= 1 + 8.5 * fps)
+    assert min(_pairwise_cm(heads[:, outside])) > MIN_DISTANCE_CM
     assert _closest_roots_m(heads) > CLEARANCE_M
     bpy.ops.wm.read_homefile(use_empty=True)
 
@@ -178,8 +187,8 @@ def test_a_unison_range_gives_every_dancer_the_active_armatures_dance_there(fres
         assert np.abs(relative[d, inside] - relative[0, inside]).max() < 5e-4
         step = heads[d, inside, 0] - heads[0, inside, 0]
         assert np.abs(step - step[0]).max() < 5e-4
-    outside = heads[:, ~inside]
-    assert min(_pairwise_cm(outside)) > MIN_DISTANCE_CM
+    own = (frames < first - 0.5 * fps) | (frames >= last + 0.5 * fps)  # and the crossfades around it
+    assert min(_pairwise_cm(heads[:, own])) > MIN_DISTANCE_CM
 
 
 def test_a_unison_range_that_is_not_a_range_is_named(fresh_scene):

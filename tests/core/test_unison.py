@@ -44,7 +44,7 @@ def test_inside_the_range_every_dancer_dances_the_first_dancers_dance_from_its_o
 def test_outside_the_range_the_dances_differ_and_nothing_jumps_at_its_edges(crowd):
     positions = [d.result.motion.positions() for d in crowd.dances]
     fps = crowd.dances[0].result.motion.fps
-    outside = ~unison_mask(crowd.unison, len(positions[0]), fps)
+    outside = ~unison_mask(crowd.unison, len(positions[0]), fps, blends=True)
     distances = [mean_joint_distance_cm(positions[i], positions[j], outside) for i in range(3) for j in range(i)]
     assert min(distances) > MIN_DISTANCE_CM and crowd.closest_cm == pytest.approx(min(distances))
     # Inside the range the dances are the same dance (0 cm apart once each stands at the origin).
@@ -105,6 +105,14 @@ def test_a_range_that_cannot_be_danced_is_named(ranges, words):
     with pytest.raises(SettingError) as err:
         unison_ranges(ranges, 12.0)
     assert "unison" in str(err.value) and words in str(err.value)
+
+
+def test_the_mask_covers_the_ranges_and_with_blends_the_crossfades_around_them():
+    mask = unison_mask([(1.0, 2.0)], 120, 30.0)
+    assert mask.sum() == 30 and mask[30] and not mask[29] and not mask[60]
+    wide = unison_mask([(1.0, 2.0)], 120, 30.0, blends=True)
+    blend = int(BLEND_SECONDS * 30)
+    assert wide.sum() == 30 + 2 * blend and wide[30 - blend] and not wide[30 - blend - 1]
 
 
 def test_ranges_are_merged_and_one_past_the_song_is_cut_with_a_warning():
