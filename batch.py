@@ -67,7 +67,7 @@ def _arguments(argv):
     parser.add_argument("--armature", action="append", default=[])
     parser.add_argument("--crowd", type=int, default=0)
     parser.add_argument("--formation", default="grid", choices=("grid", "arc"))
-    parser.add_argument("--unison", action="append", default=[], type=_unison_range, metavar="START-END")
+    parser.add_argument("--unison", action="append", default=[], type=parse_unison_range, metavar="START-END")
     parser.add_argument("--bone-map")
     parser.add_argument("--anchors")
     parser.add_argument("--db")
@@ -99,7 +99,8 @@ def _resolution(text: str) -> tuple[int, int]:
     return width, height
 
 
-def _unison_range(text: str) -> tuple[float, float]:
+def parse_unison_range(text: str) -> tuple[float, float]:
+    """``START-END`` in song seconds as (start, end); argparse.ArgumentTypeError saying what is wrong."""
     try:
         start, end = (float(v) for v in text.split("-"))
     except ValueError:

@@ -8,7 +8,10 @@ The manifest is CSV with a header row and the columns
 - ``scene``: a .blend to open (its armature dances), or empty for a new PC-Dance dancer;
 - ``seed``: 0 or empty for the best dance, another number for a variation;
 - ``outputs``: the files to make, separated by ``;``, each by its suffix: ``.blend`` (the scene),
-  ``.bvh``, ``.mp4`` (a render with the song) and ``.png`` (a contact sheet).
+  ``.bvh``, ``.mp4`` (a render with the song) and ``.png`` (a contact sheet);
+- optional, ``crowd``: a number of dancers (2 or more) for a crowd, as batch mode's ``--crowd`` (a
+  ``.bvh`` output ``x.bvh`` is then one file per dancer, ``x_1.bvh``, ``x_2.bvh``, ...); empty for one;
+- optional, ``unison``: with ``crowd``, unison ranges in song seconds, ``START-END`` separated by ``;``.
 Relative paths are relative to the manifest's folder: on several machines, put the manifest, songs
 and outputs on storage they all see.
 
@@ -31,8 +34,11 @@ import sys
 import time
 from pathlib import Path
 
+from batch import parse_unison_range
+
 REPO = Path(__file__).resolve().parents[1]
 COLUMNS = ("song", "scene", "seed", "outputs")
+OPTIONAL_COLUMNS = ("crowd", "unison")
 OUTPUT_FLAGS = {".blend": "--out", ".bvh": "--bvh", ".mp4": "--render", ".png": "--preview"}
 ROW_TIMEOUT_SECONDS = 3 * 3600
 
@@ -67,6 +73,7 @@ def read_manifest(path) -> list[dict]:
             raise ManifestError(f"{where}: output {bad[0]} is not one of {', '.join(OUTPUT_FLAGS)}")
         if seed and not (seed.isdigit()):
             raise ManifestError(f"{where}: 'seed' {seed!r} is not a whole number, 0 or more")
+        crowd, unison = _crowd_columns(raw, where)
         rows.append(
             {
                 "line": k,
@@ -74,16 +81,46 @@ def read_manifest(path) -> list[dict]:
                 "scene": str(base / scene) if scene else "",
                 "seed": int(seed or 0),
                 "outputs": [str(base / o) for o in outputs],
+                "crowd": crowd,
+                "unison": unison,
             }
         )
     return rows
+
+
+def _crowd_columns(raw: dict, where: str) -> tuple[int, list[str]]:
+    """A row's optional crowd size (0 for one dancer) and unison ranges; ManifestError naming a bad one."""
+    crowd = (raw.get("crowd") or "").strip()
+    unison = [u.strip() for u in (raw.get("unison") or "").split(";") if u.strip()]
+    if crowd and not (crowd.isdigit() and int(crowd) >= 2):
+        raise ManifestError(f"{where}: 'crowd' {crowd!r} is not a number of dancers, 2 or more (empty for one)")
+    if unison and not crowd:
+        raise ManifestError(f"{where}: 'unison' needs a crowd: give 'crowd' too")
+    for text in unison:
+        try:
+            parse_unison_range(text)  # batch mode's own reading of the range, so both refuse the same
+        except argparse.ArgumentTypeError as exc:
+            raise ManifestError(f"{where}: 'unison' {exc}") from None
+    return int(crowd or 0), unison
+
+
+def output_files(row: dict) -> list[str]:
+    """The files a row writes: its outputs, a crowd's BVH as one file per dancer (x_1.bvh, ...)."""
+    files = []
+    for out in row["outputs"]:
+        path = Path(out)
+        if row.get("crowd") and path.suffix.lower() == ".bvh":
+            files += [str(path.with_name(f"{path.stem}_{k}{path.suffix}")) for k in range(1, row["crowd"] + 1)]
+        else:
+            files.append(out)
+    return files
 
 
 def up_to_date(row: dict) -> bool:
     """True when every output exists and is newer than the row's song and scene."""
     try:
         inputs = [Path(p).stat().st_mtime_ns for p in (row["song"], row["scene"]) if p]
-        oldest_output = min(Path(o).stat().st_mtime_ns for o in row["outputs"])
+        oldest_output = min(Path(o).stat().st_mtime_ns for o in output_files(row))
     except OSError:
         return False
     return oldest_output >= max(inputs)
@@ -94,6 +131,10 @@ def batch_command(row: dict) -> list[str]:
     cmd = [sys.executable, "-m", "batch", "--audio", row["song"], "--seed", str(row["seed"])]
     if row["scene"]:
         cmd += ["--blend", row["scene"]]
+    if row.get("crowd"):
+        cmd += ["--crowd", str(row["crowd"])]
+        for text in row.get("unison", []):
+            cmd += ["--unison", text]
     for out in row["outputs"]:
         cmd += [OUTPUT_FLAGS[Path(out).suffix.lower()], out]
     return cmd

@@ -55,6 +55,10 @@ def test_a_farm_makes_the_good_rows_reports_the_broken_one_and_resumes(tmp_path)
         ("song,scene,seed,outputs\nsong.ogg,,0,\n", "'outputs' is empty"),
         ("song,scene,seed,outputs\nsong.ogg,,0,a.fbx\n", "output a.fbx is not one of"),
         ("song,scene,seed,outputs\nsong.ogg,,-2,a.bvh\n", "'seed' '-2' is not a whole number"),
+        ("song,scene,seed,outputs,crowd\nsong.ogg,,0,a.bvh,1\n", "'crowd' '1' is not a number of dancers"),
+        ("song,scene,seed,outputs,crowd,unison\nsong.ogg,,0,a.bvh,,4-8\n", "'unison' needs a crowd"),
+        ("song,scene,seed,outputs,crowd,unison\nsong.ogg,,0,a.bvh,3,4-x\n", "'4-x' is not START-END"),
+        ("song,scene,seed,outputs,crowd,unison\nsong.ogg,,0,a.bvh,3,8-4\n", "ends before it starts"),
     ],
 )
 def test_a_bad_manifest_is_named_with_its_line(tmp_path, text, message, capsys):
@@ -64,3 +68,23 @@ def test_a_bad_manifest_is_named_with_its_line(tmp_path, text, message, capsys):
     err = capsys.readouterr().err
     assert message in err and str(path) in err and "Traceback" not in err
     assert farm.main([str(tmp_path / "none.csv")]) == 2
+
+
+def test_a_crowd_row_makes_a_file_per_dancer_in_unison_and_resumes(tmp_path):
+    """The optional columns: a crowd of 2 with a unison range, run on a real LocalCluster. Its BVH is
+    one file per dancer; a rerun skips the row because those files, not the one named, are checked."""
+    shutil.copy(SONG, tmp_path / "song.ogg")
+    path = tmp_path / "manifest.csv"
+    path.write_text("song,scene,seed,outputs,crowd,unison\nsong.ogg,,0,out/pair.bvh,2,4-8\n")
+    rows = farm.read_manifest(path)
+    assert rows[0]["crowd"] == 2 and rows[0]["unison"] == ["4-8"]
+    command = farm.batch_command(rows[0])
+    assert command[command.index("--crowd") + 1] == "2" and command[command.index("--unison") + 1] == "4-8"
+    assert [p.rsplit("/", 1)[-1] for p in farm.output_files(rows[0])] == ["pair_1.bvh", "pair_2.bvh"]
+    (tmp_path / "out").mkdir()
+    results = farm.run_farm(rows, tmp_path / "logs", workers=1, out=io.StringIO())
+    assert results[0]["status"] == "done", results
+    assert sorted(p.name for p in (tmp_path / "out").glob("*.bvh")) == ["pair_1.bvh", "pair_2.bvh"]
+    assert "in unison over 4.0 to 8.0 s" in (tmp_path / "logs" / "line-2.log").read_text()
+    again = farm.run_farm(rows, tmp_path / "logs", workers=1, out=io.StringIO())
+    assert again[0]["status"] == "skipped"
