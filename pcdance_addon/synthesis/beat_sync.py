@@ -33,6 +33,7 @@ other beat.
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy.interpolate import BPoly, PchipInterpolator
 
 from ..motion.canonical import CanonicalMotion
@@ -218,19 +219,7 @@ def _chain(music, motion, gain, start, end, song_seconds, dance_seconds) -> tupl
         (start_rate >= lo_rate) & (start_rate <= hi_rate), gain[None, :] - RATE_PENALTY * np.abs(start_rate), -np.inf
     )
     back = np.full((n_music, n_motion, 2), -1, dtype=np.int64)
-    for i in range(1, n_music):
-        for di in range(1, min(LOOKAHEAD, i) + 1):
-            span_song = music[i] - music[i - di]
-            for dj in range(1, min(LOOKAHEAD, n_motion - 1) + 1):
-                log_rate = np.log((motion[dj:] - motion[:-dj]) / span_song)
-                ok = (log_rate >= lo_rate) & (log_rate <= hi_rate)
-                candidate = score[i - di, :-dj] + gain[dj:] - RATE_PENALTY * np.abs(log_rate)
-                candidate[~ok] = -np.inf
-                better = candidate > score[i, dj:]
-                cols = np.flatnonzero(better) + dj
-                score[i, cols] = candidate[better]
-                back[i, cols, 0] = i - di
-                back[i, cols, 1] = cols - dj
+    chain_steps(music, motion, gain, score, back, LOOKAHEAD, lo_rate, hi_rate, RATE_PENALTY)
     if end is None:
         # The chain must be able to play on from its last knot to the song's end within the bounds.
         finish = motion[None, :] + (song_seconds - music[:, None]) * KNOT_RATE[0] <= dance_seconds
@@ -247,6 +236,33 @@ def _chain(music, motion, gain, start, end, song_seconds, dance_seconds) -> tupl
         chain.append(tuple(int(v) for v in back[chain[-1]]))
     chain = chain[::-1]
     return [float(music[a]) for a, _ in chain], [float(motion[b]) for _, b in chain]
+
+
+def _chain_steps(music, motion, gain, score, back, lookahead, lo_rate, hi_rate, rate_penalty):
+    """The chain's dynamic programme, in place: for every music beat i and motion beat j, the best
+    chain that steps to (i, j) from (i - di, j - dj), di and dj up to ``lookahead``, at a rate within
+    [lo_rate, hi_rate] (logs), each match worth its gain less the rate penalty. Ties keep the first
+    step found (di, then dj, in increasing order). Compiled: this loop over beat pairs was most of
+    beat sync's time in Python."""
+    n_music, n_motion = score.shape
+    for i in range(1, n_music):
+        for di in range(1, min(lookahead, i) + 1):
+            span_song = music[i] - music[i - di]
+            for dj in range(1, min(lookahead, n_motion - 1) + 1):
+                for j in range(dj, n_motion):
+                    log_rate = np.log((motion[j] - motion[j - dj]) / span_song)
+                    if not (lo_rate <= log_rate <= hi_rate):
+                        continue
+                    candidate = score[i - di, j - dj] + gain[j] - rate_penalty * abs(log_rate)
+                    if candidate > score[i, j]:
+                        score[i, j] = candidate
+                        back[i, j, 0] = i - di
+                        back[i, j, 1] = j - dj
+
+
+# Compiled once per machine (cache=True, as the search's kernel); numpy's error model so that a zero
+# span gives inf, not an exception, as the loop in numpy did.
+chain_steps = njit(cache=True, nogil=True, error_model="numpy")(_chain_steps)
 
 
 def warp_motion(motion: CanonicalMotion, warp: BeatWarp, n_frames: int) -> tuple[CanonicalMotion, np.ndarray]:

@@ -86,6 +86,7 @@ class SongSetup:
     dance_rhythm: np.ndarray
     graph: object  # MotionGraph
     timings: dict = field(default_factory=dict)
+    best_costs: dict = field(default_factory=dict)  # the best path's cost, searched once for every dance (synthesize)
 
 
 def prepare(
@@ -120,7 +121,7 @@ def dance_for(setup: SongSetup, song, settings: SynthesisSettings, anchors=(), r
     s = setup
     result = synthesize(
         s.db, s.graph, s.music_style, s.music_rhythm, s.dance_style, s.dance_rhythm, list(anchors), settings,
-        s.analysis.beats, report, avoid,
+        s.analysis.beats, report, avoid, s.best_costs,
     )  # fmt: skip
     report("compose", 1.0)
     timings = dict(s.timings, search_compose=time.perf_counter() - t0)

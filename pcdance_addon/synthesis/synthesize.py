@@ -6,6 +6,7 @@ Adaptive graph (eq. 10) -> node costs (eq. 11, 12, 16) -> Viterbi with the path 
 the encoders that make them are a separate stage.
 """
 
+import hashlib
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -125,8 +126,13 @@ def synthesize(
     music_beats: np.ndarray | None = None,
     progress=None,
     avoid=(),
+    best_costs: dict | None = None,
 ) -> SynthesisResult:
     """One dance as long as the song (one database unit per song unit).
+
+    ``best_costs``: a dict shared by dances of one song (a crowd's): the best path's cost, which a
+    varied dance is measured against, is kept there by what it depends on (the true node costs, the
+    graph and the search weights) and searched once instead of once per dance.
 
     ``avoid``: paths (database unit per song unit) of dances this one should differ from, a crowd's
     earlier dancers: the search pays Variation times the node costs' typical spread for a unit at a
@@ -180,7 +186,7 @@ def synthesize(
     if searched is not node_cost or s.alternative:
         # What the variation costs: the path's cost under the true node costs against the best path's.
         result.cost, result.step_costs = path_cost(sub, result.path, node_cost, travel, turn, s.search)
-        best = viterbi(sub, node_cost, travel, turn, s.search, on_step=searching).cost
+        best = _best_cost(sub, node_cost, travel, turn, s.search, searching, best_costs)
         variation = {"cost": result.cost, "best_cost": best, "percent_above_best": 100.0 * (result.cost - best) / best}
     if progress:
         progress("search", 1.0)
@@ -226,6 +232,19 @@ def term_shares(node_terms: dict, node_path: np.ndarray, step_costs: dict) -> di
         totals[name] = float(np.sum(step_costs[name]))
     whole = sum(totals.values())
     return {k: v / whole for k, v in totals.items()} if whole else {}
+
+
+def _best_cost(sub: MotionGraph, node_cost, travel, turn, weights, on_step, cache: dict | None) -> float:
+    """The cost of the best path under the true costs, searched or, with ``cache``, found there."""
+    if cache is None:
+        return viterbi(sub, node_cost, travel, turn, weights, on_step=on_step).cost
+    digest = hashlib.blake2b(digest_size=16)
+    for part in (node_cost, sub.src, sub.dst, sub.gap, sub.natural, travel, turn):
+        digest.update(np.ascontiguousarray(part).tobytes())
+    key = (digest.hexdigest(), repr(weights))
+    if key not in cache:
+        cache[key] = viterbi(sub, node_cost, travel, turn, weights, on_step=on_step).cost
+    return cache[key]
 
 
 def _varied(

@@ -172,3 +172,49 @@ def test_anchors_hold_at_off_grid_scene_frames(small_db, fps, frame, beat_sync):
     result = synthesize(db, graph, *_embeddings(db, 6), [Anchor(t, pose)], settings, music)
     scene = result.motion.resampled(float(fps))
     assert _anchor_error_cm(scene, frame, Anchor(t, pose)) < 0.01
+
+
+def _reference_chain_steps(music, motion, gain, score, back, lookahead, lo_rate, hi_rate, rate_penalty):
+    """The chain's programme as it ran in numpy before it was compiled: the reference."""
+    n_music, n_motion = score.shape
+    for i in range(1, n_music):
+        for di in range(1, min(lookahead, i) + 1):
+            span_song = music[i] - music[i - di]
+            for dj in range(1, min(lookahead, n_motion - 1) + 1):
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    log_rate = np.log((motion[dj:] - motion[:-dj]) / span_song)
+                ok = (log_rate >= lo_rate) & (log_rate <= hi_rate)
+                candidate = score[i - di, :-dj] + gain[dj:] - rate_penalty * np.abs(log_rate)
+                candidate[~ok] = -np.inf
+                better = candidate > score[i, dj:]
+                cols = np.flatnonzero(better) + dj
+                score[i, cols] = candidate[better]
+                back[i, cols, 0] = i - di
+                back[i, cols, 1] = cols - dj
+
+
+def test_the_compiled_chain_programme_matches_the_numpy_one():
+    """Random beat sets (steady, jittered, with duplicates and half-time pulses): the same scores
+    and back-pointers as the numpy loop the compiled one replaced."""
+    from pcdance_addon.synthesis import beat_sync
+
+    rng = np.random.default_rng(7)
+    lo, hi = np.log(beat_sync.KNOT_RATE[0]), np.log(beat_sync.KNOT_RATE[1])
+    for case in range(12):
+        period = rng.uniform(0.3, 0.7)
+        music = np.cumsum(np.full(rng.integers(5, 60), period) * rng.uniform(0.9, 1.1, 1))
+        motion = np.sort(rng.uniform(0.0, music[-1] * 1.2, rng.integers(3, 80)))
+        if case % 3 == 0:
+            motion = np.sort(np.r_[motion, motion[:3]])  # repeated motion beats: zero spans
+        gain = rng.uniform(0.5, 1.0, len(motion))
+        start = rng.uniform(-0.5, 1.0, (len(music), len(motion)))
+        start[rng.random(start.shape) < 0.5] = -np.inf
+        want_score, want_back = start.copy(), np.full((len(music), len(motion), 2), -1, dtype=np.int64)
+        got_score, got_back = start.copy(), want_back.copy()
+        args = (beat_sync.LOOKAHEAD, lo, hi, beat_sync.RATE_PENALTY)
+        _reference_chain_steps(music, motion, gain, want_score, want_back, *args)
+        beat_sync.chain_steps(music, motion, gain, got_score, got_back, *args)
+        assert np.array_equal(np.isfinite(got_score), np.isfinite(want_score)), case
+        finite = np.isfinite(want_score)
+        assert np.allclose(got_score[finite], want_score[finite], rtol=0, atol=1e-12), case
+        assert np.array_equal(got_back, want_back), case

@@ -15,7 +15,7 @@ from pcdance_addon.synthesis.crowd import (
     mean_joint_distance_cm,
     root_track,
 )
-from pcdance_addon.synthesis.synthesize import SynthesisSettings
+from pcdance_addon.synthesis.synthesize import Anchor, SynthesisSettings
 from tests.conftest import FIXTURES
 from tools.check_musicality import measure_dance
 
@@ -111,3 +111,21 @@ def test_the_avoided_units_pay_the_penalty_and_units_outside_the_song_s_nodes_ar
     out = _avoided(searched, 1.5, nodes, 9, [np.array([5, 8, 2, 7]), np.array([5, 0, 7])])
     assert out.tolist() == [[0.0, 3.0, 0.0], [0.0, 0.0, 0.0], [1.5, 0.0, 1.5]]
     assert searched.sum() == 0.0  # the search's costs are not changed in place
+
+
+def test_the_best_dance_is_searched_once_for_a_crowd_and_costs_the_same():
+    """A varied dance is measured against the best path's cost; a crowd keeps that cost in its shared
+    setup, so it is searched once, and it is the cost a dance on its own is measured against."""
+    from pcdance_addon.synthesis.generate import dance_for, generate, prepare
+
+    setup = prepare(SONG)
+    crowd = [dance_for(setup, SONG, SynthesisSettings(seed=seed)) for seed in (1, 2, 3)]
+    assert len(setup.best_costs) == 1
+    alone, _ = generate(SONG, settings=SynthesisSettings(seed=2))
+    assert crowd[1].result.variation["best_cost"] == alone.result.variation["best_cost"]
+    assert crowd[1].result.variation["percent_above_best"] == alone.result.variation["percent_above_best"]
+    # Other costs (an anchor changes them) are another key: searched again, not taken from the first.
+    pose = crowd[0].result.motion.local_rot[90]
+    anchored = dance_for(setup, SONG, SynthesisSettings(seed=1), [Anchor(3.0, pose, "at 3 s")])
+    assert len(setup.best_costs) == 2
+    assert anchored.result.variation["best_cost"] != crowd[0].result.variation["best_cost"]
