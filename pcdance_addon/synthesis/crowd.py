@@ -28,7 +28,7 @@ import numpy as np
 from ..motion.beats import beat_alignment_score, motion_beats
 from .generate import GeneratedDance, cancellable, dance_for, prepare
 from .synthesize import SynthesisSettings
-from .unison import dance_in_unison, unison_mask, unison_ranges
+from .unison import BLEND_SECONDS, dance_in_unison, unison_mask, unison_ranges
 
 MIN_DISTANCE_CM = 10.0  # the stated distance: any two dances of a crowd differ by more (mean joint distance)
 # Candidates a dancer may try: a search budget, not a quality weight (a try costs one search and
@@ -152,8 +152,10 @@ def generate_crowd(
 
 def _check_unison_anchors(ranges, per_dancer) -> None:
     """Raise SettingError when a dancer other than the first has an anchor of its own inside a unison
-    range: there it dances the first dancer's dance, so its pose could not be met. Shared anchors
-    (the same for everyone) are the first dancer's and are met by all."""
+    range or its crossfades: there it dances the first dancer's dance, so its pose could not be met.
+    Shared anchors (the same for everyone) are the first dancer's and are met by all: inside a range
+    the dancers copy the first dancer's pose, and a crossfade between two dances that both hold the
+    same pose (up to heading, as anchors are) holds it too."""
     from ..errors import SettingError
 
     if not ranges or len(per_dancer) < 2:
@@ -169,14 +171,15 @@ def _check_unison_anchors(ranges, per_dancer) -> None:
         for anchor in anchors:
             if shared(anchor):
                 continue
-            inside = [r for r in ranges if r[0] <= anchor.time < r[1]]
+            # The crossfades around a range move the pose too, so they count as inside it.
+            inside = [r for r in ranges if r[0] - BLEND_SECONDS <= anchor.time < r[1] + BLEND_SECONDS]
             if inside:
                 start, end = inside[0]
                 raise SettingError(
                     "unison",
                     f"dancer {k}'s anchor {anchor.label or f'at {anchor.time:.2f} s'} falls inside the unison "
-                    f"range {start:g} to {end:g} s, where dancer {k} dances dancer 1's dance: move the anchor "
-                    "or the range, or share the anchors",
+                    f"range {start:g} to {end:g} s or the {BLEND_SECONDS:g} s around it, where dancer {k} dances "
+                    "dancer 1's dance: move the anchor or the range, or share the anchors",
                 )
 
 

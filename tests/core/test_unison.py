@@ -121,9 +121,25 @@ def test_ranges_are_merged_and_one_past_the_song_is_cut_with_a_warning():
     assert len(warnings) == 1 and "cut to 12.0 s" in warnings[0]
 
 
-def test_a_followers_own_anchor_inside_a_unison_range_is_refused_before_any_search():
+@pytest.mark.parametrize("time", [5.0, 3.6, 8.4])
+def test_a_followers_own_anchor_inside_a_unison_range_or_its_crossfades_is_refused(time):
     pose = np.tile(np.eye(3), (22, 1, 1))
-    mine = Anchor(5.0, pose, "at frame 151")
+    mine = Anchor(time, pose, "at frame 151")
     with pytest.raises(SettingError) as err:
         generate_crowd(SONG, 2, anchors=[[], [mine]], unison=[RANGE])
     assert "dancer 2's anchor at frame 151" in str(err.value) and "4 to 8 s" in str(err.value)
+
+
+def test_shared_anchors_are_held_by_every_dancer_through_a_unison_range():
+    """The anchor inside the range is the first dancer's, so every dancer holds it; the one in the
+    crossfade is held by both dances on either side of it, so the crossfade holds it too."""
+    from pcdance_addon.synthesis.generate import generate
+    from pcdance_addon.synthesis.synthesize import _anchor_error_cm
+
+    best, _ = generate(SONG)
+    shared = [Anchor(t, best.result.motion.local_rot[int(t * 30) + 45].copy(), f"at {t} s") for t in (6.0, 8.3)]
+    crowd = generate_crowd(SONG, 3, anchors=shared, unison=[RANGE])
+    for dance in crowd.dances:
+        motion = dance.result.motion
+        for anchor in shared:
+            assert _anchor_error_cm(motion, int(round(anchor.time * motion.fps)), anchor) < 0.05
