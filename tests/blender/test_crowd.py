@@ -202,3 +202,50 @@ def test_a_unison_range_that_is_not_a_range_is_named(fresh_scene):
     assert all(o.animation_data is None for o in bpy.data.objects if o.type == "ARMATURE")
     assert bpy.ops.pcdance.remove_unison_range(index=0) == {"FINISHED"}
     assert len(scene.pcdance.unison_ranges) == 0
+
+
+def test_in_unison_a_mixamo_and_an_mmd_follower_dance_what_each_rig_dances_alone(fresh_scene, installed):
+    """Rigs not built like the dancer: inside the range a follower on a Mixamo or MMD rig moves as that
+    same rig moves when it dances the first dancer's dance on its own (Generate, seed 0). Compared on
+    Blender's evaluated bones, relative to the rig's pelvis bone, so the follower's own place drops out."""
+    from tests.blender import rigs
+
+    sk = importlib.import_module(f"{installed}.pcdance_addon.motion.skeleton")
+    scene = bpy.context.scene
+    scene.render.fps, scene.render.fps_base = 30, 1.0
+    leader = _dancers(1)[0]
+    followers = [rigs.mixamo(bpy.context, sk), rigs.mmd(bpy.context, sk)]
+    for obj in followers:
+        bpy.context.view_layer.objects.active = obj
+        assert bpy.ops.pcdance.detect_bone_map() == {"FINISHED"}
+        obj.location.x += 3.0 * (followers.index(obj) + 1)
+    for obj in [leader, *followers]:
+        obj.select_set(True)
+    bpy.context.view_layer.objects.active = leader
+    scene.pcdance.song = str(SONG)
+    item = scene.pcdance.unison_ranges.add()
+    item.start, item.end = 121, 241  # song seconds 4 to 8
+    assert bpy.ops.pcdance.generate_crowd() == {"FINISHED"}
+    frames = range(125, 238, 4)  # inside the range
+
+    def relative_heads(obj):
+        """The world heads of the bones the canonical joints map to, relative to the pelvis's (an MMD
+        rig's parent of all, unmapped, stays where the rig stands)."""
+        mapped = {item.name: item.bone for item in obj.pcdance_bone_map}
+        bones = [obj.pose.bones[mapped[j]] for j in sk.JOINT_NAMES if mapped.get(j)]  # pelvis first
+        out = []
+        for f in frames:
+            scene.frame_set(f)
+            bpy.context.view_layer.update()
+            heads = np.array([np.array(obj.matrix_world @ pb.head) for pb in bones])
+            out.append(heads - heads[0])
+        return np.array(out)
+
+    in_crowd = [relative_heads(obj) for obj in followers]
+    for obj, crowd_heads in zip(followers, in_crowd, strict=True):
+        bpy.ops.object.select_all(action="DESELECT")
+        bpy.context.view_layer.objects.active = obj
+        assert bpy.ops.pcdance.generate() == {"FINISHED"}
+        alone = relative_heads(obj)
+        size = np.abs(alone).max()  # the rig's own scale (Mixamo's bones are in centimetres)
+        assert np.abs(crowd_heads - alone).max() < 1e-3 * size, obj.name
