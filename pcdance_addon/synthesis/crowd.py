@@ -26,6 +26,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..motion.beats import beat_alignment_score, motion_beats
+from ..timing import TARGET_FPS
 from .generate import GeneratedDance, cancellable, dance_for, prepare
 from .synthesize import SynthesisSettings
 from .unison import BLEND_SECONDS, dance_in_unison, unison_mask, unison_ranges
@@ -100,6 +101,12 @@ def generate_crowd(
     report = cancellable(progress, cancel)
     setup = prepare(song, db_path, settings.delta, report, cache_dir, settings.beat_tracker)
     ranges, warnings = unison_ranges(unison, setup.analysis.duration)
+    if ranges and unison_mask(ranges, int(setup.analysis.duration * TARGET_FPS), TARGET_FPS, blends=True).all():
+        raise SettingError(
+            "unison",
+            "the unison ranges and their crossfades cover the whole song, so every dancer would dance "
+            "dancer 1's dance: leave part of the song outside them",
+        )
     _check_unison_anchors(ranges, per_dancer)
     if ranges and n_dancers == 1:
         warnings.append("unison needs two dancers or more: one dancer dances alone")

@@ -115,6 +115,12 @@ def test_the_mask_covers_the_ranges_and_with_blends_the_crossfades_around_them()
     assert wide.sum() == 30 + 2 * blend and wide[30 - blend] and not wide[30 - blend - 1]
 
 
+def test_ranges_that_leave_no_dance_of_its_own_are_refused():
+    with pytest.raises(SettingError) as err:
+        generate_crowd(SONG, 2, unison=[(0.0, 6.0), (6.2, 12.0)])
+    assert "cover the whole song" in str(err.value)
+
+
 def test_ranges_are_merged_and_one_past_the_song_is_cut_with_a_warning():
     ranges, warnings = unison_ranges([(6.0, 9.0), (1.0, 2.0), (8.0, 15.0), (2.0, 3.0)], 12.0)
     assert ranges == [(1.0, 3.0), (6.0, 12.0)]
