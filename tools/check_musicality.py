@@ -81,10 +81,11 @@ def measure(song: Path, beat_sync: bool, db=None, seed: int = 0, lag: float = 0.
     return measure_dance(song, dance, beat_sync, lag)
 
 
-def on_the_beat(row: dict) -> bool:
+def on_the_beat(row: dict, score: str = "bas") -> bool:
     """This check's pass rule: BAS against librosa's beats at least 0.30 and at least twice the
-    score against the same beats shifted by half a beat."""
-    return row["bas"] >= 0.30 and row["bas"] >= 2 * row["bas_shifted"]
+    score against the same beats shifted by half a beat. ``score`` names another pair of the row's
+    figures to judge by the same rule ("bas_essentia", "bas_unlagged" and their "_shifted")."""
+    return row[score] >= 0.30 and row[score] >= 2 * row[f"{score}_shifted"]
 
 
 def measure_dance(song: Path, dance, beat_sync: bool = True, lag: float = 0.0) -> dict:
@@ -171,11 +172,7 @@ def seed_summary(rows: list[dict]) -> dict:
         "bas_range": (float(bas.min()), float(bas.max())),
         "bas_shifted": float(np.mean([r["bas_shifted"] for r in on])),
         "passed": sum(on_the_beat(r) for r in on),
-        "passed_essentia": sum(
-            r["bas_essentia"] >= 0.30 and r["bas_essentia"] >= 2 * r["bas_essentia_shifted"] for r in essentia
-        )
-        if essentia
-        else None,
+        "passed_essentia": sum(on_the_beat(r, "bas_essentia") for r in essentia) if essentia else None,
         "skating_on": float(np.mean([r["skating_cm_s"] for r in on])),
         "skating_off": float(np.mean([r["skating_cm_s"] for r in off])),
         "skating_diff": (float(skating.mean()), float(skating.min()), float(skating.max())),
@@ -237,6 +234,8 @@ def main(argv=None) -> int:
         "--seeds", type=int, default=0, help="instead: seeds 0 .. N-1 per song, each song's figures with their spread"
     )
     args = parser.parse_args(argv)
+    if args.seeds < 0:
+        parser.error(f"--seeds {args.seeds}: give a number of seeds, 1 or more")
     if args.songs:
         songs = args.songs
     else:
@@ -280,9 +279,9 @@ def main(argv=None) -> int:
     passed = [on_the_beat(r) for r in on]
     print(f"beat sync on: {sum(passed)} of {len(on)} songs reach BAS >= 0.30 and >= 2x their shifted score")
     if on and on[0]["bas_essentia"] is not None:
-        third = [r["bas_essentia"] >= 0.30 and r["bas_essentia"] >= 2 * r["bas_essentia_shifted"] for r in on]
+        third = [on_the_beat(r, "bas_essentia") for r in on]
         print(f"  against essentia's beats: {sum(third)} of {len(on)} songs")
-    unlagged = [r["bas_unlagged"] >= 0.30 and r["bas_unlagged"] >= 2 * r["bas_unlagged_shifted"] for r in on]
+    unlagged = [on_the_beat(r, "bas_unlagged") for r in on]
     print(
         f"  against librosa's beats moved back by its click lag ({1000 * lag:.0f} ms; not the rule, for reading it): "
         f"{sum(unlagged)} of {len(on)} songs ("

@@ -37,3 +37,13 @@ def test_differences_pair_each_seed_with_its_own_beat_sync_off_dance():
     # seed 0 passes (0.40 >= 0.30 and >= 0.20); seed 1 does not (0.31 < 2 x 0.20).
     assert s["passed"] == 1
     assert s["passed_essentia"] == 1
+
+
+def test_a_negative_seed_count_is_refused_with_a_message(capsys):
+    from tools.check_musicality import main
+
+    with pytest.raises(SystemExit) as stop:
+        main(["--seeds", "-1"])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert "--seeds -1: give a number of seeds, 1 or more" in err and "Traceback" not in err
