@@ -110,6 +110,12 @@ def parse_unison_range(text: str) -> tuple[float, float]:
     return start, end
 
 
+def dancer_bvh_path(base: Path, k: int, dancers: int) -> Path:
+    """Where dancer ``k`` (from 0) of ``dancers`` goes for ``--bvh base``: the file itself for one
+    dancer; for a crowd each its own, dance_1.bvh, dance_2.bvh, ..."""
+    return base if dancers == 1 else base.with_name(f"{base.stem}_{k + 1}{base.suffix}")
+
+
 def load_addon():
     """The PC-Dance package this file belongs to, registered: the installed extension when Blender
     knows it, else this folder loaded as a package (a source checkout under the bpy module)."""
@@ -401,9 +407,7 @@ def _outputs(bpy, args, pkg, scene, rigs, dances, db):
         files = importlib.import_module(f"{pkg}.pcdance_addon.files")
         base = Path(args.bvh).resolve()
         for k, dance in enumerate(dances):
-            # A crowd's dancers each get their own file: dance_1.bvh, dance_2.bvh, ...
-            path = base if len(dances) == 1 else base.with_name(f"{base.stem}_{k + 1}{base.suffix}")
-            out = write_bvh(dance.result.motion, path)
+            out = write_bvh(dance.result.motion, dancer_bvh_path(base, k, len(dances)))
             summary = files.write_text_atomic(files.summary_path(out), dance.path_summary(db) + "\n")
             print(f"PC-Dance: BVH -> {out}, its path -> {summary}", file=sys.stderr)
     if args.render or args.preview:

@@ -34,11 +34,10 @@ import sys
 import time
 from pathlib import Path
 
-from batch import parse_unison_range
+from batch import dancer_bvh_path, parse_unison_range
 
 REPO = Path(__file__).resolve().parents[1]
 COLUMNS = ("song", "scene", "seed", "outputs")
-OPTIONAL_COLUMNS = ("crowd", "unison")
 OUTPUT_FLAGS = {".blend": "--out", ".bvh": "--bvh", ".mp4": "--render", ".png": "--preview"}
 ROW_TIMEOUT_SECONDS = 3 * 3600
 
@@ -110,7 +109,7 @@ def output_files(row: dict) -> list[str]:
     for out in row["outputs"]:
         path = Path(out)
         if row.get("crowd") and path.suffix.lower() == ".bvh":
-            files += [str(path.with_name(f"{path.stem}_{k}{path.suffix}")) for k in range(1, row["crowd"] + 1)]
+            files += [str(dancer_bvh_path(path, k, row["crowd"])) for k in range(row["crowd"])]
         else:
             files.append(out)
     return files

@@ -171,11 +171,13 @@ def synthesize(
     sub = MotionGraph(sub.n_nodes, sub.src, sub.dst, sub.gap / spread(sub.gap), sub.natural)
     travel, turn = (v[nodes] for v in unit_travel(db))
     travel = travel / max(float(np.median(np.linalg.norm(travel, axis=1))), 1e-3)
-    graph_searched, searched = _varied(sub, node_cost, unit_keys(db.positions[nodes]) if s.seed else None, s)
+    node_spread = _node_spread(node_cost)
+    keys = unit_keys(db.positions[nodes]) if s.seed else None
+    graph_searched, searched = _varied(sub, node_cost, node_spread, keys, s)
     if len(avoid) and s.variation:
         # Variation times the same spread as the seed's noise: Variation sets how far from the best
         # both may take the dance.
-        searched = _avoided(searched, s.variation * _node_spread(node_cost), nodes, db.n_units, avoid)
+        searched = _avoided(searched, s.variation * node_spread, nodes, db.n_units, avoid)
     if s.alternative:
         found = alternatives(graph_searched, searched, travel, turn, s.alternative + 1, s.search)
         # A small graph may have fewer distinct paths than asked for: take the last one found.
@@ -248,14 +250,15 @@ def _best_cost(sub: MotionGraph, node_cost, travel, turn, weights, on_step, cach
 
 
 def _varied(
-    sub: MotionGraph, node_cost: np.ndarray, keys: np.ndarray, s: SynthesisSettings
+    sub: MotionGraph, node_cost: np.ndarray, node_spread: float, keys: np.ndarray, s: SynthesisSettings
 ) -> tuple[MotionGraph, np.ndarray]:
     """The graph and node costs the search runs on: the true ones for seed 0 (the best dance); for
     any other seed, both perturbed by Gaussian noise drawn from the seed ("perturb and MAP"): each
-    node cost by ``variation`` times the node costs' typical spread over the units (the median over
-    song units of their standard deviation), each transition gap by ``variation`` times the gaps'
-    standard deviation. Near-best choices trade places, the path's cut points among them, so the
-    dance changes while its true cost stays near the best; the result reports how near.
+    node cost by ``variation`` times ``node_spread``, the node costs' typical spread over the units
+    (:func:`_node_spread`, computed once for the noise and the avoidance), each transition gap by
+    ``variation`` times the gaps' standard deviation. Near-best choices trade places, the path's cut
+    points among them, so the dance changes while its true cost stays near the best; the result
+    reports how near.
 
     The noise of a node or an edge is a hash of the seed and the units' content (``keys``), not of
     their place in the database, so a seed gives the same dance whatever order the files were in.
@@ -263,7 +266,7 @@ def _varied(
     if not s.seed or not s.variation:
         return sub, node_cost
     steps = np.arange(len(node_cost), dtype=np.uint64)[:, None]
-    node_noise = hashed_normal(s.seed, keys[None, :], steps) * s.variation * _node_spread(node_cost)
+    node_noise = hashed_normal(s.seed, keys[None, :], steps) * s.variation * node_spread
     gap_noise = hashed_normal(s.seed, keys[sub.src], keys[sub.dst] ^ np.uint64(0x9E3779B97F4A7C15))
     varied = MotionGraph(
         sub.n_nodes, sub.src, sub.dst, sub.gap + gap_noise * s.variation * spread(sub.gap), sub.natural
@@ -294,8 +297,6 @@ def _avoided(searched: np.ndarray, penalty: float, nodes: np.ndarray, n_units: i
 
 def unit_keys(positions: np.ndarray) -> np.ndarray:
     """A 64-bit key per unit from its content (positions [N, 60, 22, 3]), for order-free noise."""
-    import hashlib
-
     data = np.ascontiguousarray(positions, dtype=np.float32).reshape(len(positions), -1)
     return np.array(
         [int.from_bytes(hashlib.blake2b(row.tobytes(), digest_size=8).digest(), "little") for row in data],
