@@ -13,16 +13,25 @@ How the warp is chosen:
 - Every pair (music beat, motion beat) is a candidate knot. A dynamic programme picks the
   increasing chain of knots with the most music beats matched (each match weighted by the motion
   beat's confidence, between 0.5 and 1), from (0, 0), where each step between
-  knots plays the dance at a rate (source s per song s) within ``KNOT_RATE``, and prefers rates
+  knots plays the dance at a rate (source s per song s) within :func:`knot_rates`, and prefers rates
   near 1. The end is free: the composition hands the warp a little more dance than song. A step
   may skip music beats or motion beats, which is how half and double time come in: a dance
   stepping on every other beat matches every other one.
 - ``s(t)`` passes through the knots at PCHIP's rates there, as a quintic Hermite curve whose rate
   does not change across a knot (:meth:`BeatWarp.curve`): continuous in value and rate everywhere,
   cuts included, so the warp never jerks the speed at a unit boundary. The curve can overshoot the
-  knots' rates inside an interval, so knots are kept within ``KNOT_RATE``, the sampled rate is
-  clipped to ``RATE_BOUNDS`` (0.8 to 1.25), and the time the clipping loses is given back within
-  each interval before the rate is integrated (:meth:`BeatWarp.dance_times`).
+  knots' rates inside an interval, so knots are kept a little inside the rate bounds, the sampled
+  rate is clipped to them, and the time the clipping loses is given back within each interval
+  before the rate is integrated (:meth:`BeatWarp.dance_times`).
+- The rate bounds are 1/sqrt(2) to sqrt(2) (``RATE_LIMIT``): the narrowest symmetric bounds under
+  which a unit of any pulse can reach a song of any tempo at one of the three levels. A unit whose
+  pulse is q times the song's tempo steps on the beat at rates 1/q, in half time at 1/(2q), in double
+  time at 2/q; with bounds [1/L, L] the three cover q in [1/L, L], [1/(2L), L/2] and [2/L, 2L], which
+  leave no gap between them only when L >= sqrt(2). At the earlier 0.8 to 1.25, a unit between 0.625
+  and 0.8 of the song's tempo could reach it at no level: under a 120-bpm song, 52 % of the default
+  database's units with a pulse reached it at none (42 % in that gap, 75 to 96 bpm); at sqrt(2),
+  2.5 % (slower than 43 bpm). On the validation songs sqrt(2) did better on every figure (README,
+  "On the beat": ``python -m tools.check_rate_limit``).
 
 The search is told which units can reach the song's beats at all: :func:`tempo_cost`, a node cost
 term that is zero for a unit whose pulse matches the song's tempo (or twice it), grows to one at
@@ -40,9 +49,23 @@ from ..motion.canonical import CanonicalMotion
 from ..motion.rotation import resample_linear_at, resample_rotations_at
 from ..timing import UNIT_SECONDS
 
-EXTRA_DANCE = 0.25  # the composition gives the warp this share more dance than song
-RATE_BOUNDS = (0.8, 1.25)  # a dancer speeds up or slows down a little, never 2x within a bar
-KNOT_RATE = (0.82, 1.22)  # tighter between knots, so the smooth curve through them stays in RATE_BOUNDS
+RATE_LIMIT = float(np.sqrt(2.0))  # the dance plays at most this much faster or slower than recorded (see above)
+KNOT_MARGIN = 1.025  # knots keep this far inside the bounds, so the smooth curve through them stays within
+
+
+def rate_bounds(limit: float = RATE_LIMIT) -> tuple[float, float]:
+    """The warp's rate bounds (source s per song s) for a rate limit: 1/limit to limit."""
+    return 1.0 / limit, limit
+
+
+def knot_rates(limit: float = RATE_LIMIT) -> tuple[float, float]:
+    """The rates a step between knots may take: the bounds, ``KNOT_MARGIN`` inside them."""
+    return KNOT_MARGIN / limit, limit / KNOT_MARGIN
+
+
+RATE_BOUNDS = rate_bounds()
+KNOT_RATE = knot_rates()
+EXTRA_DANCE = RATE_LIMIT - 1.0  # the composition gives the warp this share more dance than song: enough at the limit
 LOOKAHEAD = 6  # beats a step may skip on either side (half and double time need 2)
 RATE_PENALTY = 2.0  # per unit of |log rate|, against 0.5 to 1 per matched beat
 MIN_BEATS = 4  # fewer music beats than this is "no usable beats"
@@ -60,6 +83,7 @@ class BeatWarp:
     knots_dance: np.ndarray  # s, increasing: where the dance is at those times
     matched: int  # music beats with a motion beat put on them
     music_beats: int
+    rate_limit: float = RATE_LIMIT
 
     def curve(self):
         """s(t) through the knots at PCHIP's rates there, with no change of rate at a knot (a quintic
@@ -80,7 +104,8 @@ class BeatWarp:
         the room left below or above the bound, which keeps the rate within the bounds.
         """
         curve = self.curve()
-        rate = np.clip(curve.derivative()(song_times), *RATE_BOUNDS)
+        bounds = rate_bounds(self.rate_limit)
+        rate = np.clip(curve.derivative()(song_times), *bounds)
         start = curve(song_times[0])
         inner = (self.knots_song > song_times[0]) & (self.knots_song < song_times[-1])
         at, want = self.knots_song[inner], self.knots_dance[inner]
@@ -97,11 +122,11 @@ class BeatWarp:
                 if len(frames) < 3:
                     continue
                 u = (song_times[frames] - edges[k]) / max(at[k] - edges[k], 1e-9)
-                room = rate[frames] - RATE_BOUNDS[0] if gained[k] > 0 else RATE_BOUNDS[1] - rate[frames]
+                room = rate[frames] - bounds[0] if gained[k] > 0 else bounds[1] - rate[frames]
                 weight = np.sin(np.pi * np.clip(u, 0.0, 1.0)) ** 2 * room
                 if weight.sum() > 1e-12:
                     rate[frames] -= gained[k] * weight / (weight.sum() / fps)
-            rate = np.clip(rate, *RATE_BOUNDS)
+            rate = np.clip(rate, *bounds)
         return _integrate(rate, start, fps)
 
 
@@ -139,12 +164,12 @@ def music_intervals(music: np.ndarray, n_units: int) -> np.ndarray:
     return out
 
 
-def tempo_cost(unit_interval: np.ndarray, song_interval: np.ndarray) -> np.ndarray:
+def tempo_cost(unit_interval: np.ndarray, song_interval: np.ndarray, rate_limit: float = RATE_LIMIT) -> np.ndarray:
     """[song units, database units]: how far each unit's pulse is from what the song's beats at
-    each song unit need, in multiples of the warp's rate bound (see the module docstring)."""
+    each song unit need, in multiples of the warp's rate limit (see the module docstring)."""
     unit = np.asarray(unit_interval, dtype=np.float64)[None, :]
     song = np.asarray(song_interval, dtype=np.float64)[:, None]
-    bound = np.log(RATE_BOUNDS[1])
+    bound = np.log(rate_limit)
     with np.errstate(divide="ignore"):
         # A unit without a pulse (interval 0) gets -inf logs, hence the cap below.
         log_ratio = np.log(unit) - np.log(song)
@@ -155,7 +180,13 @@ def tempo_cost(unit_interval: np.ndarray, song_interval: np.ndarray) -> np.ndarr
 
 
 def plan_warp(
-    music_beats, motion_beats, song_seconds: float, dance_seconds: float, motion_confidence=None, fixed=()
+    music_beats,
+    motion_beats,
+    song_seconds: float,
+    dance_seconds: float,
+    motion_confidence=None,
+    fixed=(),
+    rate_limit: float = RATE_LIMIT,
 ) -> BeatWarp | None:
     """The warp that puts the most motion beats on music beats within the rate bounds, or None when
     the song has too few beats (silence, speech, free rhythm) or the dance none to move.
@@ -165,6 +196,7 @@ def plan_warp(
     ``motion_confidence`` (one per motion beat, in [0, 1]; default all 1) weighs each match.
     ``fixed`` are (song s, dance s) knots the clock must pass through, an anchor's time and the
     dance time the search scored for it: the chain is planned between them, piece by piece.
+    ``rate_limit``: the dance plays between 1/rate_limit and rate_limit times as fast as recorded.
     """
     music = usable_beats(music_beats, song_seconds)
     motion = np.asarray(motion_beats, dtype=np.float64)
@@ -183,7 +215,7 @@ def plan_warp(
         # Beats strictly inside the piece, clear of a fixed end (a knot there would be a second one).
         m_in = (music > s0 + 1e-6) & (music < s1 - (0.05 if end else 1e-6))
         j_in = (motion > d0 + 1e-6) & (motion < (end[1] - 0.05 if end else dance_seconds))
-        chain = _chain(music[m_in], motion[j_in], gain[j_in], (s0, d0), end, song_seconds, dance_seconds)
+        chain = _chain(music[m_in], motion[j_in], gain[j_in], (s0, d0), end, song_seconds, dance_seconds, rate_limit)
         knots_song += chain[0]
         knots_dance += chain[1]
         matched += len(chain[0])
@@ -197,19 +229,20 @@ def plan_warp(
         rest = song_seconds - knots_song[-1]
         rate = min(1.0, (dance_seconds - knots_dance[-1]) / rest)
         knots_song.append(song_seconds)
-        knots_dance.append(knots_dance[-1] + max(rate, KNOT_RATE[0]) * rest)
-    return BeatWarp(np.array(knots_song), np.array(knots_dance), matched, len(music))
+        knots_dance.append(knots_dance[-1] + max(rate, knot_rates(rate_limit)[0]) * rest)
+    return BeatWarp(np.array(knots_song), np.array(knots_dance), matched, len(music), rate_limit)
 
 
-def _chain(music, motion, gain, start, end, song_seconds, dance_seconds) -> tuple[list, list]:
+def _chain(music, motion, gain, start, end, song_seconds, dance_seconds, rate_limit) -> tuple[list, list]:
     """The best chain of (music beat, motion beat) knots from ``start`` (song s, dance s): the most
-    matches (each worth its ``gain``) less the rate penalty, every step within ``KNOT_RATE``. It
+    matches (each worth its ``gain``) less the rate penalty, every step within ``knot_rates``. It
     must reach the fixed knot ``end`` within the rate bounds, or, when ``end`` is None, be able to
     play on to the song's end. Returns the knots' song and dance times (empty when none fits)."""
     n_music, n_motion = len(music), len(motion)
     if n_music == 0 or n_motion == 0:
         return [], []
-    lo_rate, hi_rate = np.log(KNOT_RATE[0]), np.log(KNOT_RATE[1])
+    knot_lo, knot_hi = knot_rates(rate_limit)
+    lo_rate, hi_rate = np.log(knot_lo), np.log(knot_hi)
     s0, d0 = start
     # score[i, j]: best chain ending with music beat i on motion beat j. It starts from ``start``
     # at a rate within the bounds.
@@ -222,7 +255,7 @@ def _chain(music, motion, gain, start, end, song_seconds, dance_seconds) -> tupl
     chain_steps(music, motion, gain, score, back, LOOKAHEAD, lo_rate, hi_rate, RATE_PENALTY)
     if end is None:
         # The chain must be able to play on from its last knot to the song's end within the bounds.
-        finish = motion[None, :] + (song_seconds - music[:, None]) * KNOT_RATE[0] <= dance_seconds
+        finish = motion[None, :] + (song_seconds - music[:, None]) * knot_lo <= dance_seconds
     else:
         with np.errstate(divide="ignore", invalid="ignore"):
             end_rate = np.log((end[1] - motion[None, :]) / (end[0] - music[:, None]))

@@ -22,7 +22,7 @@ PRESETS = {
         "label": "On the Beat (validated)",
         "about": (
             "Tempo Fit 30: the weight python -m tools.choose_tempo_weight picked on the validation split "
-            "(BAS 0.423 against 0.403 for 10, FID_k 30.3 against 33.4; README, On the beat)"
+            "(BAS 0.428 against 0.417 for 10, FID_g 17.0 against 22.8, FID_k 32.7 against 28.8; README, On the beat)"
         ),
         "cost": {"tempo": 30.0},
         "search": {},

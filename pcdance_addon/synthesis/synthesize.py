@@ -20,7 +20,7 @@ from ..motion.rotation import blend_offsets, sixd_to_matrix, yaw_matrix, yaw_of
 from ..motion.skeleton import forward_kinematics
 from ..music.beats import check_tracker
 from ..timing import TARGET_FPS, UNIT_FRAMES, UNIT_SECONDS, dance_frame
-from .beat_sync import EXTRA_DANCE, music_intervals, path_beats, plan_warp, tempo_cost, usable_beats, warp_motion
+from .beat_sync import RATE_LIMIT, music_intervals, path_beats, plan_warp, tempo_cost, usable_beats, warp_motion
 from .compose import compose
 from .costs import (
     CostWeights,
@@ -64,6 +64,9 @@ class SynthesisSettings:
     # Beyond the paper (PC-Dance's own, on by default): time-warp the dance so its motion beats land on
     # the song's beats (beat_sync.py). Off gives the paper's plain 2-s units.
     beat_sync: bool = True
+    # The warp plays the dance between 1/rate_limit and rate_limit times as fast as recorded; sqrt(2),
+    # the narrowest limit with no tempo a unit's pulse cannot reach (beat_sync.py), not tuned.
+    rate_limit: float = RATE_LIMIT
     alternative: int = 0  # 0: the best path; n: the n-th distinct alternative to it
     # Which beat tracker times the dance (music/beats.py TRACKERS); BeatNet's is licence-clean.
     beat_tracker: str = "beatnet"
@@ -77,6 +80,10 @@ class SynthesisSettings:
         if not 0.0 <= self.variation <= 2.0:
             raise SettingError("variation", f"{self.variation} is not between 0 and 2")
         check_tracker(self.beat_tracker)
+        if not (np.isfinite(self.rate_limit) and 1.05 <= self.rate_limit <= 2.0):
+            raise SettingError(
+                "rate_limit", f"{self.rate_limit}: the warp's rate limit must be between 1.05 and 2 (default 1.41)"
+            )
         for name in ("blend_frames", "anchor_blend_frames", "seed", "alternative"):
             if getattr(self, name) < 0:
                 raise SettingError(name, f"{getattr(self, name)} is negative")
@@ -163,7 +170,9 @@ def synthesize(
     beats = usable_beats(music_beats, song_seconds) if s.beat_sync else None
     if beats is not None:
         # Beyond the paper: prefer units whose pulse the warp can put on the song's beats.
-        terms["tempo"] = s.cost.tempo * tempo_cost(db.beat_interval[nodes], music_intervals(beats, n_units))
+        terms["tempo"] = s.cost.tempo * tempo_cost(
+            db.beat_interval[nodes], music_intervals(beats, n_units), s.rate_limit
+        )
     node_cost = sum(np.broadcast_to(t, (n_units, len(nodes))) for t in terms.values())
     if not np.isfinite(node_cost).any(axis=1).all():
         raise SettingError("cost weights", "make every cost infinite at some unit")
@@ -198,7 +207,7 @@ def synthesize(
         # A dance slower than the song is played faster, so it needs more material than the song is
         # long. The units under the song are the ones searched for it (as with beat sync off); the
         # dance then goes on from the last of them, searched on the last unit's costs.
-        extra = int(np.ceil(EXTRA_DANCE * n_units)) + 1
+        extra = int(np.ceil((s.rate_limit - 1.0) * n_units)) + 1
         tail = _continuation(sub, node_cost[-1], result.path[-1], extra, travel, turn, s.search)
         node_path = np.concatenate([node_path, tail.path])
         path = nodes[node_path]
@@ -210,7 +219,9 @@ def synthesize(
         # The clock passes through every anchor: at its song time the dance plays the frame the search
         # scored for it.
         fixed = [(a.time, dance_frame(a.time) / TARGET_FPS) for a in anchors]
-        motion, cuts, sync, starts = _beat_sync(db, path, motion, cuts, beats, n_units * UNIT_FRAMES, fixed)
+        motion, cuts, sync, starts = _beat_sync(
+            db, path, motion, cuts, beats, n_units * UNIT_FRAMES, fixed, s.rate_limit
+        )
         # The search ran past the song; keep the units that are heard, with their terms.
         path = path[: len(starts)]
         result.step_costs = {k: v[: len(path)] for k, v in result.step_costs.items()}
@@ -333,7 +344,9 @@ def _continuation(sub, last_cost, last_node: int, steps: int, travel, turn, weig
     return found
 
 
-def _beat_sync(db, path, motion: CanonicalMotion, cuts: np.ndarray, beats, n_frames: int, fixed=()):
+def _beat_sync(
+    db, path, motion: CanonicalMotion, cuts: np.ndarray, beats, n_frames: int, fixed=(), rate_limit=RATE_LIMIT
+):
     """The first ``n_frames`` of the song danced from the composed motion of ``path`` warped onto
     the song's ``beats`` (None: no usable beats), the cuts where they now play, a summary, and the
     song second at which each unit that is heard starts. With no usable beats, or a path without
@@ -342,7 +355,7 @@ def _beat_sync(db, path, motion: CanonicalMotion, cuts: np.ndarray, beats, n_fra
     warp = None
     if beats is not None:
         times, confidence = path_beats(db.beat_times, db.beat_confidence, path)
-        warp = plan_warp(beats, times, song_seconds, motion.duration, confidence, fixed)
+        warp = plan_warp(beats, times, song_seconds, motion.duration, confidence, fixed, rate_limit)
     if warp is None:
         if beats is None:
             warning = "the song has no usable beats (silence, speech or free rhythm): the dance keeps plain 2-s units"

@@ -7,11 +7,13 @@ import numpy as np
 import pytest
 
 from pcdance_addon import DEFAULT_DATABASE
+from pcdance_addon.errors import SettingError
 from pcdance_addon.formats.database import load_database
 from pcdance_addon.motion.beats import beat_alignment_score, motion_beats
 from pcdance_addon.motion.canonical import CanonicalMotion
 from pcdance_addon.synthesis.beat_sync import (
     RATE_BOUNDS,
+    RATE_LIMIT,
     music_intervals,
     plan_warp,
     tempo_cost,
@@ -38,8 +40,10 @@ def test_warp_puts_motion_beats_on_music_beats_within_the_rate_bounds():
     assert warp is not None and warp.matched >= 0.8 * len(music)
     rates = _rates(warp, 30.0)
     assert rates.min() >= RATE_BOUNDS[0] - 1e-9 and rates.max() <= RATE_BOUNDS[1] + 1e-9
-    # Continuous rate: no jump from one frame to the next anywhere (cuts included).
-    assert np.abs(np.diff(rates)).max() < 0.02
+    # Continuous rate: no jump from one frame to the next anywhere (cuts included). The largest
+    # change, 0.03 a frame, is the clock easing from the limit (1.41) at the song's start to the
+    # dance's own rate over about 20 frames; a jump would change it by the whole difference at once.
+    assert np.abs(np.diff(rates)).max() < 0.04
     # Where a knot is, the warped dance shows its motion beat on the music beat.
     t = np.arange(int(30 * FPS)) / FPS
     dance_t = warp.dance_times(t, FPS)
@@ -55,6 +59,29 @@ def test_half_time_matches_every_other_beat():
     assert 0.4 * len(music) <= warp.matched <= 0.55 * len(music)
     rates = _rates(warp, 30.0)
     assert rates.min() >= RATE_BOUNDS[0] - 1e-9 and rates.max() <= RATE_BOUNDS[1] + 1e-9
+
+
+def test_the_rate_limit_of_sqrt2_reaches_a_pulse_the_earlier_limit_could_not():
+    """A dance stepping at 88 bpm under a 120-bpm song: on the beat it plays at 1.36 times its speed,
+    inside sqrt(2) but outside 1.25, and half time (0.68) is outside both. So the earlier limit
+    matched one beat in three at best (two steps over three beats); the default, sqrt(2), puts a
+    step on nearly every beat. Either way the clock keeps within its own bounds."""
+    music = np.arange(0.5, 59.5, 0.5)
+    motion = 0.1 + np.arange(0, 90, 60 / 88)
+    matched = {}
+    for limit in (1.25, RATE_LIMIT):
+        warp = plan_warp(music, motion, 60.0, 90.0, rate_limit=limit)
+        rates = _rates(warp, 60.0)
+        assert rates.min() >= 1 / limit - 1e-9 and rates.max() <= limit + 1e-9, limit
+        matched[limit] = warp.matched / len(music)
+    assert matched[1.25] <= 0.37 and matched[RATE_LIMIT] >= 0.9, matched
+    assert np.allclose(RATE_BOUNDS, (2**-0.5, 2**0.5))
+
+
+@pytest.mark.parametrize("limit", [1.0, 2.5, float("nan"), -1.4])
+def test_a_rate_limit_outside_1_05_to_2_is_refused_by_name(limit):
+    with pytest.raises(SettingError, match="rate_limit"):
+        SynthesisSettings(rate_limit=limit).check()
 
 
 @pytest.mark.parametrize("music", [np.zeros(0), np.array([1.0, 2.0]), np.array([3.0, 9.5, 17.0])])

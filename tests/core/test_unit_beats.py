@@ -55,11 +55,20 @@ def test_path_beats_play_the_units_one_after_another():
 def test_tempo_cost():
     song = np.array([0.5])
     bound = RATE_BOUNDS[1]
-    unit = np.array([0.5, 0.25, 1.0, 0.5 * bound, 0.5 * bound**1.5, 0.0, 0.37])
+    unit = np.array([0.5, 0.25, 1.0, 0.5 * bound, 0.5 * bound**1.2, 0.0, 0.32])
     cost = tempo_cost(unit, song)[0]
-    assert np.allclose(cost[:5], [0.0, 0.0, 0.5, 1.0, 1.5])  # on the beat, double time, half time, bound, beyond
+    assert np.allclose(cost[:5], [0.0, 0.0, 0.5, 1.0, 1.2])  # on the beat, double time, half time, bound, beyond
     assert cost[5] == 2.0  # no pulse: as bad as it gets
-    assert 1.0 < cost[6] < 2.0  # 0.37 s: between the ratios, beyond the bound of both
+    assert 0.0 < cost[6] < 1.0  # 0.32 s: between the beat and double time, within the bound of double time
+
+
+def test_tempo_cost_leaves_no_pulse_out_of_reach_at_the_default_limit():
+    """Between double time (0.25 s a step under a 0.5-s beat) and half time (1 s), every pulse is
+    within the rate limit of some level at sqrt(2): none costs more than 1.25. At the earlier limit
+    of 1.25, pulses near 0.75 s were out of reach of all three (cost 1.8)."""
+    pulses = np.linspace(0.25, 1.0, 400)
+    assert tempo_cost(pulses, np.array([0.5]))[0].max() <= 1.25 + 1e-3
+    assert tempo_cost(pulses, np.array([0.5]), rate_limit=1.25)[0].max() > 1.75
 
 
 def test_music_intervals_follow_a_tempo_change():

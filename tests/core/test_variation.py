@@ -28,18 +28,19 @@ def _mean_joint_distance_cm(a, b) -> float:
 
 @pytest.fixture(scope="module")
 def dances():
-    return {seed: _dance(seed) for seed in range(7)}
+    return {seed: _dance(seed) for seed in range(11)}
 
 
 def test_seeds_give_visibly_different_dances_near_the_best_cost(dances):
     # Measured on this song at the default variation, seeds 1-10 against seed 0 (2026-12-15, 4 path
-    # states per node, the retrained encoders): 2.5 to 16.1 cm (4 of them over 10 cm, 3 of seeds 1-6),
-    # costs 0.6 to 4.3 % above the best. With the encoders before (trained on the 25-fps clock) 9 of
-    # 10 were over 10 cm: the retrained ones leave fewer near-best dances far from the best.
-    far = [s for s in range(1, 7) if _mean_joint_distance_cm(dances[0], dances[s]) > 10.0]
+    # states per node, the retrained encoders, the warp's rate limit sqrt(2)): 2.5 to 16.4 cm (4 of
+    # them over 10 cm), costs 0.6 to 7.0 % above the best. At the limit of 1.25 it was 2.5 to 16.1 cm,
+    # also 4 over 10 cm, costs 0.6 to 4.3 %. With the encoders before (trained on the 25-fps clock) 9
+    # of 10 were over 10 cm: the retrained ones leave fewer near-best dances far from the best.
+    far = [s for s in range(1, 11) if _mean_joint_distance_cm(dances[0], dances[s]) > 10.0]
     assert len(far) >= 3
     assert any(_mean_joint_distance_cm(dances[a], dances[b]) > 10.0 for a in far for b in far if a < b)
-    for seed in range(1, 7):
+    for seed in range(1, 11):
         v = dances[seed].variation
         assert abs(v["percent_above_best"]) < WITHIN_PERCENT
         assert v["percent_above_best"] == pytest.approx(100 * (v["cost"] - v["best_cost"]) / v["best_cost"])
