@@ -177,7 +177,11 @@ def _generate(args) -> None:
     if "warning" in sync:
         print(f"  warning: {sync['warning']}")
     elif sync:
-        print(f"  beat sync: {sync['matched']} of {sync['music_beats']} beats with a step on them")
+        print(
+            f"  beat sync: {sync['matched']} of {sync['music_beats']} beats with a step on them; played at "
+            f"{sync['slowest']:.2f} to {sync['fastest']:.2f} times its speed, at most {sync['swing']:.2f}x "
+            "between the fastest and slowest within 2 s"
+        )
     print(f"  path: {summary}")
 
 

@@ -14,7 +14,9 @@ which touches the test split or the songs of ``tools.check_musicality``:
 2. The shipped database on every Dance with Melody song outside the test split that has its audio
    (a minute of each, from 20 s in), danced with each limit over the seeds and measured as
    ``tools.check_musicality`` measures (librosa's beats): per song the mean over the seeds of the
-   difference, then a 90 % bootstrap interval over the songs of its mean.
+   difference, then a 90 % bootstrap interval over the songs of its mean. Also how hard each dance's
+   clock works: the largest ratio of its fastest to its slowest rate within any 2 s (a bar at 120
+   bpm), which the bounds cap at limit squared.
 """
 
 import argparse
@@ -94,14 +96,20 @@ def shipped_database(seeds: int, resamples: int) -> None:
             for song in songs:
                 for seed in range(seeds):
                     dance, _ = generate(song, None, settings=SynthesisSettings(seed=seed, rate_limit=limit))
-                    rows[name, song.stem, seed] = check_musicality.measure_dance(song, dance)
+                    row = check_musicality.measure_dance(song, dance)
+                    row["swing"] = dance.result.beat_sync.get("swing", 1.0)
+                    rows[name, song.stem, seed] = row
     before, after = LIMITS
     names = sorted({song for _, song, _ in rows})
     for name in LIMITS:
         mine = [r for (n, _, _), r in rows.items() if n == name]
         passed = sum(check_musicality.on_the_beat(r) for r in mine)
         means = ", ".join(f"{m} {np.mean([r[m] for r in mine]):.3f}" for m in PAIRED)
-        print(f"limit {name}: pass {passed}/{len(mine)}; {means}")
+        swing = np.array([r["swing"] for r in mine])
+        print(
+            f"limit {name}: pass {passed}/{len(mine)}; {means}; fastest over slowest rate within 2 s: median "
+            f"{np.median(swing):.2f}, 95th percentile {np.percentile(swing, 95):.2f}, most {swing.max():.2f}"
+        )
     for m in PAIRED:
         d = np.array([np.mean([rows[after, s, k][m] - rows[before, s, k][m] for k in range(seeds)]) for s in names])
         lo, hi = paired_interval(d, resamples)

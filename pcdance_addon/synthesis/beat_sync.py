@@ -298,6 +298,18 @@ def _chain_steps(music, motion, gain, score, back, lookahead, lo_rate, hi_rate, 
 chain_steps = njit(cache=True, nogil=True, error_model="numpy")(_chain_steps)
 
 
+def rate_summary(times: np.ndarray, fps: float, window_seconds: float = UNIT_SECONDS) -> dict:
+    """How hard the clock ``times`` (dance s at each song frame, ``fps``) works: its slowest and fastest
+    rate, and the largest ratio of fastest to slowest within any ``window_seconds`` (a bar at 120 bpm)."""
+    rate = np.diff(np.asarray(times, dtype=np.float64)) * fps
+    if len(rate) == 0:
+        return {"slowest": 1.0, "fastest": 1.0, "swing": 1.0}
+    width = min(len(rate), max(int(round(window_seconds * fps)), 1))
+    windows = np.lib.stride_tricks.sliding_window_view(rate, width)
+    swing = float((windows.max(axis=1) / np.maximum(windows.min(axis=1), 1e-9)).max())
+    return {"slowest": float(rate.min()), "fastest": float(rate.max()), "swing": swing}
+
+
 def warp_motion(motion: CanonicalMotion, warp: BeatWarp, n_frames: int) -> tuple[CanonicalMotion, np.ndarray]:
     """``n_frames`` frames of ``motion`` played on the warp's clock, and the dance time of each frame."""
     song_times = np.arange(n_frames) / motion.fps

@@ -20,7 +20,16 @@ from ..motion.rotation import blend_offsets, sixd_to_matrix, yaw_matrix, yaw_of
 from ..motion.skeleton import forward_kinematics
 from ..music.beats import check_tracker
 from ..timing import TARGET_FPS, UNIT_FRAMES, UNIT_SECONDS, dance_frame
-from .beat_sync import RATE_LIMIT, music_intervals, path_beats, plan_warp, tempo_cost, usable_beats, warp_motion
+from .beat_sync import (
+    RATE_LIMIT,
+    music_intervals,
+    path_beats,
+    plan_warp,
+    rate_summary,
+    tempo_cost,
+    usable_beats,
+    warp_motion,
+)
 from .compose import compose
 from .costs import (
     CostWeights,
@@ -371,7 +380,8 @@ def _beat_sync(
     units = int(np.floor(times[-1] * motion.fps / UNIT_FRAMES)) + 1
     # Unit k starts at dance time k * UNIT_SECONDS; the song reaches it where the clock does.
     starts = np.interp(np.arange(units) * float(UNIT_SECONDS), times, np.arange(n_frames) / motion.fps)
-    return warped, moved_cuts, {"matched": warp.matched, "music_beats": warp.music_beats}, starts
+    summary = {"matched": warp.matched, "music_beats": warp.music_beats, **rate_summary(times, motion.fps)}
+    return warped, moved_cuts, summary, starts
 
 
 def _node_costs(db, graph, music_style, music_rhythm, dance_style, dance_rhythm, anchors, s):

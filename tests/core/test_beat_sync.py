@@ -16,6 +16,7 @@ from pcdance_addon.synthesis.beat_sync import (
     RATE_LIMIT,
     music_intervals,
     plan_warp,
+    rate_summary,
     tempo_cost,
     usable_beats,
     warp_motion,
@@ -120,6 +121,22 @@ def test_anchors_exact_after_the_warp(small_db, time):
     result = synthesize(db, graph, *_embeddings(db, 6), [Anchor(time, pose)], SynthesisSettings(), music)
     assert result.beat_sync["matched"] > 0
     assert result.anchor_error_cm[0][1] < 1e-6
+
+
+def test_the_report_says_how_hard_the_clock_worked(small_db):
+    """A clock at rate 0.8 for a second, then 1.5: slowest, fastest and their ratio within 2 s, and
+    rate 1 (nothing warped) swings by nothing. A real dance's report stays within the rate limit."""
+    rate = np.concatenate([np.full(30, 0.8), np.full(90, 1.5)])
+    clock = np.concatenate([[0.0], np.cumsum(rate) / FPS])
+    summary = rate_summary(clock, FPS)
+    assert summary["slowest"] == pytest.approx(0.8) and summary["fastest"] == pytest.approx(1.5)
+    assert summary["swing"] == pytest.approx(1.5 / 0.8)
+    assert rate_summary(np.arange(120) / FPS, FPS)["swing"] == pytest.approx(1.0)
+    db, graph = small_db
+    result = synthesize(db, graph, *_embeddings(db, 6), [], SynthesisSettings(), np.arange(0.4, 12.0, 0.48))
+    sync = result.beat_sync
+    assert 1 / RATE_LIMIT - 1e-6 <= sync["slowest"] <= sync["fastest"] <= RATE_LIMIT + 1e-6
+    assert 1.0 <= sync["swing"] <= 2.0 + 1e-6
 
 
 def test_beat_sync_off_is_the_plain_dance_and_no_beats_warns(small_db):
