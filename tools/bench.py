@@ -301,7 +301,7 @@ def bench_beat_sync(seconds: float = 300.0) -> None:
     from pcdance_addon import DEFAULT_DATABASE
     from pcdance_addon.formats.database import load_database
     from pcdance_addon.synthesis.beat_sync import (
-        EXTRA_DANCE,
+        extra_dance,
         music_intervals,
         path_beats,
         plan_warp,
@@ -313,7 +313,7 @@ def bench_beat_sync(seconds: float = 300.0) -> None:
     db = load_database(DEFAULT_DATABASE)
     rng = np.random.default_rng(0)
     n_units = int(seconds // 2)
-    path = rng.integers(0, db.n_units, int(np.ceil(n_units * (1 + EXTRA_DANCE))) + 1)
+    path = rng.integers(0, db.n_units, int(np.ceil(n_units * (1 + extra_dance()))) + 1)
     # 126 bpm with a little tracker jitter: what a pop song gives.
     beats = np.arange(0.3, seconds, 60 / 126) + rng.normal(0, 0.01, len(np.arange(0.3, seconds, 60 / 126)))
 

@@ -63,9 +63,13 @@ def knot_rates(limit: float = RATE_LIMIT) -> tuple[float, float]:
     return KNOT_MARGIN / limit, limit / KNOT_MARGIN
 
 
+def extra_dance(limit: float = RATE_LIMIT) -> float:
+    """The share more dance than song the composition hands the warp: enough to play it at the limit."""
+    return limit - 1.0
+
+
 RATE_BOUNDS = rate_bounds()
 KNOT_RATE = knot_rates()
-EXTRA_DANCE = RATE_LIMIT - 1.0  # the composition gives the warp this share more dance than song: enough at the limit
 LOOKAHEAD = 6  # beats a step may skip on either side (half and double time need 2)
 RATE_PENALTY = 2.0  # per unit of |log rate|, against 0.5 to 1 per matched beat
 MIN_BEATS = 4  # fewer music beats than this is "no usable beats"

@@ -22,6 +22,7 @@ from ..music.beats import check_tracker
 from ..timing import TARGET_FPS, UNIT_FRAMES, UNIT_SECONDS, dance_frame
 from .beat_sync import (
     RATE_LIMIT,
+    extra_dance,
     music_intervals,
     path_beats,
     plan_warp,
@@ -216,7 +217,7 @@ def synthesize(
         # A dance slower than the song is played faster, so it needs more material than the song is
         # long. The units under the song are the ones searched for it (as with beat sync off); the
         # dance then goes on from the last of them, searched on the last unit's costs.
-        extra = int(np.ceil((s.rate_limit - 1.0) * n_units)) + 1
+        extra = int(np.ceil(extra_dance(s.rate_limit) * n_units)) + 1
         tail = _continuation(sub, node_cost[-1], result.path[-1], extra, travel, turn, s.search)
         node_path = np.concatenate([node_path, tail.path])
         path = nodes[node_path]
