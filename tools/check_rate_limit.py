@@ -36,8 +36,8 @@ PAIRED = ("bas", "bas_shifted", "bas_own", "skating_cm_s", "jerk_at_cuts")
 
 def validation_split(seeds: int, resamples: int) -> None:
     """Part 1 of the module docstring."""
-    from tools.choose_tempo_weight import METRICS, admissible
-    from tools.evaluate import Harness, Row, _reference, aggregate, dance_record, song_intervals
+    from tools.choose_tempo_weight import METRICS, admissible, cells, figures
+    from tools.evaluate import Harness, Row, _reference
 
     h = Harness(tiny=False, seeds=seeds, validation=True)
     reference = _reference(h)
@@ -47,13 +47,10 @@ def validation_split(seeds: int, resamples: int) -> None:
     results = {}
     for name, settings in rows.items():
         per_seed = [h.run_row(Row(name, "pcdance", settings=settings), k) for k in range(seeds)]
-        whole = [aggregate([dance_record(h, d) for d in dances], reference) for dances in per_seed]
-        spread = song_intervals(h, per_seed, reference, resamples)
-        results[name] = {m: (float(np.mean([w[m] for w in whole])), *spread[m]) for m in METRICS}
-        cells = "".join(f"{v:9.3g} [{lo:5.3g}, {hi:5.3g}]" for v, lo, hi in results[name].values())
+        results[name] = figures(h, per_seed, reference, resamples)
         baseline = results["beat sync off"]
         ok = "-" if name == "beat sync off" else ("yes" if admissible(results[name], baseline) else "no")
-        print(f"{name:24s}{cells}  {ok}", flush=True)
+        print(f"{name:24s}{cells(results[name])}  {ok}", flush=True)
 
 
 def excerpts(folder: Path) -> list[Path]:

@@ -18,7 +18,7 @@ import sys
 
 from pcdance_addon.synthesis.costs import CostWeights
 from pcdance_addon.synthesis.search import SearchWeights
-from tools.choose_tempo_weight import METRICS, figures
+from tools.choose_tempo_weight import METRICS, cells, figures
 from tools.evaluate import RESAMPLES, Harness, Row, _reference
 
 CANDIDATES = {
@@ -48,14 +48,13 @@ def main(argv=None) -> int:
     print("candidate                 " + "".join(f"{m:>24s}" for m in METRICS) + "  beats the paper's")
     results = {}
     for name, settings in CANDIDATES.items():
-        results[name] = figures(h, h.run_row(Row(name, "pcdance", settings=settings), 0), reference, args.resamples)
-        cells = "".join(f"{v:9.3g} [{lo:5.3g}, {hi:5.3g}]" for v, lo, hi in results[name].values())
+        results[name] = figures(h, [h.run_row(Row(name, "pcdance", settings=settings), 0)], reference, args.resamples)
         verdict = (
             "-"
             if name == "the paper's"
             else ("yes" if beats_the_paper(results[name], results["the paper's"]) else "no")
         )
-        print(f"{name:26s}{cells}  {verdict}")
+        print(f"{name:26s}{cells(results[name])}  {verdict}")
         sys.stdout.flush()
     better = [n for n in results if n != "the paper's" and beats_the_paper(results[n], results["the paper's"])]
     print(

@@ -20,16 +20,22 @@ import sys
 import numpy as np
 
 from pcdance_addon.synthesis.costs import CostWeights
-from tools.evaluate import RESAMPLES, Harness, Row, _reference, aggregate, dance_record, song_intervals
+from tools.evaluate import RESAMPLES, Harness, Row, _reference, row_metrics, song_intervals
 
 METRICS = ("FID_k", "FID_g", "BAS", "Style acc", "Skating (cm/s)")
 
 
-def figures(h: Harness, dances, reference, resamples: int) -> dict:
-    """metric -> (value over all songs, 5th and 95th percentile over the songs' bootstrap)."""
-    whole = aggregate([dance_record(h, d) for d in dances], reference)
-    spread = song_intervals(h, [dances], reference, resamples)
-    return {m: (whole[m], *spread[m]) for m in METRICS}
+def figures(h: Harness, per_seed, reference, resamples: int) -> dict:
+    """metric -> (its value over all songs averaged over the seeds, and its 5th and 95th percentile
+    over the songs' bootstrap). ``per_seed``: one list of dances per seed, the same songs in order."""
+    whole = [row_metrics(h, dances, reference) for dances in per_seed]
+    spread = song_intervals(h, per_seed, reference, resamples)
+    return {m: (float(np.mean([w[m] for w in whole])), *spread[m]) for m in METRICS}
+
+
+def cells(result: dict) -> str:
+    """A row of ``figures`` as printed: each value with its interval."""
+    return "".join(f"{v:9.3g} [{lo:5.3g}, {hi:5.3g}]" for v, lo, hi in result.values())
 
 
 def admissible(row: dict, baseline: dict) -> bool:
@@ -64,12 +70,11 @@ def main(argv=None) -> int:
     results = {}
     print("row            " + "".join(f"{m:>24s}" for m in METRICS) + "  admissible")
     for name, row in rows.items():
-        results[name] = figures(h, h.run_row(row, 0), reference, args.resamples)
-        cells = "".join(f"{v:9.3g} [{lo:5.3g}, {hi:5.3g}]" for v, lo, hi in results[name].values())
+        results[name] = figures(h, [h.run_row(row, 0)], reference, args.resamples)
         ok = (
             "-" if name == "beat sync off" else ("yes" if admissible(results[name], results["beat sync off"]) else "no")
         )
-        print(f"{name:15s}{cells}  {ok}")
+        print(f"{name:15s}{cells(results[name])}  {ok}")
         sys.stdout.flush()
     best = choose(results)
     print(f"chosen: {best} (highest BAS of the admissible weights)" if best else "chosen: none admissible")
