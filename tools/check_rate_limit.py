@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from pcdance_addon.synthesis.beat_sync import RATE_LIMIT
+from tools.shared_data import needs_data
 
 LIMITS = {"1.25 (before)": 1.25, "sqrt(2) (shipped)": RATE_LIMIT}
 EXCERPT = (20.0, 60.0)  # s: where each song's minute starts, and how long it is
@@ -113,6 +114,7 @@ def shipped_database(seeds: int, resamples: int) -> None:
         print(f"  {m}: {after} - {before} = {d.mean():+.3f} [{lo:+.3f}, {hi:+.3f}]")
 
 
+@needs_data
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=3)

@@ -20,6 +20,7 @@ from pcdance_addon.synthesis.costs import CostWeights
 from pcdance_addon.synthesis.search import SearchWeights
 from tools.choose_tempo_weight import METRICS, cells, figures
 from tools.evaluate import RESAMPLES, Harness, Row, _reference
+from tools.shared_data import needs_data
 
 CANDIDATES = {
     "the paper's": {},
@@ -36,6 +37,7 @@ def beats_the_paper(row: dict, paper: dict) -> bool:
     return lower_fid and kept and row["Skating (cm/s)"][0] <= paper["Skating (cm/s)"][2]
 
 
+@needs_data
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--resamples", type=int, default=RESAMPLES)

@@ -21,6 +21,7 @@ import numpy as np
 
 from pcdance_addon.synthesis.costs import CostWeights
 from tools.evaluate import RESAMPLES, Harness, Row, _reference, row_metrics, song_intervals
+from tools.shared_data import needs_data
 
 METRICS = ("FID_k", "FID_g", "BAS", "Style acc", "Skating (cm/s)")
 
@@ -53,6 +54,7 @@ def choose(results: dict) -> str | None:
     return max(chosen, key=lambda n: results[n]["BAS"][0]) if chosen else None
 
 
+@needs_data
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--weights", type=float, nargs="+", default=[0.0, 3.0, 10.0, 30.0, 100.0])

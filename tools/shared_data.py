@@ -1,7 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Find the read-only ``shared/`` folder and unpack its data sets into a cache outside the repo."""
 
+import functools
 import os
+import sys
 import tarfile
 from pathlib import Path
 
@@ -45,3 +47,18 @@ def data_set(name: str) -> Path:
         tar.extractall(cache_dir(), filter="data")
     marker.write_text(str(archive))
     return target
+
+
+def needs_data(main):
+    """A tool's ``main`` that reads ``shared/`` data: a missing data set or file ends it with its
+    message and exit status 2, not a traceback."""
+
+    @functools.wraps(main)
+    def run(*args, **kwargs):
+        try:
+            return main(*args, **kwargs)
+        except FileNotFoundError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+
+    return run

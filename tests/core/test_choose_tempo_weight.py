@@ -51,3 +51,15 @@ def test_bad_arguments_exit_with_a_message_before_any_work(args, capsys):
     with pytest.raises(SystemExit) as stop:
         main(args)
     assert stop.value.code == 2 and "--weights must be finite" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("tool", ["choose_tempo_weight", "choose_preset", "check_rate_limit"])
+def test_the_validation_tools_without_the_shared_data_say_so_without_a_traceback(tool, tmp_path, monkeypatch, capsys):
+    import importlib
+
+    from tools import shared_data
+
+    monkeypatch.setattr(shared_data, "shared_dir", lambda: None)
+    monkeypatch.setattr(shared_data, "cache_dir", lambda: tmp_path)
+    assert importlib.import_module(f"tools.{tool}").main([]) == 2
+    assert "data set 'dance-with-melody' needs ../shared/data" in capsys.readouterr().err
