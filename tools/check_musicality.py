@@ -22,7 +22,9 @@ can be told apart from a dance that misses the beat.
 Also printed: cuts per minute, foot skating (cm/s) and the mean joint jerk at cuts (m/s^3), and,
 to tell the warp's failures from the trackers' disagreements, BAS against the beats the warp was
 given (the add-on's own tracker), how well the two trackers agree (F-measure, 70 ms window), and by
-how much librosa's beats trail the add-on's where they agree. Last, for reading the librosa figures:
+how much librosa's beats trail the add-on's where they agree, and the rule's ceiling: the score of a
+dance whose motion beats fall exactly on the add-on's beats (below the rule, no dance timed by the
+add-on's tracker can pass on that song). Last, for reading the librosa figures:
 librosa's own lag on click tracks (true beats known) is measured, and the pass count against
 librosa's beats moved back by it is printed beside the rule's, which does not use it.
 """
@@ -121,12 +123,25 @@ def measure_dance(song: Path, dance, beat_sync: bool = True, lag: float = 0.0) -
         "matched": dance.result.beat_sync.get("matched", 0),
         "music_beats": dance.result.beat_sync.get("music_beats", 0),
         "bas_own": bas(own, motion_beats),
+        # The most a dance timed by the add-on's tracker can score by the rule: its motion beats on
+        # exactly the add-on's beats. Below 0.30, or under twice its shifted score, the rule cannot
+        # be met on this song by any dance on those beats, however well it hits them.
+        "ceiling": bas(music, own),
+        "ceiling_shifted": bas(music + half, own),
         "tracker_f": agreement,
         "offset_ms": 1000.0 * offset,
         "bas_essentia": bas(third, motion_beats) if third is not None else None,
         "bas_essentia_shifted": bas(third + third_half, motion_beats) if third is not None else None,
         "essentia_f": tracker_agreement(music, third)[0] if third is not None else None,
     }
+
+
+def print_ceiling(out_of_reach: list[str], songs: int) -> None:
+    """The rule's ceiling line: on how many songs a dance exactly on the add-on's beats would pass."""
+    print(
+        f"  a dance exactly on the add-on's beats would pass on {songs - len(out_of_reach)} of {songs} songs"
+        + (f" (not on {', '.join(out_of_reach)}: the rule is out of reach there)" if out_of_reach else "")
+    )
 
 
 def check_crowds(songs, n: int, db=None) -> int:
@@ -148,6 +163,7 @@ def check_crowds(songs, n: int, db=None) -> int:
             f"{song.stem:13s} seeds {crowd.seeds}, closest two {crowd.closest_cm:.0f} cm; BAS "
             + " ".join(f"{r['bas']:.3f}/{r['bas_shifted']:.3f}" for r in rows)
             + f" (against shifted); {sum(ok)} of {len(ok)} pass"
+            + f"; exactly on the add-on's beats: {rows[0]['ceiling']:.3f}/{rows[0]['ceiling_shifted']:.3f}"
             + (f"; essentia BAS {essentia}" if essentia else "")
         )
         sys.stdout.flush()
@@ -173,6 +189,8 @@ def seed_summary(rows: list[dict]) -> dict:
         "bas_shifted": float(np.mean([r["bas_shifted"] for r in on])),
         "passed": sum(on_the_beat(r) for r in on),
         "passed_essentia": sum(on_the_beat(r, "bas_essentia") for r in essentia) if essentia else None,
+        # The same for every seed: the song's beats by either tracker do not depend on the dance.
+        "ceiling_passes": on_the_beat(on[0], "ceiling") if "ceiling" in on[0] else None,
         "skating_on": float(np.mean([r["skating_cm_s"] for r in on])),
         "skating_off": float(np.mean([r["skating_cm_s"] for r in off])),
         "skating_diff": (float(skating.mean()), float(skating.min()), float(skating.max())),
@@ -214,6 +232,7 @@ def check_seeds(songs, seeds: int, db=None) -> int:
     print(f"beat sync on: {sum(s['passed'] for s in summaries)} of {n} dances (songs x seeds) pass against librosa")
     if summaries and summaries[0]["passed_essentia"] is not None:
         print(f"  against essentia's beats: {sum(s['passed_essentia'] for s in summaries)} of {n}")
+    print_ceiling([s["song"] for s in summaries if s["ceiling_passes"] is False], len(summaries))
     for name, key in (("skating", "skating_diff"), ("jerk at cuts", "jerk_diff")):
         worse = [s["song"] for s in summaries if s[key][1] > 0]
         better = [s["song"] for s in summaries if s[key][2] < 0]
@@ -250,7 +269,7 @@ def main(argv=None) -> int:
     print(f"librosa's beats come {1000 * lag:+.0f} ms after the clicks of click tracks (90, 120, 150 bpm)")
     header = (
         "song          beat sync   BAS   shifted  ratio  cuts/min  skating cm/s  jerk at cuts  beats matched"
-        "  | BAS own beats  trackers F  librosa later by | essentia: BAS  shifted  F with librosa"
+        "  | BAS own beats  trackers F  librosa later by  ceiling | essentia: BAS  shifted  F with librosa"
     )
     print(header)
     rows = []
@@ -268,6 +287,7 @@ def main(argv=None) -> int:
                 f"{r['song']:13s} {'on ' if beat_sync else 'off':9s} {r['bas']:6.3f} {r['bas_shifted']:7.3f} "
                 f"{ratio:6.2f} {r['cuts_per_min']:8.1f} {r['skating_cm_s']:12.2f} {r['jerk_at_cuts']:12.0f}  "
                 f"{matched:>13s}  | {r['bas_own']:13.3f} {r['tracker_f']:11.2f} {r['offset_ms']:11.0f} ms"
+                f" {r['ceiling']:.3f}/{r['ceiling_shifted']:.3f}"
                 + (
                     f" | {r['bas_essentia']:13.3f} {r['bas_essentia_shifted']:8.3f} {r['essentia_f']:15.2f}"
                     if r["bas_essentia"] is not None
@@ -281,6 +301,7 @@ def main(argv=None) -> int:
     if on and on[0]["bas_essentia"] is not None:
         third = [on_the_beat(r, "bas_essentia") for r in on]
         print(f"  against essentia's beats: {sum(third)} of {len(on)} songs")
+    print_ceiling([r["song"] for r in on if not on_the_beat(r, "ceiling")], len(on))
     unlagged = [on_the_beat(r, "bas_unlagged") for r in on]
     print(
         f"  against librosa's beats moved back by its click lag ({1000 * lag:.0f} ms; not the rule, for reading it): "

@@ -65,6 +65,8 @@ def _closest_roots_m(heads):
 def test_a_crowd_of_five_dances_five_different_dances_that_do_not_collide(fresh_scene):
     dancers = _dancers(5)
     scene = bpy.context.scene
+    # The beat check below is defined at 30 fps (its speed smoothing is in frames).
+    scene.render.fps, scene.render.fps_base = 30, 1.0
     scene.pcdance.song = str(SONG)
     assert bpy.ops.pcdance.generate_crowd() == {"FINISHED"}
     assert all(o.animation_data and o.animation_data.action for o in dancers)
@@ -75,12 +77,37 @@ def test_a_crowd_of_five_dances_five_different_dances_that_do_not_collide(fresh_
     heads = _world_heads(dancers)
     assert min(_pairwise_cm(heads)) > MIN_DISTANCE_CM
     assert _closest_roots_m(heads) > CLEARANCE_M
+    _every_dancer_follows_the_beat(_world_heads(dancers, step=1), scene.frame_start)
     # The active armature's dance is the one Generate gives it alone (seed 0, the best).
     first = np.array([fc.keyframe_points[40].co[1] for fc in _fcurves(dancers[0])])
     bpy.context.view_layer.objects.active = dancers[0]
     assert bpy.ops.pcdance.generate() == {"FINISHED"}
     alone = np.array([fc.keyframe_points[40].co[1] for fc in _fcurves(dancers[0])])
     assert np.abs(first - alone).max() < 1e-6
+
+
+def _every_dancer_follows_the_beat(heads, first_frame):
+    """tools.check_musicality's figures on what Blender plays: its motion beats from the bones'
+    evaluated world heads, BAS against librosa's beats and against them shifted by half a beat.
+
+    Every dancer scores above its shifted score and the crowd on average at least 1.4 times it, as
+    in the core tier (tests/core/test_crowd.py). The check's floor of 0.30 is out of reach on this
+    clip for any dance timed by the add-on's tracker: librosa hears it at 187 bpm, BeatNet at 94, and
+    librosa's beats come 47 ms later, so a dance exactly on BeatNet's beats scores 0.303 (printed
+    by ``python -m tools.check_musicality --crowd 5 --songs`` this clip)."""
+    from tools.check_musicality import bas, speed_minima
+    from tools.reference_beats import librosa_beats
+
+    fps = 30.0
+    music = librosa_beats(SONG)
+    music = music[music < heads.shape[1] / fps]
+    half = 0.5 * float(np.median(np.diff(music)))
+    scores = []
+    for k, dancer in enumerate(heads):
+        motion = speed_minima(dancer, fps) + (first_frame - 1) / fps  # the song starts at frame 1
+        scores.append((bas(music, motion), bas(music + half, motion)))
+        assert scores[-1][0] > scores[-1][1], (k, scores[-1])
+    assert np.mean([on / shifted for on, shifted in scores]) >= 1.4, scores
 
 
 def _fcurves(obj):

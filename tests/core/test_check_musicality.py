@@ -2,9 +2,10 @@
 """check_musicality's summary over seeds: paired differences are taken seed by seed, and the pass
 counts follow the rule (BAS 0.30 and twice the shifted score)."""
 
+import numpy as np
 import pytest
 
-from tools.check_musicality import seed_summary
+from tools.check_musicality import on_the_beat, seed_summary
 
 
 def row(seed, beat_sync, bas, shifted, skating, jerk, essentia=None):
@@ -47,3 +48,23 @@ def test_a_negative_seed_count_is_refused_with_a_message(capsys):
     assert stop.value.code == 2
     err = capsys.readouterr().err
     assert "--seeds -1: give a number of seeds, 1 or more" in err and "Traceback" not in err
+
+
+def test_the_rules_ceiling_names_the_songs_where_no_dance_on_the_addons_beats_can_pass(capsys):
+    """A dance exactly on the add-on's beats passes where they agree with librosa's; on a song whose
+    librosa beats are twice as fast (every other one matched) and late, the ceiling is below 0.30."""
+    from tools.check_musicality import bas, print_ceiling
+
+    own = np.arange(0.5, 12.0, 0.64)  # 94 bpm, the add-on's tracker on the fixture clip
+    double_late = np.sort(np.concatenate([own, own + 0.32])) + 0.06  # twice as fast, 60 ms later
+    agreeing = own + 0.01
+    rows = []
+    for name, music in (("agreeing", agreeing), ("double and late", double_late)):
+        half = 0.5 * float(np.median(np.diff(music)))
+        on = row(0, True, 0.5, 0.1, 5.0, 200) | {"ceiling": bas(music, own), "ceiling_shifted": bas(music + half, own)}
+        rows.append(on | {"song": name})
+        assert seed_summary([on, row(0, False, 0.2, 0.2, 5.0, 200)])["ceiling_passes"] is (name == "agreeing")
+    assert rows[1]["ceiling"] < 0.30 < rows[0]["ceiling"]
+    print_ceiling([r["song"] for r in rows if not on_the_beat(r, "ceiling")], len(rows))
+    out = capsys.readouterr().out
+    assert "would pass on 1 of 2 songs (not on double and late: the rule is out of reach there)" in out
