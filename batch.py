@@ -27,6 +27,8 @@ Options:
   --variation V       how far a seed's dance may stray from the best, 0 to 2 (default 0.25)
   --preset NAME       weight preset: default (the paper's weights) or on-the-beat (see README)
   --no-beat-sync      the paper's plain 2-s units instead of the dance warped onto the song's beats
+  --speed-range R     beat sync plays the dance at 1/R to R times its recorded speed, R from 1.05 to 2
+                      (default 1.41, the narrowest range from which every tempo can be reached)
   --beat-tracker NAME beatnet (default: licence-clean, CC BY 4.0 weights), madmom (non-commercial
                       models, Linux zips only) or librosa; default: the add-on preferences' choice
   --beat-markers      put the song's beats on the timeline as markers "PC-Dance beat N"
@@ -77,6 +79,7 @@ def _arguments(argv):
     parser.add_argument(
         "--no-beat-sync", action="store_true", help="the paper's plain 2-s units, not warped onto the beat"
     )
+    parser.add_argument("--speed-range", type=float, default=None)
     parser.add_argument("--beat-tracker", choices=("beatnet", "madmom", "librosa"))
     parser.add_argument("--beat-markers", action="store_true")
     parser.add_argument("--nla", action="store_true")
@@ -243,6 +246,10 @@ def run(argv) -> int:
             raise ValueError(f"--preset {args.preset}: not a preset (choose from {', '.join(presets)})")
         settings.preset = args.preset
         settings.beat_sync = not args.no_beat_sync
+        if args.speed_range is not None:
+            if not 1.05 <= args.speed_range <= 2.0:  # NaN too
+                raise ValueError(f"--speed-range {args.speed_range}: must be between 1.05 and 2 (default 1.41)")
+            settings.speed_range = args.speed_range
         settings.beat_markers, settings.push_to_nla = args.beat_markers, args.nla
         settings.song_to_sequencer = False  # placed below in any case, replacing an earlier song's strip
         if args.unison:

@@ -5,7 +5,7 @@ Commands:
   analyze SONG [--json] [--beat-tracker NAME]
                                  duration, units, tempo, beat count and the beat tracker used
   generate --audio SONG [--db DB] [--anchors FILE] [--seed N] [--variation V] [--preset NAME]
-           [--no-beat-sync] [--beat-tracker NAME] --out OUT.bvh
+           [--no-beat-sync] [--speed-range R] [--beat-tracker NAME] --out OUT.bvh
                                  the whole pipeline: a dance for the song, as BVH, and its path
   db-summary [DB] [--json]       unit count, minutes and sources of a motion database
   build-db OUT FILE... [--hop N] [--mapping MAP.json] [--mirror]
@@ -97,6 +97,15 @@ def _parser() -> argparse.ArgumentParser:
     p_gen.add_argument(
         "--no-beat-sync", action="store_true", help="the paper's plain 2-s units, not warped onto the song's beats"
     )
+    p_gen.add_argument(
+        "--speed-range",
+        type=float,
+        default=None,
+        metavar="R",
+        help="beat sync plays the dance at 1/R to R times its recorded speed, R from 1.05 to 2 (default "
+        "sqrt(2) = 1.41, the narrowest range from which every tempo can be reached; lower keeps the capture's "
+        "own timing and puts fewer steps on the beat)",
+    )
     _tracker_argument(p_gen)
     p_gen.add_argument("--out", required=True, help="output BVH; the path summary goes beside it as .txt")
     p_sum = sub.add_parser("db-summary", help="print a motion database's summary")
@@ -148,6 +157,7 @@ def _generate(args) -> None:
     """generate: the whole pipeline, a dance for the song as BVH with its path summary beside it."""
     from .files import check_output, summary_path, write_text_atomic
     from .formats.bvh_export import write_bvh
+    from .synthesis.beat_sync import describe_sync
     from .synthesis.generate import generate
     from .synthesis.presets import preset_settings
     from .synthesis.song_style import analysis_style
@@ -155,8 +165,13 @@ def _generate(args) -> None:
 
     check_output(args.out, "--out")
     settings = SynthesisSettings(
-        seed=args.seed, variation=args.variation, beat_sync=not args.no_beat_sync, beat_tracker=args.beat_tracker
+        seed=args.seed,
+        variation=args.variation,
+        beat_sync=not args.no_beat_sync,
+        beat_tracker=args.beat_tracker,
     )
+    if args.speed_range is not None:
+        settings.rate_limit = args.speed_range
     dance, db = generate(args.audio, args.db, args.anchors, preset_settings(args.preset, settings), _progress_bar())
     out = write_bvh(dance.result.motion, args.out)
     summary = write_text_atomic(summary_path(out), dance.path_summary(db) + "\n")
@@ -173,15 +188,8 @@ def _generate(args) -> None:
         print(f"  variation: cost {r.variation['percent_above_best']:+.1f} % against the search's best dance")
     if r.shares:
         print("  cost shares: " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in r.shares.items()))
-    sync = r.beat_sync
-    if "warning" in sync:
-        print(f"  warning: {sync['warning']}")
-    elif sync:
-        print(
-            f"  beat sync: {sync['matched']} of {sync['music_beats']} beats with a step on them; played at "
-            f"{sync['slowest']:.2f} to {sync['fastest']:.2f} times its speed, at most {sync['swing']:.2f}x "
-            "between the fastest and slowest within 2 s"
-        )
+    if r.beat_sync:
+        print(f"  beat sync: {describe_sync(r.beat_sync)}")
     print(f"  path: {summary}")
 
 

@@ -183,6 +183,9 @@ class PCDANCE_PT_advanced(_PCDancePanel, bpy.types.Panel):
         settings = context.scene.pcdance
         for name in ("seed", "variation", "alternative", "theta", "general_fraction", "delta", "blend_frames"):
             layout.prop(settings, name)
+        row = layout.row()
+        row.active = settings.beat_sync  # it shapes the warp only
+        row.prop(settings, "speed_range")
         layout.prop(settings, "preset")
         col = layout.column(heading="Cost Weights", align=True)
         for name in (

@@ -134,6 +134,17 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         ),
         default=True,
     )
+    speed_range: bpy.props.FloatProperty(
+        name="Speed Range",
+        description=(
+            "Beat sync plays the dance at most this many times faster or slower than it was captured. "
+            "1.41 (sqrt 2, the default) is the narrowest range from which every tempo can be reached; "
+            "lower keeps more of the capture's own timing and puts fewer steps on the beat"
+        ),
+        default=2.0**0.5,
+        min=1.05,
+        max=2.0,
+    )
     # Advanced: the paper's parameters, defaults as in the paper (see SynthesisSettings).
     theta: bpy.props.FloatProperty(
         name="Song Similarity (theta)",
@@ -357,6 +368,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             variation=self.variation,
             alternative=self.alternative,
             beat_sync=self.beat_sync,
+            rate_limit=self.speed_range,
         )
 
 

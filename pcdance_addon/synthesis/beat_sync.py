@@ -314,6 +314,17 @@ def rate_summary(times: np.ndarray, fps: float, window_seconds: float = UNIT_SEC
     return {"slowest": float(rate.min()), "fastest": float(rate.max()), "swing": swing}
 
 
+def describe_sync(sync: dict) -> str:
+    """A beat-sync summary (a SynthesisResult's ``beat_sync``) as the reports print it."""
+    if "warning" in sync:
+        return f"warning: {sync['warning']}"
+    return (
+        f"{sync['matched']} of {sync['music_beats']} beats with a step on them; played at {sync['slowest']:.2f} "
+        f"to {sync['fastest']:.2f} times its speed, at most {sync['swing']:.2f}x between the fastest and "
+        "slowest within 2 s"
+    )
+
+
 def warp_motion(motion: CanonicalMotion, warp: BeatWarp, n_frames: int) -> tuple[CanonicalMotion, np.ndarray]:
     """``n_frames`` frames of ``motion`` played on the warp's clock, and the dance time of each frame."""
     song_times = np.arange(n_frames) / motion.fps

@@ -92,7 +92,8 @@ class SynthesisSettings:
         check_tracker(self.beat_tracker)
         if not (np.isfinite(self.rate_limit) and 1.05 <= self.rate_limit <= 2.0):
             raise SettingError(
-                "rate_limit", f"{self.rate_limit}: the warp's rate limit must be between 1.05 and 2 (default 1.41)"
+                "speed range (rate_limit)",
+                f"{self.rate_limit}: beat sync's speed range must be between 1.05 and 2 (default 1.41)",
             )
         for name in ("blend_frames", "anchor_blend_frames", "seed", "alternative"):
             if getattr(self, name) < 0:

@@ -52,6 +52,8 @@ BATCH_ROWS = [
     (["--audio", "{song}", "--anchors", "{d}/folder"], "folder"),
     (["--audio", "{song}", "--anchors", "{d}/bool_time.json"], "'time' must be a number"),
     (["--audio", "{song}", "--variation", "9"], "--variation 9"),
+    (["--audio", "{song}", "--speed-range", "2.5"], "--speed-range 2.5: must be between 1.05 and 2"),
+    (["--audio", "{song}", "--speed-range", "nan"], "--speed-range nan"),
     (["--audio", "{song}", "--preset", "louder"], "--preset louder"),
     (["--audio", "{song}", "--seed", "-1"], "seed"),
     (["--audio", "{song}", "--resolution", "5x5"], "--resolution"),

@@ -160,6 +160,31 @@ def test_beat_sync_setting_changes_the_keys(fresh_scene):
     assert np.abs(synced - plain).max() > 0.05
 
 
+def test_speed_range_bounds_how_fast_the_dance_is_played_and_the_report_says_so(fresh_scene):
+    """Speed Range 1.1 keeps the warp's clock within 1/1.1 to 1.1 of the capture's speed; the default
+    (sqrt 2) uses more of its range on this song. The report gives the clock's slowest and fastest rate."""
+    import re
+
+    obj = _dancer()
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    assert scene.pcdance.speed_range == pytest.approx(2**0.5)
+
+    def dance():
+        assert bpy.ops.pcdance.generate() == {"FINISHED"}
+        keys = np.array([[k.co[1] for k in fc.keyframe_points] for fc in fcurves(obj.animation_data.action)])
+        found = re.search(r"played at ([\d.]+) to ([\d.]+) times its speed", scene.pcdance.last_report)
+        assert found, scene.pcdance.last_report
+        return keys, float(found[1]), float(found[2])
+
+    wide, wide_slowest, wide_fastest = dance()
+    scene.pcdance.speed_range = 1.1
+    narrow, slowest, fastest = dance()
+    assert 1 / 1.1 - 0.005 <= slowest <= fastest <= 1.1 + 0.005
+    assert wide_fastest > 1.2 or wide_slowest < 1 / 1.2  # the default range is used beyond 1.1 here
+    assert np.abs(wide - narrow).max() > 0.05  # and the keys written differ
+
+
 def test_no_armature_and_a_database_from_other_encoders_are_refused(fresh_scene, installed, tmp_path):
     core = importlib.import_module(f"{installed}.pcdance_addon")
     database = importlib.import_module(f"{installed}.pcdance_addon.formats.database")

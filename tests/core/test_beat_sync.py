@@ -139,6 +139,22 @@ def test_the_report_says_how_hard_the_clock_worked(small_db):
     assert 1.0 <= sync["swing"] <= 2.0 + 1e-6
 
 
+def test_a_narrower_speed_range_keeps_the_clock_within_it_and_the_report_says_so(small_db):
+    """rate_limit 1.1 (the panel's Speed Range): the clock stays within 1/1.1 to 1.1, where the default
+    goes beyond on the same beats, and describe_sync prints those rates."""
+    from pcdance_addon.synthesis.beat_sync import describe_sync
+
+    db, graph = small_db
+    music = np.arange(0.4, 12.0, 0.48)
+    wide = synthesize(db, graph, *_embeddings(db, 6), [], SynthesisSettings(), music).beat_sync
+    narrow = synthesize(db, graph, *_embeddings(db, 6), [], SynthesisSettings(rate_limit=1.1), music).beat_sync
+    assert 1 / 1.1 - 1e-6 <= narrow["slowest"] <= narrow["fastest"] <= 1.1 + 1e-6
+    assert wide["fastest"] > 1.1 or wide["slowest"] < 1 / 1.1
+    text = describe_sync(narrow)
+    assert f"{narrow['matched']} of {narrow['music_beats']} beats with a step on them" in text
+    assert f"played at {narrow['slowest']:.2f} to {narrow['fastest']:.2f} times its speed" in text
+
+
 def test_beat_sync_off_is_the_plain_dance_and_no_beats_warns(small_db):
     db, graph = small_db
     emb = _embeddings(db, 6)
