@@ -1,12 +1,14 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Choose beat sync's tempo weight on the validation split, never the test split.
 
-    python -m tools.choose_tempo_weight [--weights 0 3 10 30 100] [--resamples 200]
+    python -m tools.choose_tempo_weight [--weights 0 3 10 30 100] [--seeds 3] [--resamples 200]
 
 Dance with Melody's training dances are split once more (``eval_data.validation_split``): the
 database is made of 25 of them, and the other 6 are the songs. Every weight is run with beat sync
-on, beside beat sync off (the paper's plain units). Bootstrap over the songs gives each figure a
-90 % interval.
+on, beside beat sync off (the paper's plain units), with synthesis seeds 0 .. seeds-1 (seed 0 is the
+best dance, the others variations near it): each figure is the mean over the seeds, and bootstrap
+over the songs of the seed-averaged dances gives it a 90 % interval. One seed was the default until
+2026-12-15; with three the rule picked another weight (README, On the beat).
 
 The rule, fixed before any run: a weight is admissible when its FID_k, FID_g and foot skating are
 no worse than the upper end of beat sync off's interval, and its style accuracy no lower than beat
@@ -58,21 +60,25 @@ def choose(results: dict) -> str | None:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--weights", type=float, nargs="+", default=[0.0, 3.0, 10.0, 30.0, 100.0])
+    parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--resamples", type=int, default=RESAMPLES)
     args = parser.parse_args(argv)
     bad = [w for w in args.weights if not (np.isfinite(w) and w >= 0)]
-    if bad or args.resamples < 1:
-        parser.error(f"--weights must be finite and zero or positive (got {bad}), --resamples at least 1")
-    h = Harness(tiny=False, seeds=1, validation=True)
+    if bad or args.resamples < 1 or args.seeds < 1:
+        parser.error(f"--weights must be finite and zero or positive (got {bad}), --seeds and --resamples at least 1")
+    h = Harness(tiny=False, seeds=args.seeds, validation=True)
     reference = _reference(h)
-    print(f"validation songs: {', '.join(s.name for s in h.songs)}; database of {h.db.n_units} units")
+    print(
+        f"validation songs: {', '.join(s.name for s in h.songs)}; database of {h.db.n_units} units; "
+        f"seeds 0-{args.seeds - 1}"
+    )
     rows = {"beat sync off": Row("beat sync off", "pcdance", settings={"beat_sync": False})}
     for w in args.weights:
         rows[f"tempo {w:g}"] = Row(f"tempo {w:g}", "pcdance", settings={"cost": CostWeights(tempo=w)})
     results = {}
     print("row            " + "".join(f"{m:>24s}" for m in METRICS) + "  admissible")
     for name, row in rows.items():
-        results[name] = figures(h, [h.run_row(row, 0)], reference, args.resamples)
+        results[name] = figures(h, [h.run_row(row, k) for k in range(args.seeds)], reference, args.resamples)
         ok = (
             "-" if name == "beat sync off" else ("yes" if admissible(results[name], results["beat sync off"]) else "no")
         )

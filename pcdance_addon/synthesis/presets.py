@@ -21,10 +21,11 @@ PRESETS = {
     "on-the-beat": {
         "label": "On the Beat (validated)",
         "about": (
-            "Tempo Fit 30: the weight python -m tools.choose_tempo_weight picked on the validation split "
-            "(BAS 0.428 against 0.417 for 10, FID_g 17.0 against 22.8, FID_k 32.7 against 28.8; README, On the beat)"
+            "Tempo Fit 100: the weight python -m tools.choose_tempo_weight picked on the validation split over "
+            "seeds 0-2 (BAS 0.472 against 0.424 for 10, FID_g 13.7 against 21.4, FID_k 32.3 against 29.5, "
+            "skating 1.39 cm/s against its bound 1.41; README, On the beat)"
         ),
-        "cost": {"tempo": 30.0},
+        "cost": {"tempo": 100.0},
         "search": {},
     },
 }

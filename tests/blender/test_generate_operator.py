@@ -252,7 +252,7 @@ def test_a_preset_sets_the_weights_and_the_dance_follows(fresh_scene, installed)
     settings = bpy.context.scene.pcdance
     assert settings.preset == "default" and settings.lambda_tempo == 10.0 and settings.lambda_transition == 2.0
     settings.preset = "on-the-beat"
-    assert settings.lambda_tempo == 30.0 and settings.synthesis_settings().cost.tempo == 30.0
+    assert settings.lambda_tempo == 100.0 and settings.synthesis_settings().cost.tempo == 100.0
     tuned, _ = generate.generate(SONG, settings=settings.synthesis_settings())
     settings.preset = "default"
     assert settings.lambda_tempo == 10.0

@@ -46,7 +46,7 @@ def test_the_admissible_weight_with_the_highest_bas_is_chosen():
     assert choose({"beat sync off": BASELINE, "tempo 100": results["tempo 100"]}) is None
 
 
-@pytest.mark.parametrize("args", [["--weights", "-1"], ["--weights", "nan"], ["--resamples", "0"]])
+@pytest.mark.parametrize("args", [["--weights", "-1"], ["--weights", "nan"], ["--resamples", "0"], ["--seeds", "0"]])
 def test_bad_arguments_exit_with_a_message_before_any_work(args, capsys):
     with pytest.raises(SystemExit) as stop:
         main(args)

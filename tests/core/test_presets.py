@@ -38,7 +38,7 @@ def test_the_default_preset_is_the_papers_weights():
 def test_a_preset_keeps_the_other_settings_and_changes_the_dance():
     base = SynthesisSettings(seed=3, beat_sync=True)
     tuned = preset_settings("on-the-beat", base)
-    assert tuned.cost.tempo == 30.0 and tuned.seed == 3 and base.cost.tempo == 10.0
+    assert tuned.cost.tempo == 100.0 and tuned.seed == 3 and base.cost.tempo == 10.0
     song = FIXTURES / "xmoto_madeirastew_trim.ogg"
     a, _ = generate(song, settings=SynthesisSettings())
     b, _ = generate(song, settings=preset_settings("on-the-beat"))
