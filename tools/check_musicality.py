@@ -4,6 +4,7 @@
     python -m tools.check_musicality [--songs SONG ...] [--db DB] [--seed N]    (make check-musicality)
     python -m tools.check_musicality --seeds N    (the same over seeds 0 .. N-1, with their spread)
     python -m tools.check_musicality --crowd N    (a crowd of N per song, every dancer checked)
+    python -m tools.check_musicality --preset on-the-beat    (any of these with a weight preset)
 
 For every song that ``../shared/data/get-music.sh`` unpacks (or the ``--songs`` given), a dance is
 generated with the default database, with beat sync on and off. The check is independent of the
@@ -40,6 +41,7 @@ from scipy.signal import argrelextrema
 from pcdance_addon.errors import PCDanceError
 from pcdance_addon.motion.features import foot_skating
 from pcdance_addon.synthesis.generate import generate
+from pcdance_addon.synthesis.presets import PRESETS, preset_settings
 from pcdance_addon.synthesis.synthesize import SynthesisSettings
 from tools.eval_metrics import jerk
 from tools.reference_beats import essentia_beats, librosa_beats, librosa_click_lag
@@ -77,9 +79,10 @@ def tracker_agreement(reference: np.ndarray, estimate: np.ndarray, window: float
     return f, float(np.median(nearest[close])) if close.any() else 0.0
 
 
-def measure(song: Path, beat_sync: bool, db=None, seed: int = 0, lag: float = 0.0) -> dict:
-    """One dance for ``song`` and its figures."""
-    dance, _ = generate(song, db, settings=SynthesisSettings(seed=seed, beat_sync=beat_sync))
+def measure(song: Path, beat_sync: bool, db=None, seed: int = 0, lag: float = 0.0, preset: str = "default") -> dict:
+    """One dance for ``song`` with the weights of ``preset``, and its figures."""
+    settings = preset_settings(preset, SynthesisSettings(seed=seed, beat_sync=beat_sync))
+    dance, _ = generate(song, db, settings=settings)
     return measure_dance(song, dance, beat_sync, lag)
 
 
@@ -144,14 +147,14 @@ def print_ceiling(out_of_reach: list[str], songs: int) -> None:
     )
 
 
-def check_crowds(songs, n: int, db=None) -> int:
+def check_crowds(songs, n: int, db=None, preset: str = "default") -> int:
     """A crowd of ``n`` per song (``synthesis.crowd``), every dancer measured as a single dance is."""
     from pcdance_addon.synthesis.crowd import generate_crowd
 
     passed = total = 0
     for song in songs:
         try:
-            crowd = generate_crowd(song, n, db)
+            crowd = generate_crowd(song, n, db, settings=preset_settings(preset))
         except PCDanceError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
@@ -200,7 +203,7 @@ def seed_summary(rows: list[dict]) -> dict:
     }
 
 
-def check_seeds(songs, seeds: int, db=None) -> int:
+def check_seeds(songs, seeds: int, db=None, preset: str = "default") -> int:
     """Every song with seeds 0 .. seeds-1, beat sync on and off: a song's figures with their spread
     over seeds, since one seed's skating or jerk moves by more than beat sync's effect on some songs."""
     summaries = []
@@ -213,7 +216,7 @@ def check_seeds(songs, seeds: int, db=None) -> int:
         for seed in range(seeds):
             for beat_sync in (True, False):
                 try:
-                    rows.append(measure(song, beat_sync, db, seed) | {"seed": seed})
+                    rows.append(measure(song, beat_sync, db, seed, preset=preset) | {"seed": seed})
                 except PCDanceError as exc:
                     print(f"error: {exc}", file=sys.stderr)
                     return 2
@@ -248,6 +251,7 @@ def main(argv=None) -> int:
     parser.add_argument("--songs", nargs="*", type=Path, help="songs (default: the get-music.sh tracks)")
     parser.add_argument("--db", default=None, help="motion database (default: the one that ships)")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--preset", default="default", choices=sorted(PRESETS), help="weight preset")
     parser.add_argument("--crowd", type=int, default=0, help="instead: a crowd of N per song, every dancer checked")
     parser.add_argument(
         "--seeds", type=int, default=0, help="instead: seeds 0 .. N-1 per song, each song's figures with their spread"
@@ -262,9 +266,9 @@ def main(argv=None) -> int:
 
         songs = xmoto_tracks()
     if args.crowd:
-        return check_crowds(songs, args.crowd, args.db)
+        return check_crowds(songs, args.crowd, args.db, args.preset)
     if args.seeds:
-        return check_seeds(songs, args.seeds, args.db)
+        return check_seeds(songs, args.seeds, args.db, args.preset)
     lag = librosa_click_lag()
     print(f"librosa's beats come {1000 * lag:+.0f} ms after the clicks of click tracks (90, 120, 150 bpm)")
     header = (
@@ -276,7 +280,7 @@ def main(argv=None) -> int:
     for song in songs:
         for beat_sync in (True, False):
             try:
-                r = measure(song, beat_sync, args.db, args.seed, lag)
+                r = measure(song, beat_sync, args.db, args.seed, lag, args.preset)
             except PCDanceError as exc:
                 print(f"error: {exc}", file=sys.stderr)
                 return 2

@@ -68,3 +68,14 @@ def test_the_rules_ceiling_names_the_songs_where_no_dance_on_the_addons_beats_ca
     print_ceiling([r["song"] for r in rows if not on_the_beat(r, "ceiling")], len(rows))
     out = capsys.readouterr().out
     assert "would pass on 1 of 2 songs (not on double and late: the rule is out of reach there)" in out
+
+
+def test_a_preset_changes_the_dance_the_check_measures():
+    """--preset: the check dances the song with the preset's weights (the fixture clip, beat sync on)."""
+    from tests.conftest import FIXTURES
+    from tools.check_musicality import measure
+
+    song = FIXTURES / "xmoto_madeirastew_trim.ogg"
+    plain, tuned = measure(song, True), measure(song, True, preset="on-the-beat")
+    assert (plain["bas"], plain["skating_cm_s"]) != (tuned["bas"], tuned["skating_cm_s"])
+    assert plain["ceiling"] == tuned["ceiling"]  # the song's beats do not depend on the weights
