@@ -104,6 +104,10 @@ def apply_crowd(context, crowd: CrowdRequest, result, seconds: float) -> str:
         f"{result.closest_cm:.0f} cm apart, costs {min(costs):+.1f} to {max(costs):+.1f} % against the best "
         f"dance, {seconds:.1f} s"
     )
+    synced = [d.result.beat_sync for d in result.dances if "warning" not in d.result.beat_sync]
+    if synced and all("matched" in sync for sync in synced):
+        hits = [sync["matched"] for sync in synced]
+        text += f"; a step on {min(hits)} to {max(hits)} of the song's {synced[0]['music_beats']} beats"
     if result.unison:
         spans = ", ".join(f"{a:.1f} to {b:.1f} s" for a, b in result.unison)
         text += f"; in unison over {spans}"

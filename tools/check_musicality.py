@@ -24,8 +24,8 @@ Also printed: cuts per minute, foot skating (cm/s) and the mean joint jerk at cu
 to tell the warp's failures from the trackers' disagreements, BAS against the beats the warp was
 given (the add-on's own tracker), how well the two trackers agree (F-measure, 70 ms window), and by
 how much librosa's beats trail the add-on's where they agree, and the rule's ceiling: the score of a
-dance whose motion beats fall exactly on the add-on's beats (below the rule, no dance timed by the
-add-on's tracker can pass on that song). Last, for reading the librosa figures:
+dance whose motion beats fall exactly on the add-on's beats (below the rule, no dance on those beats
+alone passes on that song). Last, for reading the librosa figures:
 librosa's own lag on click tracks (true beats known) is measured, and the pass count against
 librosa's beats moved back by it is printed beside the rule's, which does not use it.
 """
@@ -126,9 +126,10 @@ def measure_dance(song: Path, dance, beat_sync: bool = True, lag: float = 0.0) -
         "matched": dance.result.beat_sync.get("matched", 0),
         "music_beats": dance.result.beat_sync.get("music_beats", 0),
         "bas_own": bas(own, motion_beats),
-        # The most a dance timed by the add-on's tracker can score by the rule: its motion beats on
-        # exactly the add-on's beats. Below 0.30, or under twice its shifted score, the rule cannot
-        # be met on this song by any dance on those beats, however well it hits them.
+        # What a dance timed by the add-on's tracker scores by the rule when its motion beats fall on
+        # exactly the add-on's beats. Below 0.30, or under twice its shifted score, no dance on those
+        # beats meets the rule on this song, however well it hits them; one can score more only by
+        # stepping between them too, on beats of librosa's the add-on's tracker does not hear.
         "ceiling": bas(music, own),
         "ceiling_shifted": bas(music + half, own),
         "tracker_f": agreement,
@@ -141,9 +142,10 @@ def measure_dance(song: Path, dance, beat_sync: bool = True, lag: float = 0.0) -
 
 def print_ceiling(out_of_reach: list[str], songs: int) -> None:
     """The rule's ceiling line: on how many songs a dance exactly on the add-on's beats would pass."""
+    why = f" (not on {', '.join(out_of_reach)}: out of reach there for a dance on those beats)"
     print(
         f"  a dance exactly on the add-on's beats would pass on {songs - len(out_of_reach)} of {songs} songs"
-        + (f" (not on {', '.join(out_of_reach)}: the rule is out of reach there)" if out_of_reach else "")
+        + (why if out_of_reach else "")
     )
 
 

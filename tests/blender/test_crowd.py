@@ -8,6 +8,7 @@ not on the core's motions.
 import importlib
 import itertools
 import os
+import re
 import subprocess
 import sys
 import types
@@ -74,6 +75,9 @@ def test_a_crowd_of_five_dances_five_different_dances_that_do_not_collide(fresh_
     assert "5 dancers" in scene.pcdance.last_report
     # The report gives how far the dancers' costs are from the best dance (dancer 1 dances it).
     assert "+0.0 to +" in scene.pcdance.last_report and "% against the best dance" in scene.pcdance.last_report
+    # And how many of the song's beats the dancers step on (BeatNet hears 19 on this clip).
+    hits = re.search(r"a step on (\d+) to (\d+) of the song's (\d+) beats", scene.pcdance.last_report)
+    assert hits and 0 < int(hits[1]) <= int(hits[2]) <= int(hits[3]) == 19, scene.pcdance.last_report
     heads = _world_heads(dancers)
     assert min(_pairwise_cm(heads)) > MIN_DISTANCE_CM
     assert _closest_roots_m(heads) > CLEARANCE_M
@@ -91,10 +95,10 @@ def _every_dancer_follows_the_beat(heads, first_frame):
     evaluated world heads, BAS against librosa's beats and against them shifted by half a beat.
 
     Every dancer scores above its shifted score and the crowd on average at least 1.4 times it, as
-    in the core tier (tests/core/test_crowd.py). The check's floor of 0.30 is out of reach on this
-    clip for any dance timed by the add-on's tracker: librosa hears it at 187 bpm, BeatNet at 94, and
-    librosa's beats come 47 ms later, so a dance exactly on BeatNet's beats scores 0.303 (printed
-    by ``python -m tools.check_musicality --crowd 5 --songs`` this clip)."""
+    in the core tier (tests/core/test_crowd.py). The check's floor of 0.30 is all but out of reach
+    on this clip for a dance timed by the add-on's tracker: librosa hears it at 187 bpm, BeatNet at
+    94, and librosa's beats come 47 ms later, so a dance exactly on every one of BeatNet's beats
+    scores 0.303 (printed by ``python -m tools.check_musicality --crowd 5 --songs`` this clip)."""
     from tools.check_musicality import bas, speed_minima
     from tools.reference_beats import librosa_beats
 

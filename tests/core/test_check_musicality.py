@@ -67,7 +67,7 @@ def test_the_rules_ceiling_names_the_songs_where_no_dance_on_the_addons_beats_ca
     assert rows[1]["ceiling"] < 0.30 < rows[0]["ceiling"]
     print_ceiling([r["song"] for r in rows if not on_the_beat(r, "ceiling")], len(rows))
     out = capsys.readouterr().out
-    assert "would pass on 1 of 2 songs (not on double and late: the rule is out of reach there)" in out
+    assert "would pass on 1 of 2 songs (not on double and late: out of reach there for a dance on those beats)" in out
 
 
 def test_a_preset_changes_the_dance_the_check_measures():
