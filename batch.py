@@ -247,8 +247,10 @@ def run(argv) -> int:
         settings.preset = args.preset
         settings.beat_sync = not args.no_beat_sync
         if args.speed_range is not None:
-            if not 1.05 <= args.speed_range <= 2.0:  # NaN too
-                raise ValueError(f"--speed-range {args.speed_range}: must be between 1.05 and 2 (default 1.41)")
+            # The scene's property would clamp a value outside its range without a word: the core's
+            # rule refuses it first, by name.
+            synthesize = importlib.import_module(f"{pkg}.pcdance_addon.synthesis.synthesize")
+            synthesize.SynthesisSettings(rate_limit=args.speed_range).check()
             settings.speed_range = args.speed_range
         settings.beat_markers, settings.push_to_nla = args.beat_markers, args.nla
         settings.song_to_sequencer = False  # placed below in any case, replacing an earlier song's strip

@@ -109,6 +109,24 @@ def test_batch_names_the_beat_tracker_and_takes_another(installed, tmp_path):
     assert (tmp_path / "beatnet.bvh").read_bytes() != (tmp_path / "librosa.bvh").read_bytes()
 
 
+def test_batch_speed_range_bounds_the_warps_clock_and_the_log_says_so(installed, tmp_path):
+    """--speed-range 1.1: the log's slowest and fastest rates stay within 1/1.1 to 1.1, where the
+    default goes beyond on this song, and the dance written differs."""
+    import re
+
+    def rates(run):
+        assert run.returncode == 0, run.stderr[-2000:]
+        found = re.search(r"played at ([\d.]+) to ([\d.]+) times its speed", run.stderr)
+        assert found, run.stderr[-2000:]
+        return float(found[1]), float(found[2])
+
+    wide = rates(_batch(installed, "--audio", SONG, "--bvh", tmp_path / "wide.bvh"))
+    slowest, fastest = rates(_batch(installed, "--audio", SONG, "--speed-range", 1.1, "--bvh", tmp_path / "narrow.bvh"))
+    assert 1 / 1.1 - 0.005 <= slowest <= fastest <= 1.1 + 0.005
+    assert wide[1] > 1.2 or wide[0] < 1 / 1.2
+    assert (tmp_path / "wide.bvh").read_bytes() != (tmp_path / "narrow.bvh").read_bytes()
+
+
 def test_batch_dances_a_named_armature_with_a_bone_map_file(installed, tmp_path):
     """A rig whose names no table knows: refused without a map, danced with --bone-map."""
     from tests.blender import rigs
