@@ -78,10 +78,11 @@ def test_a_crowd_of_five_dances_five_different_dances_that_do_not_collide(fresh_
     # And how many of the song's beats the dancers step on (BeatNet hears 19 on this clip).
     hits = re.search(r"a step on (\d+) to (\d+) of the song's (\d+) beats", scene.pcdance.last_report)
     assert hits and 0 < int(hits[1]) <= int(hits[2]) <= int(hits[3]) == 19, scene.pcdance.last_report
-    heads = _world_heads(dancers)
+    every_frame = _world_heads(dancers, step=1)  # the beat needs every frame; distances every 4th
+    heads = every_frame[:, ::4]
     assert min(_pairwise_cm(heads)) > MIN_DISTANCE_CM
     assert _closest_roots_m(heads) > CLEARANCE_M
-    _every_dancer_follows_the_beat(_world_heads(dancers, step=1), scene.frame_start)
+    _every_dancer_follows_the_beat(every_frame, scene.frame_start)
     # The active armature's dance is the one Generate gives it alone (seed 0, the best).
     first = np.array([fc.keyframe_points[40].co[1] for fc in _fcurves(dancers[0])])
     bpy.context.view_layer.objects.active = dancers[0]
