@@ -27,8 +27,10 @@ Options:
   --variation V       how far a seed's dance may stray from the best, 0 to 2 (default 0.25)
   --preset NAME       weight preset: default (the paper's weights), on-the-beat or varied (see README)
   --leave-out TAGS    sources the dance may not use, by tag or name, comma-separated (the default
-                      database's tags: salsa, ballet, modern, folk, animal, novelty); default: none
+                      database's tags: salsa, ballet, modern, folk, animal, novelty); default: novelty,
+                      '' keeps every source
   --no-beat-sync      the paper's plain 2-s units instead of the dance warped onto the song's beats
+  --no-foot-lock      leave the feet as the material has them instead of held where they land
   --speed-range R     beat sync plays the dance at 1/R to R times its recorded speed, R from 1.05 to 2
                       (default 1.41, the narrowest range from which every tempo can be reached)
   --beat-tracker NAME beatnet (default: licence-clean, CC BY 4.0 weights), madmom (non-commercial
@@ -78,10 +80,11 @@ def _arguments(argv):
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--variation", type=float, default=0.25)
     parser.add_argument("--preset", default="default")
-    parser.add_argument("--leave-out", default="")
+    parser.add_argument("--leave-out", default="novelty")
     parser.add_argument(
         "--no-beat-sync", action="store_true", help="the paper's plain 2-s units, not warped onto the beat"
     )
+    parser.add_argument("--no-foot-lock", action="store_true", help="leave the feet sliding as the material has them")
     parser.add_argument("--speed-range", type=float, default=None)
     parser.add_argument("--beat-tracker", choices=("beatnet", "madmom", "librosa"))
     parser.add_argument("--beat-markers", action="store_true")
@@ -250,6 +253,7 @@ def run(argv) -> int:
         settings.preset = args.preset
         settings.leave_out = args.leave_out
         settings.beat_sync = not args.no_beat_sync
+        settings.foot_lock = not args.no_foot_lock
         if args.speed_range is not None:
             # The scene's property would clamp a value outside its range without a word: the core's
             # rule refuses it first, by name.

@@ -120,6 +120,7 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     With the scene's playback settings on (the default), the song goes in the sequencer when the
     scene has no PC-Dance strip yet, so Play is heard. Beat Markers and Push to NLA are opt-in.
     """
+    from ..pcdance_addon.motion.foot_lock import describe_feet
     from ..pcdance_addon.synthesis.beat_sync import describe_sync
     from ..scene.action_writer import push_to_nla, write_action
     from ..scene.rig_binding import constrained_bones, switch_rigify_limbs_to_fk
@@ -142,6 +143,10 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     text += f", {seconds:.1f} s"
     if r.beat_sync:
         text += f"; beat sync: {describe_sync(r.beat_sync)}"
+    if r.feet:
+        text += f"; {describe_feet(r.feet)}"
+    if not r.repetition.get("exact", True):
+        text += f"; warning: repeats counted over the last {r.repetition['looked_back']} units only (graph too large)"
     if request.binding.family != "pcdance":
         text += f"; retargeted ({request.binding.family}), feet lifted up to {moved.foot_lift_cm:.1f} cm"
     if request.binding.family == "rigify_fk" and switch_rigify_limbs_to_fk(obj):

@@ -5,7 +5,7 @@ Commands:
   analyze SONG [--json] [--beat-tracker NAME]
                                  duration, units, tempo, beat count and the beat tracker used
   generate --audio SONG [--db DB] [--anchors FILE] [--seed N] [--variation V] [--preset NAME]
-           [--no-beat-sync] [--speed-range R] [--beat-tracker NAME] --out OUT.bvh
+           [--no-beat-sync] [--no-foot-lock] [--speed-range R] [--beat-tracker NAME] --out OUT.bvh
                                  the whole pipeline: a dance for the song, as BVH, and its path
   db-summary [DB] [--json]       unit count, minutes and sources of a motion database
   build-db OUT FILE... [--hop N] [--mapping MAP.json] [--mirror]
@@ -96,13 +96,16 @@ def _parser() -> argparse.ArgumentParser:
     p_gen.add_argument("--preset", default="default", help="weight preset: default, on-the-beat or varied (see README)")
     p_gen.add_argument(
         "--leave-out",
-        default="",
+        default="novelty",
         metavar="TAGS",
         help="sources the dance may not use, by tag or name, comma-separated (the default database's tags: "
-        "salsa, ballet, modern, folk, animal, novelty); default: none",
+        "salsa, ballet, modern, folk, animal, novelty); default: novelty; '' keeps every source",
     )
     p_gen.add_argument(
         "--no-beat-sync", action="store_true", help="the paper's plain 2-s units, not warped onto the song's beats"
+    )
+    p_gen.add_argument(
+        "--no-foot-lock", action="store_true", help="leave the feet as the material has them, not held where they land"
     )
     p_gen.add_argument(
         "--speed-range",
@@ -164,6 +167,7 @@ def _generate(args) -> None:
     """generate: the whole pipeline, a dance for the song as BVH with its path summary beside it."""
     from .files import check_output, summary_path, write_text_atomic
     from .formats.bvh_export import write_bvh
+    from .motion.foot_lock import describe_feet
     from .synthesis.beat_sync import describe_sync
     from .synthesis.generate import generate
     from .synthesis.presets import preset_settings
@@ -175,8 +179,9 @@ def _generate(args) -> None:
         seed=args.seed,
         variation=args.variation,
         beat_sync=not args.no_beat_sync,
+        foot_lock=not args.no_foot_lock,
         beat_tracker=args.beat_tracker,
-        leave_out=tuple(w for w in args.leave_out.split(",") if w.strip()),
+        leave_out=tuple(w.strip() for w in args.leave_out.split(",") if w.strip()),
     )
     if args.speed_range is not None:
         settings.rate_limit = args.speed_range
@@ -191,6 +196,12 @@ def _generate(args) -> None:
         print(f"  anchor {k}: {before:.1f} cm before the blend, {after:.2g} cm after")
     sk = r.skating
     print(f"  foot sliding: {sk['near_cuts']:.3f} m/s near cuts, {sk['inside_units']:.3f} inside units")
+    if r.feet:
+        print(f"  foot lock: {describe_feet(r.feet)}")
+    if not r.repetition.get("exact", True):
+        print(
+            f"  warning: repeats were counted over the last {r.repetition['looked_back']} units only (graph too large)"
+        )
     print("  time: " + ", ".join(f"{k} {v:.2f} s" for k, v in dance.timings.items()))
     if r.variation:
         print(f"  variation: cost {r.variation['percent_above_best']:+.1f} % against the search's best dance")

@@ -123,7 +123,7 @@ def write_card(db, errors, db_path: Path, card: Path, seconds: float):
         f"- SHA-256: `{digest}`",
         "- Sources: CMU Graphics Lab Motion Capture Database only. " + CMU_LICENSE + ".",
         "- Every clip is in twice: as recorded, and its left-right mirror image (sources named '... (mirrored)').",
-        "- Every unit carries its motion beats (schema 3): " + beat_kinds(db) + ".",
+        "- Every unit carries its motion beats (schema 3) and its motion intensity (schema 4): " + beat_kinds(db) + ".",
         "- Not included: Dance with Melody (may not ship); CMU 55_01 (FBX only, needs Blender's importer).",
         "- Subject 143 (Macarena) is read at 60 fps, not the 120 fps of CMU's index: at 120 fps its eight arm",
         "  moves come every 0.38 s (158 bpm) against the song's 103 bpm; at 60 fps every 0.76 s (79 bpm).",

@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Is it a dance or a loop? Variety, energy and sources of the dances, beside their beat and feet.
 
-    python -m tools.check_variety [--songs SONG ...] [--seeds N] [--no-validation] [--db DB]
-                                  [--preset NAME] [--window UNITS]
+    python -m tools.check_variety [--songs SONG ...] [--seeds N] [--no-validation | --validation-only]
+                                  [--db DB] [--preset NAME] [--window UNITS] [--alpha A] [--energy W]
+                                  [--leave-out TAGS]
 
 For the 7 songs that ``../shared/data/get-music.sh`` unpacks and the Dance with Melody validation
 songs (``tools/split.json``; not the test split), with seeds 0 .. N-1 (default 5), a dance with the
@@ -19,8 +20,10 @@ measured, from the dance's joint positions and path only):
 Each criterion of the issue "A dance, not a loop" is then counted over every song and seed: pose
 recurrence at most 0.25, energy at least 0.75 of the database's, no source over 20 %, at least half
 the units distinct, BAS at least 0.30 and twice its shifted score on every judged song.
-``--window`` sets the search's repetition window p (units; 0 the whole song) and ``--alpha`` the
-repetition term's scale, for experiments; either overrides the preset's.
+``--window`` sets the search's repetition window p (units; 0 the whole song), ``--alpha`` the
+repetition term's scale, ``--energy`` the energy term's weight and ``--leave-out`` the sources left
+out (comma-separated tags or names, "" for none), for experiments; each overrides the preset's.
+``--validation-only`` checks the validation songs alone: what a preset is chosen on.
 Needs essentia and mir_eval (``make check-musicality`` installs them) and madmom.
 """
 
@@ -95,10 +98,11 @@ def passes(row: dict, name: str) -> bool:
     return row[name] <= limit if kind == "<=" else row[name] >= limit
 
 
-def songs_to_check(validation: bool) -> list[Path]:
+def songs_to_check(validation: bool, unseen: bool = True) -> list[Path]:
+    """get-music.sh's songs (``unseen``) and the Dance with Melody validation songs (``validation``)."""
     from tools.check_music import xmoto_tracks
 
-    songs = list(xmoto_tracks())
+    songs = list(xmoto_tracks()) if unseen else []
     if validation:
         from tools.eval_data import validation_split
         from tools.shared_data import data_set
@@ -137,19 +141,25 @@ def main(argv=None) -> int:
         "--songs", nargs="*", type=Path, help="songs (default: get-music.sh's and the validation songs)"
     )
     parser.add_argument("--seeds", type=int, default=5, help="seeds 0 .. N-1 per song (default 5)")
-    parser.add_argument("--no-validation", action="store_true", help="without the Dance with Melody validation songs")
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument("--no-validation", action="store_true", help="without the Dance with Melody validation songs")
+    which.add_argument("--validation-only", action="store_true", help="the Dance with Melody validation songs alone")
     parser.add_argument("--db", default=None, help="motion database (default: the one that ships)")
     parser.add_argument("--preset", default="default", choices=sorted(PRESETS), help="weight preset")
     parser.add_argument("--window", type=int, default=None, help="the search's repetition window p, in units")
     parser.add_argument("--alpha", type=float, default=None, help="the repetition term's scale alpha (eq. 15)")
+    parser.add_argument("--energy", type=float, default=None, help="the energy term's weight")
+    parser.add_argument("--leave-out", default=None, help="sources left out: comma-separated tags or names")
     args = parser.parse_args(argv)
     if args.seeds < 1:
         parser.error(f"--seeds {args.seeds}: give a number of seeds, 1 or more")
     if args.window is not None and args.window < 0:
         parser.error(f"--window {args.window}: give a number of units, 0 (the whole song) or more")
-    if args.alpha is not None and not args.alpha >= 0:
-        parser.error(f"--alpha {args.alpha}: give a scale of 0 or more")
-    songs = args.songs or songs_to_check(not args.no_validation)
+    for name in ("alpha", "energy"):
+        value = getattr(args, name)
+        if value is not None and not (np.isfinite(value) and value >= 0):
+            parser.error(f"--{name} {value}: give a finite weight of 0 or more")
+    songs = args.songs or songs_to_check(not args.no_validation, not args.validation_only)
     try:
         from pcdance_addon import DEFAULT_DATABASE
 
@@ -168,6 +178,10 @@ def main(argv=None) -> int:
             for name in ("window", "alpha"):
                 if getattr(args, name) is not None:
                     settings = replace(settings, search=replace(settings.search, **{name: getattr(args, name)}))
+            if args.energy is not None:
+                settings = replace(settings, cost=replace(settings.cost, energy=args.energy))
+            if args.leave_out is not None:
+                settings = replace(settings, leave_out=tuple(t.strip() for t in args.leave_out.split(",") if t.strip()))
             try:
                 row, reference = measure(song, settings, db, args.db, reference)
             except PCDanceError as exc:

@@ -24,6 +24,8 @@ import numpy as np
 from pcdance_addon import MODELS_DIR
 from pcdance_addon.motion.beats import beat_alignment_score, motion_beats
 from pcdance_addon.motion.features import foot_skating
+from pcdance_addon.music.features import unit_intensity
+from pcdance_addon.music.structure import unit_repeats
 from pcdance_addon.synthesis.compose import compose
 from pcdance_addon.synthesis.costs import CostWeights
 from pcdance_addon.synthesis.encoders import embed_dance, embed_music
@@ -206,6 +208,8 @@ class Harness:
                     anchors,
                     settings,
                     song.beats,
+                    music_intensity=unit_intensity(song.rhythm),
+                    music_repeats=unit_repeats(song.logmel),
                 )
                 motion, cuts = result.motion, result.cuts
                 extra = {"terms": result.terms, "anchor_error": result.anchor_error_cm, "path": result.path}

@@ -27,7 +27,9 @@ class PCDANCE_PT_main(_PCDancePanel, bpy.types.Panel):
             row.label(text="Generating...", icon="SORTTIME")
             row.operator("pcdance.cancel_generation", icon="CANCEL")
         else:
-            layout.prop(settings, "beat_sync")
+            row = layout.row()
+            row.prop(settings, "beat_sync")
+            row.prop(settings, "foot_lock")
             if settings.song_analysing:
                 layout.label(text="Generate waits for the song's analysis", icon="SORTTIME")
             layout.operator("pcdance.generate", icon="PLAY")
@@ -200,10 +202,12 @@ class PCDANCE_PT_advanced(_PCDancePanel, bpy.types.Panel):
             "repetition_alpha",
             "repetition_window",
             "mirror_repeat",
+            "song_repeat",
             "lambda_stretch",
             "stretch_beta",
             "lambda_anchor",
             "lambda_tempo",
+            "lambda_energy",
         ):
             col.prop(settings, name)
 

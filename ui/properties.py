@@ -110,10 +110,10 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         name="Leave Out",
         description=(
             "Sources the dance may not use, by tag or source name, comma-separated. The default database's "
-            "tags: salsa, ballet, modern, folk, animal, novelty (the Macarena and the chicken dance). Empty: "
-            "every source"
+            "tags: salsa, ballet, modern, folk, animal, novelty (the Macarena and the chicken dance). The "
+            "default leaves out the novelty clips, which otherwise fill most of a dance. Empty: every source"
         ),
-        default="",
+        default="novelty",  # SynthesisSettings.leave_out
     )
     seed: bpy.props.IntProperty(
         name="Seed",
@@ -140,6 +140,15 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         description=(
             "Time-warp the dance so its steps land on the song's beats (PC-Dance's own, beyond the paper). "
             "Off gives the paper's plain 2-second units"
+        ),
+        default=True,
+    )
+    foot_lock: bpy.props.BoolProperty(
+        name="Foot Lock",
+        description=(
+            "Hold a planted foot where it landed, with two-bone IK on the legs (PC-Dance's own, beyond the "
+            "paper). It changes where a foot is, never when a step lands. Off leaves the feet as the cut "
+            "material has them, sliding"
         ),
         default=True,
     )
@@ -250,11 +259,21 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         name="Mirror Counts as Repeat",
         description=(
             "How much of a repeat it is to play a unit's mirror image (the database's mirrored clips): "
-            "0 as in the paper, 1 the same as the unit itself"
+            "0 as in the paper, 1 (the default) the same as the unit itself"
         ),
-        default=0.0,  # SearchWeights.mirror_repeat
+        default=1.0,  # SearchWeights.mirror_repeat
         min=0.0,
         max=1.0,
+    )
+    song_repeat: bpy.props.FloatProperty(
+        name="Song-Wide Repeat",
+        description=(
+            "PC-Dance's own, beyond the paper: how much of a repeat each earlier use of a unit anywhere in the "
+            "song is, on top of the window's count, so nothing comes back often. 1 (the default, not tuned): "
+            "an old repeat counts like one in the window; 0: the paper's term alone"
+        ),
+        default=1.0,  # SearchWeights.song_repeat
+        min=0.0,
     )
     lambda_stretch: bpy.props.FloatProperty(
         name="Limb Stretch",
@@ -282,6 +301,16 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             "rate limit cost as much as one spread of rhythm distance"
         ),
         default=10.0,
+        min=0.0,
+    )
+    lambda_energy: bpy.props.FloatProperty(
+        name="Energy Fit",
+        description=(
+            "PC-Dance's own weight, beyond the paper: how strongly loud passages get lively material and quiet "
+            "ones calm material (the song's loudness rank against the units' motion rank). 10, the paper's "
+            "rhythm weight, is not tuned"
+        ),
+        default=10.0,  # CostWeights.energy
         min=0.0,
     )
     blend_frames: bpy.props.IntProperty(
@@ -355,9 +384,10 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             c.lambda9,
             c.tempo,
         )
+        self.lambda_energy = c.energy
         self.lambda_carry, self.lambda_transition, self.lambda_range = w.lambda3, w.lambda4, w.lambda6
         self.lambda_repetition, self.repetition_alpha, self.repetition_window = w.lambda7, w.alpha, w.window
-        self.mirror_repeat = w.mirror_repeat
+        self.mirror_repeat, self.song_repeat = w.mirror_repeat, w.song_repeat
 
     def synthesis_settings(self):
         """These settings as the core's SynthesisSettings."""
@@ -377,6 +407,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
                 lambda9=self.lambda_anchor,
                 beta=self.stretch_beta,
                 tempo=self.lambda_tempo,
+                energy=self.lambda_energy,
             ),
             search=SearchWeights(
                 lambda3=self.lambda_carry,
@@ -386,12 +417,14 @@ class PCDanceSettings(bpy.types.PropertyGroup):
                 alpha=self.repetition_alpha,
                 window=self.repetition_window,
                 mirror_repeat=self.mirror_repeat,
+                song_repeat=self.song_repeat,
             ),
             blend_frames=self.blend_frames,
             seed=self.seed,
             variation=self.variation,
             alternative=self.alternative,
             beat_sync=self.beat_sync,
+            foot_lock=self.foot_lock,
             rate_limit=self.speed_range,
             leave_out=tuple(w.strip() for w in self.leave_out.split(",") if w.strip()),
         )

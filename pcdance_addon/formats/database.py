@@ -24,7 +24,10 @@ from ..motion.skeleton import CANONICAL, JOINT_NAMES, N_JOINTS, SkeletonSpec
 from ..motion.units import UnitArrays, cut_units
 from ..timing import TARGET_FPS, UNIT_FRAMES
 
-SCHEMA_VERSION = 3  # 3: every unit carries its motion beats (beat sync); 2 did not
+# 4: every unit carries its motion intensity (the energy term); 3: its motion beats (beat sync)
+SCHEMA_VERSION = 4
+# What each version added, for the message that asks an older database to be rebuilt.
+ADDED_IN = {3: "their motion beats, which beat sync needs", 4: "their motion intensity, which the energy term needs"}
 REBUILD_HINT = (
     "rebuild it from its motion files: `python -m pcdance_addon build-db FILES... --out DB` or, in Blender, "
     "PC-Dance > Motion Database > Build from BVH Files / Build from Selected Armatures"
@@ -38,6 +41,7 @@ UNIT_ARRAYS = {
     "positions": (UNIT_FRAMES, N_JOINTS, 3),
     "rhythm": (5, UNIT_FRAMES),
     "liveness": (),
+    "intensity": (),
     "first_pose": (N_JOINTS, 3),
     "last_pose": (N_JOINTS, 3),
     "first_vel": (N_JOINTS, 3),
@@ -67,6 +71,7 @@ class MotionDatabase:
     positions: np.ndarray
     rhythm: np.ndarray
     liveness: np.ndarray
+    intensity: np.ndarray
     first_pose: np.ndarray
     last_pose: np.ndarray
     first_vel: np.ndarray
@@ -218,10 +223,11 @@ def load_database(path) -> MotionDatabase:
         raise InputFileError(path, "not a PC-Dance motion database (no schema_version)")
     version = int(content["schema_version"])
     if version < SCHEMA_VERSION:
+        lacking = ADDED_IN[min(v for v in ADDED_IN if v > version)]
         raise InputFileError(
             path,
-            f"database schema version {version} was built before units carried their motion beats, "
-            f"which beat sync needs (this add-on reads version {SCHEMA_VERSION}); {REBUILD_HINT}",
+            f"database schema version {version} was built before units carried {lacking} "
+            f"(this add-on reads version {SCHEMA_VERSION}); {REBUILD_HINT}",
         )
     if version != SCHEMA_VERSION:
         raise InputFileError(
@@ -245,7 +251,16 @@ def load_database(path) -> MotionDatabase:
     sources = json.loads(str(content["sources_json"]))
     if n_units and (content["source_index"].min() < 0 or content["source_index"].max() >= len(sources)):
         raise InputFileError(path, "a unit names a source the database does not list")
-    for name in ("rot6d", "positions", "root_pos", "rhythm", "beat_times", "beat_confidence", "beat_interval"):
+    for name in (
+        "rot6d",
+        "positions",
+        "root_pos",
+        "rhythm",
+        "intensity",
+        "beat_times",
+        "beat_confidence",
+        "beat_interval",
+    ):
         if not np.isfinite(content[name]).all():
             raise InputFileError(path, f"array '{name}' holds NaN or infinity")
     embeddings = {}

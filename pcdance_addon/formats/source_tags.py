@@ -32,9 +32,15 @@ def source_tags(source: dict) -> tuple[str, ...]:
     return STYLE_TAGS.get(style, (style,) if style else ("untagged",))
 
 
+# The tags the default database's styles give (the default filter names one of them): a database
+# without any source of such a kind has nothing of it to leave out, which is not a mistake.
+KNOWN_TAGS = frozenset(tag for tags in STYLE_TAGS.values() for tag in tags)
+
+
 def excluded_sources(sources: list, leave_out) -> list[bool]:
     """Per source, whether ``leave_out`` (tags or source names, any case) leaves it out; SettingError
-    naming a word that matches no source, and when nothing would be left."""
+    naming a word that matches no source and is not one of ``KNOWN_TAGS`` (a typo, or a name from
+    another database), and when nothing would be left."""
     words = [w.strip().lower() for w in leave_out if w.strip()]
     if not words:
         return [False] * len(sources)
@@ -42,7 +48,7 @@ def excluded_sources(sources: list, leave_out) -> list[bool]:
     names = [(source_tags(s), clip_name(str(s.get("name", ""))).lower()) for s in sources]
     matches = [[word in tags or word == clip for tags, clip in names] for word in words]
     for word, hits in zip(words, matches, strict=True):
-        if not any(hits):
+        if not any(hits) and word not in KNOWN_TAGS:
             known = sorted({t for tags, _ in names for t in tags})
             raise SettingError("leave out sources", f"'{word}' matches no source (the tags here: {', '.join(known)})")
     out = [any(column) for column in zip(*matches, strict=True)]

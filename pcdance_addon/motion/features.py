@@ -8,7 +8,8 @@ The five rhythm curves are the paper's dance rhythm input (section 5.1):
 3-4. left and right foot contact in [0, 1]: near the floor and nearly still (soft, so the curve
    stays differentiable for the encoders).
 Liveness (eq. 16's D_h, "limb stretch") is the mean distance of the hands, feet and head from the
-pelvis, in metres.
+pelvis, in metres. Intensity (PC-Dance's own, for the energy term) is the mean joint speed relative
+to the joints' centre, in m/s: how much the body moves, whatever its travel over the floor.
 """
 
 import numpy as np
@@ -55,6 +56,13 @@ def _contact(positions, speed, ankle, toe):
     near = np.clip(1.0 - np.maximum(height, 0.0) / _CONTACT_HEIGHT, 0.0, 1.0)
     slow = np.clip(1.0 - still / _CONTACT_SPEED, 0.0, 1.0)
     return near * slow
+
+
+def intensity(positions: np.ndarray, fps: float) -> float:
+    """Mean joint speed (m/s) relative to the joints' centre over [..., T, 22, 3] positions: the
+    motion's energy with its travel over the floor taken out (a dancer walking is not lively)."""
+    centred = positions - positions.mean(axis=-2, keepdims=True)
+    return float(np.linalg.norm(np.diff(centred, axis=-3), axis=-1).mean() * fps)
 
 
 def liveness(positions: np.ndarray) -> float:

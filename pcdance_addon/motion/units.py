@@ -9,7 +9,7 @@ from ..errors import InputFileError
 from ..timing import TARGET_FPS, UNIT_FRAMES
 from .beats import BEAT_KINDS, clip_beats, unit_beats
 from .canonical import CanonicalMotion
-from .features import liveness, rhythm_curves
+from .features import intensity, liveness, rhythm_curves
 from .rotation import matrix_to_6d, yaw_matrix, yaw_of
 
 
@@ -22,6 +22,7 @@ class UnitArrays:
     positions: np.ndarray  # [N, 60, 22, 3] metres, forward kinematics on the canonical skeleton
     rhythm: np.ndarray  # [N, 5, 60] the dance rhythm curves
     liveness: np.ndarray  # [N]
+    intensity: np.ndarray  # [N] mean joint speed relative to the joints' centre, m/s (features.intensity)
     first_pose: np.ndarray  # [N, 22, 3] first frame, pelvis at the origin of the floor, facing +z
     last_pose: np.ndarray  # [N, 22, 3] last frame, likewise
     first_vel: np.ndarray  # [N, 22, 3] m/s in the same frame as first_pose
@@ -62,6 +63,7 @@ def cut_units(motion: CanonicalMotion, hop: int = UNIT_FRAMES, name: str = "") -
         positions=pos[windows].astype(np.float32),
         rhythm=np.transpose(rhythm[:, windows], (1, 0, 2)).astype(np.float32),
         liveness=np.array([liveness(pos[w]) for w in windows], dtype=np.float32),
+        intensity=np.array([intensity(pos[w], TARGET_FPS) for w in windows], dtype=np.float32),
         first_pose=_facing_frame(pos[first], m30.local_rot[first, 0]).astype(np.float32),
         last_pose=_facing_frame(pos[last], m30.local_rot[last, 0]).astype(np.float32),
         first_vel=_facing_frame(vel[first], m30.local_rot[first, 0], translate=False).astype(np.float32),

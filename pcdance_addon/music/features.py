@@ -39,6 +39,33 @@ def unit_count(n_samples: int) -> tuple[int, bool]:
     return max(1, int(np.ceil(n_samples / UNIT_SAMPLES))), n_samples % UNIT_SAMPLES != 0
 
 
+def unit_intensity(rhythm: np.ndarray) -> np.ndarray:
+    """Each unit's loudness ranked within its song, [N] in [0, 1] (0 the quietest, 1 the loudest).
+
+    From the rhythm features [N, 2, 200]: the mean onset strength (how much happens) and the mean
+    RMS level (how loud it is), each ranked over the song's units, and their mean ranked again.
+    Ranks, so a quiet master and a loud one, or a song that is loud throughout, get the same
+    spread of calm and lively passages (the energy term, synthesis/costs.py).
+    """
+    from scipy.stats import rankdata
+
+    rhythm = np.asarray(rhythm, dtype=np.float64)
+    if rhythm.ndim != 3 or rhythm.shape[1] != 2:
+        raise ValueError(f"rhythm features have shape {rhythm.shape}, expected [units, 2, frames]")
+    per_unit = rhythm.mean(axis=2)  # [N, 2]: onset strength, RMS level
+    return fractional_ranks(rankdata(per_unit, axis=0).mean(axis=1))
+
+
+def fractional_ranks(values: np.ndarray) -> np.ndarray:
+    """Ranks of ``values`` scaled to [0, 1], ties sharing their mean rank (0.5 for a single value)."""
+    from scipy.stats import rankdata
+
+    values = np.asarray(values, dtype=np.float64)
+    if len(values) < 2:
+        return np.full(len(values), 0.5)
+    return (rankdata(values) - 1.0) / (len(values) - 1.0)
+
+
 def _level(power_db: np.ndarray) -> np.ndarray:
     return np.maximum(power_db, -DB_RANGE) / (DB_RANGE / 2) + 1.0
 

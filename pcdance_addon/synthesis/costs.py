@@ -20,6 +20,7 @@ import numpy as np
 
 from ..errors import SettingError
 from ..motion.rotation import yaw_matrix
+from ..music.features import fractional_ranks
 
 EPS = 1e-9
 
@@ -39,6 +40,10 @@ class CostWeights:
     # the warp's rate bound). 10 is the paper's rhythm weight lambda2: a unit at the rate bound costs
     # as much as one spread of rhythm distance. Not tuned; the README says what else was tried, where.
     tempo: float = 10.0
+    # Beyond the paper (PC-Dance's own): the energy term (:func:`energy`), in spreads like the
+    # paper's terms. 10 is the paper's rhythm weight lambda2 again: one spread of intensity mismatch
+    # costs as much as one spread of rhythm distance. Not tuned; the README gives what it does.
+    energy: float = 10.0
 
 
 def embedding_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -86,6 +91,22 @@ def consistency(style_distance: np.ndarray, rhythm_distance: np.ndarray, w: Cost
 def stretch(liveness: np.ndarray, w: CostWeights) -> np.ndarray:
     """C_stre of eq. 16 per node, [N]: beta over the liveness (limb stretch, m), in spreads."""
     return in_spreads(w.beta / np.maximum(np.asarray(liveness, dtype=np.float64), 1e-3))
+
+
+def energy(music_intensity: np.ndarray, motion_intensity: np.ndarray) -> np.ndarray:
+    """The energy term [I, N] (PC-Dance's own, not the paper's), in spreads (:func:`in_spreads`):
+    how far apart a song unit's loudness rank (``music_intensity``, music.features.unit_intensity)
+    and a unit's motion intensity rank among the ``motion_intensity`` [N] given (the search's
+    nodes) are. Ranks against ranks: the loudest passage asks for the liveliest material the search
+    can use and the quietest for the calmest, so the dance moves as much as its material over the
+    song, whatever the song's loudness or the database's speeds."""
+    music = np.asarray(music_intensity, dtype=np.float64)
+    if music.ndim != 1 or not np.isfinite(music).all() or music.min(initial=0) < 0 or music.max(initial=0) > 1:
+        raise SettingError("music intensity", "must be one rank in [0, 1] per song unit")
+    motion = np.asarray(motion_intensity, dtype=np.float64)
+    if not np.isfinite(motion).all():
+        raise SettingError("motion intensity", "the database's unit intensities hold NaN or infinity")
+    return in_spreads(np.abs(music[:, None] - fractional_ranks(motion)[None, :]))
 
 
 def facing_poses(positions: np.ndarray) -> np.ndarray:

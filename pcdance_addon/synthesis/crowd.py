@@ -28,7 +28,7 @@ import numpy as np
 from ..motion.beats import beat_alignment_score, motion_beats
 from ..timing import TARGET_FPS
 from .generate import GeneratedDance, cancellable, dance_for, prepare
-from .synthesize import SynthesisSettings
+from .synthesize import SynthesisSettings, pull_to_anchors
 from .unison import BLEND_SECONDS, dance_in_unison, unison_mask, unison_ranges
 
 MIN_DISTANCE_CM = 10.0  # the stated distance: any two dances of a crowd differ by more (mean joint distance)
@@ -126,6 +126,8 @@ def generate_crowd(
             dance = dance_for(setup, song, replace(settings, seed=seed), per_dancer[k], dancer_report, avoid)
             if ranges and dances:
                 joined = dance_in_unison(dance.result.motion, dances[0].result.motion, ranges)
+                # The blends around a range move the poses there, an anchor's among them: pull again.
+                pull_to_anchors(joined, per_dancer[k], settings.anchor_blend_frames)
                 dance = replace(dance, result=replace(dance.result, motion=joined))
             pos = dance.result.motion.positions()
             if ranges and compare is None:

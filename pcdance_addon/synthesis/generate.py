@@ -13,6 +13,8 @@ from ..formats.anchor_file import load_anchor_file
 from ..formats.database import checked_embeddings, load_database
 from ..motion.skeleton import JOINT_INDEX, JOINT_NAMES, N_JOINTS
 from ..music.analysis import MusicAnalysis, analyze_cached
+from ..music.features import unit_intensity
+from ..music.structure import unit_repeats
 from ..rig.rig_pose import matrix_from_wxyz
 from ..timing import TARGET_FPS
 from .encoders import embed_music
@@ -121,7 +123,8 @@ def dance_for(setup: SongSetup, song, settings: SynthesisSettings, anchors=(), r
     s = setup
     result = synthesize(
         s.db, s.graph, s.music_style, s.music_rhythm, s.dance_style, s.dance_rhythm, list(anchors), settings,
-        s.analysis.beats, report, avoid, s.best_costs,
+        s.analysis.beats, report, avoid, s.best_costs, unit_intensity(s.analysis.rhythm),
+        unit_repeats(s.analysis.logmel),
     )  # fmt: skip
     report("compose", 1.0)
     timings = dict(s.timings, search_compose=time.perf_counter() - t0)

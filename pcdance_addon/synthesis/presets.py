@@ -2,10 +2,10 @@
 """Named weight presets: the shipped defaults, and settings chosen on the validation split.
 
 Every preset says where its values come from. "default" is the paper's weights (section 5.1) with
-PC-Dance's own untuned tempo weight. A tuned preset is chosen by a tool on the validation split of
-Dance with Melody's training dances, never on the test split; its evidence is in the README.
-"varied" is not tuned: its two values say what counts as a repeat (anywhere in the song, and a
-clip's mirror image too).
+PC-Dance's own untuned terms beside them (tempo, energy, song-wide repeats, mirror images). A
+tuned preset is chosen by a tool on the validation split of Dance with Melody's training dances,
+never on the test split; its evidence is in the README.
+"varied" is not tuned: it makes eq. 15's window the whole song.
 """
 
 from dataclasses import replace
@@ -16,7 +16,10 @@ from .synthesize import SynthesisSettings
 PRESETS = {
     "default": {
         "label": "Default (the paper's weights)",
-        "about": "The paper's weights (section 5.1); beat sync's Tempo Fit 10, PC-Dance's own and untuned",
+        "about": (
+            "The paper's weights (section 5.1), with PC-Dance's own terms beside them, none tuned: beat sync's "
+            "Tempo Fit 10, Energy Fit 10, a song-wide repeat count of 1 and a mirror image counted as its clip"
+        ),
         "cost": {},
         "search": {},
     },
@@ -33,15 +36,15 @@ PRESETS = {
         "search": {},
     },
     "varied": {
-        "label": "Varied (whole-song repetition)",
+        "label": "Varied (the whole song as the window)",
         "about": (
-            "The repetition term over the whole song, not the last 8 units, and a mirrored clip counted as the "
-            "clip itself: a unit comes back only where nothing else fits. Not tuned: both follow from what "
-            "counts as a repeat. More distinct units and energy, fewer loops; more cuts, so the feet slide "
-            "more and cuts jerk more (README, Variety)"
+            "Eq. 15's window is the whole song, not the last 8 units: with the song-wide count, every earlier "
+            "use of a unit or its mirror image costs two repeats wherever it was, so a unit comes back only "
+            "where nothing else fits. Not tuned. Still more distinct units than the default, at the cost of "
+            "more cuts between clips (README, Variety)"
         ),
         "cost": {},
-        "search": {"window": 0, "mirror_repeat": 1.0},
+        "search": {"window": 0},
     },
 }
 

@@ -3,11 +3,14 @@
 
 Per step t and node j the accumulated cost is
     C(t, j) = lambda3 * C(t-1, i) + lambda4 * gap(i, j) + node_cost(t, j)
-              + lambda6 * |range after j| + lambda7 * alpha * Count(window, j)
-minimised over the edges i -> j. ``node_cost`` holds the terms that depend on (t, j) only
-(consistency, stretch, anchors). Range (eq. 14: the distance the accumulated root displacement has
-wandered from the start) and repetition (eq. 15: how often j already occurs among the last p - 1
-nodes) depend on the path, so eq. 17 is not first-order Markov. Each node therefore keeps its K
+              + lambda6 * |range after j| + lambda7 * alpha * (Count(window, j) + s * Count(song, j))
+minimised over the edges i -> j. ``s`` (``song_repeat``) is PC-Dance's own, beyond the paper: each
+earlier use of j anywhere in the song is s more of a repeat, so material comes back the more
+rarely the more often it was used, and a repeat inside the window costs more than an old one.
+``node_cost`` holds the terms that depend on (t, j) only (consistency, stretch, anchors, energy).
+Range (eq. 14: the distance the accumulated root displacement has wandered from the start) and
+repetition (eq. 15: how often j already occurs among the last p - 1 nodes, and above) depend on
+the path, so eq. 17 is not first-order Markov. Each node therefore keeps its K
 cheapest paths with their statistics (``search_kernel``): exact for the first-order terms at any K,
 and an approximation beyond them whose gap to the exact optimum the tests measure.
 
@@ -26,8 +29,9 @@ from .graph import MotionGraph
 @dataclass
 class SearchWeights:
     """The weights of eq. 17 that the search applies: the paper's values (its section 5.1), except
-    the window p, which the paper does not give. The synthesis hands the search gaps and travel
-    divided by their spread (see costs.py)."""
+    the window p, which the paper does not give, and mirror_repeat and song_repeat, which are
+    PC-Dance's own. The synthesis hands the search gaps and travel divided by their spread (see
+    costs.py)."""
 
     lambda3: float = 1.0  # carry of the accumulated cost (paper: 1)
     lambda4: float = 2.0  # transition gap (paper: 2)
@@ -37,8 +41,13 @@ class SearchWeights:
     # p of eq. 15, in units: PC-Dance's own (16 s), the paper gives no value; 0: the whole song.
     window: int = 8
     # Beyond the paper: how much of a repeat it is to play a unit's mirror image (0: none, as in the
-    # paper; 1: the same as the unit itself), where the database has mirrored clips.
-    mirror_repeat: float = 0.0
+    # paper; 1, the default: the same as the unit itself, since a clip and its mirror are the same
+    # material), where the database has mirrored clips.
+    mirror_repeat: float = 1.0
+    # Beyond the paper (PC-Dance's own): s above, how much of a repeat each earlier use anywhere in the
+    # song is, on top of the window's count (0: the paper's term alone). 1: an old repeat counts
+    # like one in the window; not tuned.
+    song_repeat: float = 1.0
 
 
 def history_length(window: int, n_steps: int) -> int:
@@ -46,11 +55,73 @@ def history_length(window: int, n_steps: int) -> int:
     return max(n_steps - 1, 0) if int(window) == 0 else max(int(window) - 1, 0)
 
 
+# The most memory the repetition term's per-state records may take (both tables of the search,
+# histories or counts): 128 MB. Within it the song-wide count is exact; beyond it (graphs of
+# hundreds of thousands of units) the history is cut to what fits and the result says so.
+REPETITION_BYTES = 128 * 2**20
+# Histories this long or longer carry a 256-bit signature of their nodes (search_kernel): the
+# 100k-edge bench's whole-song histories (29 units) took 0.047 s a search without it.
+SIGNATURE_FROM = 16
+SIGNATURE_WORDS = 4
+# Where the music repeats itself, a history is kept instead of counts for songs up to 20 minutes:
+# beyond, scanning the whole history costs more than the forgiven repeats are worth (the result
+# then reports the repetition term as inexact).
+POSITIONS_UP_TO = 600
+
+
+@dataclass
+class RepetitionPlan:
+    """How the search holds what the repetition term counts (see search_kernel)."""
+
+    history: int  # entries in each state's history
+    recent: int  # the newest of them that are eq. 15's window
+    recent_weight: float  # a repeat among those weighs this much ...
+    older_weight: float  # ... and one among the older entries this much
+    counted: bool  # each state keeps how often every node occurs on its path ...
+    count_weight: float  # ... each occurrence weighing this much
+    looked_back: int  # how many earlier units the song-wide count sees (n_steps - 1 when exact)
+    exact: bool  # the term is counted as eq. 17 defines it
+
+
+def repetition_plan(
+    weights: SearchWeights, n_steps: int, n_nodes: int, k_states: int, positions: bool = False
+) -> RepetitionPlan:
+    """The cheapest way to count the repetition term within REPETITION_BYTES: a history of the
+    window alone when there is no song-wide count; else a history of the whole song, or per-node
+    counts where they take less memory than it (a long song on a small database); else the
+    longest history that fits, which makes the song-wide count an approximation. ``positions``:
+    the music repeats itself, which only a history (it knows where each unit was played) can
+    forgive, so it is kept up to POSITIONS_UP_TO units even where counts would be smaller."""
+    window = history_length(weights.window, n_steps)
+    song = weights.song_repeat
+    whole = max(n_steps - 1, 0)
+    # Window 0 is the whole song: its count and the song-wide one are one count.
+    window_all = int(weights.window) == 0
+    if not song and not window_all:
+        return RepetitionPlan(window, window, 1.0, 0.0, False, 0.0, window, True)
+    per_state = 2 * n_nodes * k_states  # both tables, per history float or per node count
+    history_bytes, counts_bytes = per_state * 8 * (whole if window_all else window), per_state * 2 * n_nodes
+    smaller = 2 * n_nodes < 8 * whole and not (positions and whole <= POSITIONS_UP_TO)
+    if smaller and counts_bytes + history_bytes <= REPETITION_BYTES:
+        if window_all:
+            return RepetitionPlan(0, 0, 0.0, 0.0, True, 1.0 + song, whole, True)
+        return RepetitionPlan(window, window, 1.0, 0.0, True, song, whole, True)
+    fits = max(REPETITION_BYTES // (per_state * 8), window)
+    history = min(whole, fits)
+    recent = history if window_all else window
+    weight_recent = 1.0 + song
+    return RepetitionPlan(history, recent, weight_recent, song, False, 0.0, history, history == whole)
+
+
 @dataclass
 class SearchResult:
     path: np.ndarray  # node per step
     cost: float  # the exact eq. 17 cost of that path (recomputed along it)
     step_costs: dict  # per-step terms along the path: 'transition', 'node', 'range', 'repetition'
+    # How far back the search's song-wide repetition count saw (units), and whether that was the
+    # whole song (False only where the graph is too large for it: see repetition_plan).
+    looked_back: int = 0
+    exact_repetition: bool = True
 
 
 # Path states kept per node: 4 was exact on all 30 enumerable test graphs at the paper's weights
@@ -70,6 +141,7 @@ def viterbi(
     on_step=None,
     states_per_node: int = STATES_PER_NODE,
     twin: np.ndarray | None = None,
+    music_repeats: np.ndarray | None = None,
 ) -> SearchResult:
     """Best path of ``len(node_cost)`` steps. ``node_cost`` is [steps, nodes]; ``displacement`` [nodes, 2]
     is each unit's root travel (m, floor plane, in its own start frame) and ``turn`` [nodes] its change
@@ -78,7 +150,9 @@ def viterbi(
     full step cost (the same result, slower: for tests of the pruning). ``on_step(fraction)`` is
     called once per music unit, so a caller can report progress or stop the search (by raising).
     ``twin`` [nodes]: each node's mirror image (-1: none), which the repetition term counts as
-    ``weights.mirror_repeat`` of a repeat."""
+    ``weights.mirror_repeat`` of a repeat. ``music_repeats`` [steps, steps]: True at (t, s) where the
+    music at step t repeats that at step s (music.structure): there a unit played at s may come
+    back at t for free, so a chorus may bring its dance back."""
     w = weights or SearchWeights()
     n_steps, n_nodes = node_cost.shape
     if n_steps == 0:
@@ -86,7 +160,10 @@ def viterbi(
     if states_per_node < 1:
         raise ValueError("the search needs at least one path state per node")
     k_states = int(states_per_node)
-    p = history_length(w.window, n_steps)
+    repeats_of = _music_repeats(music_repeats, n_steps)
+    plan = repetition_plan(w, n_steps, n_nodes, k_states, repeats_of is not None and bool(repeats_of.any()))
+    p = plan.history
+    keep = np.ones(p)
     twin = _twins(twin, n_nodes)
     dst = np.asarray(graph.dst)
     run_start = np.flatnonzero(np.r_[True, dst[1:] != dst[:-1]]) if len(dst) else np.zeros(0, np.int64)
@@ -113,6 +190,19 @@ def viterbi(
     states[:, 0, search_kernel.ROT_X], states[:, 0, search_kernel.ROT_Z] = rot.real, rot.imag
     if p:
         states[:, 0, -1] = np.arange(n_nodes)
+    # Per-node counts where the plan keeps them (else an empty axis the kernel skips).
+    n_counted = n_nodes if plan.counted else 0
+    counts = np.zeros((n_nodes, k_states, n_counted), dtype=np.uint16)
+    if n_counted:
+        counts[np.arange(n_nodes), 0, np.arange(n_nodes)] = 1
+    spare_counts = np.zeros_like(counts)
+    # A long history gets a bit per node, so a candidate reads it only where its node may be in it.
+    n_words = SIGNATURE_WORDS if p >= SIGNATURE_FROM else 0
+    seen = np.zeros((n_nodes, k_states, n_words), dtype=np.uint64)
+    if n_words and p:
+        bits = np.arange(n_nodes) % (64 * n_words)
+        seen[np.arange(n_nodes), 0, bits >> 6] = np.left_shift(np.uint64(1), (bits & 63).astype(np.uint64))
+    spare_seen = np.zeros_like(seen)
     # The kernel fills every destination of an edge at every step; a node nothing leads to stays
     # empty. (np.empty: filling the whole table first would cost a pass over 0.5 GB at 10M edges.)
     unreached = np.setdiff1d(np.arange(n_nodes), seg_node)
@@ -132,6 +222,10 @@ def viterbi(
         if on_step is not None:
             on_step(t / n_steps)
         spare[unreached, :, search_kernel.COST] = np.inf
+        if repeats_of is not None and p:
+            # History slot q holds the unit played at step t - p + q.
+            played_at = t - p + np.arange(p)
+            keep[:] = np.where((played_at >= 0) & repeats_of[t, np.maximum(played_at, 0)], 0.0, 1.0)
         search_kernel.step(
             states,
             seg_start,
@@ -145,6 +239,15 @@ def viterbi(
             cost_rows[t],
             twin,
             float(w.mirror_repeat),
+            plan.recent,
+            plan.recent_weight,
+            plan.older_weight,
+            keep,
+            counts,
+            plan.count_weight,
+            spare_counts,
+            seen,
+            spare_seen,
             float(w.lambda3),
             float(w.lambda6),
             float(w.lambda7 * w.alpha),
@@ -156,10 +259,24 @@ def viterbi(
             *work,
         )
         states, spare = spare, states
+        counts, spare_counts = spare_counts, counts
+        seen, spare_seen = spare_seen, seen
     acc = states[:, :, search_kernel.COST]
     path = _backtrack(back, acc)
-    cost, terms = path_cost(graph, path, node_cost, displacement, turn, w, twin)
-    return SearchResult(path, cost, terms)
+    cost, terms = path_cost(graph, path, node_cost, displacement, turn, w, twin, music_repeats)
+    # Per-node counts do not know where a unit was played, so they cannot forgive a chorus.
+    exact = plan.exact and not (plan.counted and repeats_of is not None and repeats_of.any())
+    return SearchResult(path, cost, terms, plan.looked_back, exact)
+
+
+def _music_repeats(music_repeats, n_steps: int) -> np.ndarray | None:
+    """``music_repeats`` as a bool [steps, steps] table, None where there is none."""
+    if music_repeats is None:
+        return None
+    table = np.asarray(music_repeats, dtype=bool)
+    if table.shape != (n_steps, n_steps):
+        raise ValueError(f"music_repeats has shape {table.shape} for a song of {n_steps} units")
+    return table
 
 
 def _twins(twin, n_nodes: int) -> np.ndarray:
@@ -198,12 +315,16 @@ def edge_gap(graph: MotionGraph, a: int, b: int) -> float:
     return float(graph.gap[lo + hit[0]])
 
 
-def path_cost(graph, path, node_cost, displacement, turn, weights: SearchWeights | None = None, twin=None):
+def path_cost(
+    graph, path, node_cost, displacement, turn, weights: SearchWeights | None = None, twin=None, music_repeats=None
+):
     """The exact eq. 17 cost of ``path`` and its per-step terms (raises if an edge is missing);
-    ``twin`` as for :func:`viterbi`."""
+    ``twin`` and ``music_repeats`` as for :func:`viterbi`."""
     w = weights or SearchWeights()
     p = history_length(w.window, len(path))
     twin = _twins(twin, graph.n_nodes)
+    repeats_of = _music_repeats(music_repeats, len(path))
+    path = np.asarray(path)
     pos, head, total = np.zeros(2), 0.0, 0.0
     terms = {k: np.zeros(len(path)) for k in ("transition", "node", "range", "repetition")}
     for t, j in enumerate(path):
@@ -214,9 +335,15 @@ def path_cost(graph, path, node_cost, displacement, turn, weights: SearchWeights
         head += turn[j]
         if t:
             terms["transition"][t] = w.lambda4 * edge_gap(graph, int(path[t - 1]), j)
-            recent = [int(v) for v in path[max(0, t - p) : t]] if p else []
-            mirrored = recent.count(int(twin[j])) if twin[j] >= 0 else 0
-            terms["repetition"][t] = w.lambda7 * w.alpha * (recent.count(j) + w.mirror_repeat * mirrored)
+            # Each earlier play of j counts as a repeat once inside the window and song_repeat times
+            # anywhere; its mirror image (mate -2 where none: never on a path) mirror_repeat as much;
+            # nothing where the music now repeats the music it was played to.
+            earlier = path[:t]
+            same = (earlier == j) + w.mirror_repeat * (earlier == int(twin[j]))
+            weight = (np.arange(t) >= t - p) * (p > 0) + w.song_repeat
+            if repeats_of is not None:
+                weight = weight * ~repeats_of[t, :t]
+            terms["repetition"][t] = w.lambda7 * w.alpha * float(np.sum(same * weight))
         terms["node"][t] = node_cost[t, j]
         terms["range"][t] = w.lambda6 * float(np.linalg.norm(pos))
         step = sum(terms[k][t] for k in terms)
@@ -224,7 +351,9 @@ def path_cost(graph, path, node_cost, displacement, turn, weights: SearchWeights
     return float(total), terms
 
 
-def alternatives(graph, node_cost, displacement, turn, k: int, weights: SearchWeights | None = None, twin=None):
+def alternatives(
+    graph, node_cost, displacement, turn, k: int, weights: SearchWeights | None = None, twin=None, music_repeats=None
+):
     """``k`` distinct paths: the best, then each next one searched with the units already chosen at
     each step made dearer (by the spread of the node costs), so it has to differ somewhere."""
     if k < 1:
@@ -236,12 +365,14 @@ def alternatives(graph, node_cost, displacement, turn, k: int, weights: SearchWe
     results, seen = [], set()
     steps = np.arange(len(cost))
     for _ in range(k * 3):  # a few extra tries in case a penalised search lands on a path seen before
-        result = viterbi(graph, cost, displacement, turn, weights, twin=twin)
+        result = viterbi(graph, cost, displacement, turn, weights, twin=twin, music_repeats=music_repeats)
         key = tuple(result.path.tolist())
         if key not in seen:
             seen.add(key)
             # Report the path's cost under the original node costs.
-            result.cost, result.step_costs = path_cost(graph, result.path, node_cost, displacement, turn, weights, twin)
+            result.cost, result.step_costs = path_cost(
+                graph, result.path, node_cost, displacement, turn, weights, twin, music_repeats
+            )
             results.append(result)
             if len(results) == k:
                 break

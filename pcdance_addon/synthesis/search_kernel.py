@@ -12,6 +12,11 @@ A state is one record of ``3 + p`` floats: its accumulated cost, its floor posit
 own heading (R = P H as a complex number, see search.py) and the last ``p`` nodes of its path (node
 numbers are exact in a float64). The repetition term counts a node in that history, and, with a
 weight of its own, the node's mirror image (its twin): a clip and its mirror are the same material.
+The newest ``recent`` entries are eq. 15's window and the older ones, where the history holds the
+whole song, count the song-wide repeats with a weight of their own; an entry played where the
+music is the music now (a chorus come back) does not count at all (``keep``). Where a long song would need
+more history than nodes, each state instead keeps how often every node occurs on its path (a
+uint16 per node, ``counts``), read in one access per candidate (search.repetition_plan chooses).
 One record, because a large graph's states do not fit any cache
 and every candidate reads its source's states at a random place: one record is a few neighbouring
 cache lines, where separate arrays of costs, positions, headings and histories were lines far
@@ -72,6 +77,15 @@ def _step(
     node_cost,  # [n] this step's node cost
     twin,  # [n] each node's mirror image among the nodes (-1: none), counted as a repeat ...
     twin_weight,  # ... this much of one (0: not at all)
+    recent,  # how many of the newest history entries are eq. 15's window: each repeat there weighs ...
+    recent_weight,  # ... this much, and one in the older entries ...
+    older_weight,  # ... this much (the song-wide count where the history holds the whole song)
+    keep,  # [p] 1 per history entry, 0 where the music now repeats the music it was played to
+    counts,  # [n, K, C] uint16: how often each node occurs on the state's path (C = 0: not kept) ...
+    count_weight,  # ... each occurrence weighing this much
+    new_counts,  # output: the new states' counts (C = 0: none)
+    seen,  # [n, K, W] uint64: a bit per node (modulo 64 W) in the state's history (W = 0: not kept)
+    new_seen,  # output: the new states' bits
     lambda3,
     lambda6,
     repeat_weight,
@@ -93,6 +107,8 @@ def _step(
     last = n_states - 1
     record = states.shape[2]
     p = record - HISTORY
+    n_counted = counts.shape[2]
+    n_words = seen.shape[2]
     # Per node, in 32 bits: the floor pass 1 reads for every edge, and for the prefetch hints the
     # dearest state's carried cost (only if all K states are filled) and the most |R| (= |P|).
     # Pass 1 only chooses the seed, skips edges with a margin (SKIP_MARGIN) and gives hints, so its
@@ -174,11 +190,32 @@ def _step(
                     if prune and cost > best[last]:
                         continue
                     if repeat_weight > 0.0:
-                        repeats, mirrored = 0, 0
-                        for q in range(p):
-                            repeats += states[i, k, HISTORY + q] == j
-                            mirrored += states[i, k, HISTORY + q] == twin[j]
-                        cost += repeat_weight * (repeats + twin_weight * mirrored)
+                        older, newer, older_mirrored, newer_mirrored = 0.0, 0.0, 0.0, 0.0
+                        # A long history is read only where j or its twin may be in it: where
+                        # neither's bit is set, neither is (the bits never miss a node).
+                        scan = True
+                        if n_words:
+                            bit = j % (64 * n_words)
+                            hit = (seen[i, k, bit >> 6] >> np.uint64(bit & 63)) & np.uint64(1)
+                            if not hit and twin[j] >= 0:
+                                bit = int(twin[j]) % (64 * n_words)
+                                hit = (seen[i, k, bit >> 6] >> np.uint64(bit & 63)) & np.uint64(1)
+                            scan = hit != 0
+                        if scan:
+                            for q in range(p - recent):
+                                older += keep[q] * (states[i, k, HISTORY + q] == j)
+                                older_mirrored += keep[q] * (states[i, k, HISTORY + q] == twin[j])
+                            for q in range(p - recent, p):
+                                newer += keep[q] * (states[i, k, HISTORY + q] == j)
+                                newer_mirrored += keep[q] * (states[i, k, HISTORY + q] == twin[j])
+                        repeats = recent_weight * (newer + twin_weight * newer_mirrored)
+                        repeats += older_weight * (older + twin_weight * older_mirrored)
+                        if n_counted:
+                            used = float(counts[i, k, j])
+                            if twin[j] >= 0:
+                                used += twin_weight * counts[i, k, int(twin[j])]
+                            repeats += count_weight * used
+                        cost += repeat_weight * repeats
                     # Equal costs go by the candidate's number, so that the result does not depend on
                     # the order candidates are offered in (the pruning above lets ties through).
                     ident = i * n_states + k
@@ -206,6 +243,18 @@ def _step(
                     new_states[j, k, HISTORY + q] = states[i, ki, HISTORY + q + 1]
                 if p:
                     new_states[j, k, HISTORY + p - 1] = j
+                if n_counted:
+                    for c in range(n_counted):
+                        new_counts[j, k, c] = counts[i, ki, c]
+                    new_counts[j, k, j] += 1
+                if n_words:
+                    for w in range(n_words):
+                        new_seen[j, k, w] = 0
+                    for q in range(p):
+                        node = int(new_states[j, k, HISTORY + q])
+                        if node >= 0:
+                            bit = node % (64 * n_words)
+                            new_seen[j, k, bit >> 6] |= np.uint64(1) << np.uint64(bit & 63)
 
 
 # Compiled once per machine and package name (kept where NUMBA_CACHE_DIR points, as for librosa).

@@ -17,6 +17,7 @@ from ..formats.database import MotionDatabase, mirror_twins
 from ..formats.source_tags import excluded_sources
 from ..motion.canonical import CanonicalMotion
 from ..motion.features import foot_skating
+from ..motion.foot_lock import lock_feet
 from ..motion.rotation import blend_offsets, sixd_to_matrix, yaw_matrix, yaw_of
 from ..motion.skeleton import forward_kinematics
 from ..music.beats import check_tracker
@@ -38,6 +39,7 @@ from .costs import (
     anchor_similarity,
     consistency,
     consistency_distances,
+    energy,
     facing_poses,
     spread,
     stretch,
@@ -81,8 +83,13 @@ class SynthesisSettings:
     alternative: int = 0  # 0: the best path; n: the n-th distinct alternative to it
     # Which beat tracker times the dance (music/beats.py TRACKERS); BeatNet's is licence-clean.
     beat_tracker: str = "beatnet"
-    # Sources the dance may not use, by tag or name (formats/source_tags.py): none left out by default.
-    leave_out: tuple[str, ...] = ()
+    # Sources the dance may not use, by tag or name (formats/source_tags.py). The novelty clips (the
+    # Macarena, the chicken dance) by default: they filled half of a 5-minute dance (issue "A dance,
+    # not a loop"); () keeps every source.
+    leave_out: tuple[str, ...] = ("novelty",)
+    # Beyond the paper (PC-Dance's own, on by default): hold planted feet where they landed
+    # (motion/foot_lock.py), after beat sync and before the anchors, on the canonical skeleton.
+    foot_lock: bool = True
 
     def check(self) -> None:
         """Raise SettingError naming the first setting that cannot work."""
@@ -129,6 +136,9 @@ class SynthesisResult:
     unit_starts: np.ndarray | None = None  # song second at which each unit of path starts playing
     variation: dict = field(default_factory=dict)  # a seed's or alternative's cost against the best
     shares: dict = field(default_factory=dict)  # each term's share of the path's total cost (sums to 1)
+    feet: dict = field(default_factory=dict)  # the foot lock's summary (motion.foot_lock), empty when off
+    # How far back the song-wide repetition count saw (units) and whether that was the whole song.
+    repetition: dict = field(default_factory=dict)
 
 
 def unit_travel(db: MotionDatabase) -> tuple[np.ndarray, np.ndarray]:
@@ -156,6 +166,8 @@ def synthesize(
     progress=None,
     avoid=(),
     best_costs: dict | None = None,
+    music_intensity: np.ndarray | None = None,
+    music_repeats: np.ndarray | None = None,
 ) -> SynthesisResult:
     """One dance as long as the song (one database unit per song unit).
 
@@ -173,6 +185,11 @@ def synthesize(
 
     With ``settings.beat_sync`` the composed dance is time-warped onto ``music_beats`` (s) before
     the anchors are pulled in, so the anchors land exactly on their frames whatever the warp did.
+
+    ``music_intensity``: each song unit's loudness rank (music.features.unit_intensity), which the
+    energy term matches with the units' motion intensity; None leaves the term out.
+    ``music_repeats`` [song units, song units]: where the song repeats itself (music.structure), so
+    the dance may repeat there too; None: nowhere.
     """
     s = settings or SynthesisSettings()
     s.check()
@@ -195,6 +212,11 @@ def synthesize(
         terms["tempo"] = s.cost.tempo * tempo_cost(
             db.beat_interval[nodes], music_intervals(beats, n_units), s.rate_limit
         )
+    if music_intensity is not None and s.cost.energy:
+        if len(music_intensity) != n_units:
+            raise SettingError("music intensity", f"has {len(music_intensity)} units for a song of {n_units}")
+        # Beyond the paper: loud passages get lively units, quiet ones calm units (costs.energy).
+        terms["energy"] = s.cost.energy * energy(music_intensity, db.intensity[nodes])
     node_cost = sum(np.broadcast_to(t, (n_units, len(nodes))) for t in terms.values())
     if not np.isfinite(node_cost).any(axis=1).all():
         raise SettingError("cost weights", "make every cost infinite at some unit")
@@ -211,16 +233,20 @@ def synthesize(
         # both may take the dance.
         searched = _avoided(searched, s.variation * node_spread, nodes, db.n_units, avoid)
     if s.alternative:
-        found = alternatives(graph_searched, searched, travel, turn, s.alternative + 1, s.search, twin)
+        found = alternatives(graph_searched, searched, travel, turn, s.alternative + 1, s.search, twin, music_repeats)
         # A small graph may have fewer distinct paths than asked for: take the last one found.
         result = found[min(s.alternative, len(found) - 1)]
     else:
-        result = viterbi(graph_searched, searched, travel, turn, s.search, on_step=searching, twin=twin)
+        result = viterbi(
+            graph_searched, searched, travel, turn, s.search, on_step=searching, twin=twin, music_repeats=music_repeats
+        )
     variation = {}
     if searched is not node_cost or s.alternative:
         # What the variation costs: the path's cost under the true node costs against the best path's.
-        result.cost, result.step_costs = path_cost(sub, result.path, node_cost, travel, turn, s.search, twin)
-        best = _best_cost(sub, node_cost, travel, turn, s.search, searching, best_costs, twin)
+        result.cost, result.step_costs = path_cost(
+            sub, result.path, node_cost, travel, turn, s.search, twin, music_repeats
+        )
+        best = _best_cost(sub, node_cost, travel, turn, s.search, searching, best_costs, twin, music_repeats)
         variation = {"cost": result.cost, "best_cost": best, "percent_above_best": 100.0 * (result.cost - best) / best}
     if progress:
         progress("search", 1.0)
@@ -249,11 +275,18 @@ def synthesize(
         path = path[: len(starts)]
         result.step_costs = {k: v[: len(path)] for k, v in result.step_costs.items()}
     shares = term_shares(terms, node_path[: len(path)], result.step_costs)
-    errors = _pull_to_anchors(motion, anchors, s.anchor_blend_frames)
+    repetition = {"looked_back": result.looked_back, "exact": result.exact_repetition}
+    feet = {}
+    if s.foot_lock:
+        # After the warp (it decides when a foot lands; the lock only where) and before the anchors
+        # (they are exact, and a leg they set is theirs).
+        motion, feet = lock_feet(motion)
+    errors = pull_to_anchors(motion, anchors, s.anchor_blend_frames)
     skating = skating_near_cuts(motion, cuts, s.blend_frames)
     return SynthesisResult(
-        motion, path, result.step_costs, len(nodes), sub.n_edges, cuts, errors, skating, sync, starts, variation, shares
-    )
+        motion, path, result.step_costs, len(nodes), sub.n_edges, cuts, errors, skating, sync, starts,
+        variation, shares, feet, repetition,
+    )  # fmt: skip
 
 
 def term_shares(node_terms: dict, node_path: np.ndarray, step_costs: dict) -> dict:
@@ -270,16 +303,22 @@ def term_shares(node_terms: dict, node_path: np.ndarray, step_costs: dict) -> di
     return {k: v / whole for k, v in totals.items()} if whole else {}
 
 
-def _best_cost(sub: MotionGraph, node_cost, travel, turn, weights, on_step, cache: dict | None, twin=None) -> float:
+def _best_cost(
+    sub: MotionGraph, node_cost, travel, turn, weights, on_step, cache: dict | None, twin=None, music_repeats=None
+) -> float:
     """The cost of the best path under the true costs, searched or, with ``cache``, found there."""
+
+    def search():
+        return viterbi(sub, node_cost, travel, turn, weights, on_step=on_step, twin=twin, music_repeats=music_repeats)
+
     if cache is None:
-        return viterbi(sub, node_cost, travel, turn, weights, on_step=on_step, twin=twin).cost
+        return search().cost
     digest = hashlib.blake2b(digest_size=16)
-    for part in (node_cost, sub.src, sub.dst, sub.gap, sub.natural, travel, turn, twin):
-        digest.update(np.ascontiguousarray(part).tobytes())
+    for part in (node_cost, sub.src, sub.dst, sub.gap, sub.natural, travel, turn, twin, music_repeats):
+        digest.update(np.ascontiguousarray(part if part is not None else np.zeros(0)).tobytes())
     key = (digest.hexdigest(), repr(weights))
     if key not in cache:
-        cache[key] = viterbi(sub, node_cost, travel, turn, weights, on_step=on_step, twin=twin).cost
+        cache[key] = search().cost
     return cache[key]
 
 
@@ -451,7 +490,7 @@ def anchor_frames(seconds: float, n_frames: int, fps: float) -> tuple[int, ...]:
     return first, first + 1
 
 
-def _pull_to_anchors(motion: CanonicalMotion, anchors, width: int) -> list:
+def pull_to_anchors(motion: CanonicalMotion, anchors, width: int) -> list:
     """Pull ``motion`` exactly onto every anchor at its time; (before, after) error in cm per anchor
     (before: at the anchor's nearest frame; after: the worst of the frames holding it)."""
     errors = []

@@ -4,9 +4,12 @@
 Choreographers mix solos and unison; here a crowd's dancers each dance their own dance except inside
 the unison ranges, where they dance the leader's (the crowd's first dancer), each from where it
 stands: the leader's moves and facing, moved over the floor to the dancer's own place. Around each
-range the dancer crossfades into the leader's motion (``BLEND_SECONDS`` before the range) and back
-out of it (``BLEND_SECONDS`` after), and after the range its own dance goes on from where and how the
-unison left it (turned and moved as a whole, so nothing jumps). Since the leader's dance is on the
+range the dancer blends into the leader's pose (``BLEND_SECONDS`` before the range) and back out of
+it (``BLEND_SECONDS`` after), and after the range its own dance goes on from where and how the
+unison left it (turned and moved as a whole, so nothing jumps). The blends are the cut smoothing's:
+the difference between the two poses at the range's edge, faded over the dancer's own motion. A
+crossfade between the two moving dances would spin a dancer whose turns run against the leader's
+(a pirouette against a step), and flip where their difference passes half a turn. Since the leader's dance is on the
 beat, so is everyone's inside a range.
 """
 
@@ -15,7 +18,7 @@ from scipy.spatial.transform import Rotation
 
 from ..errors import SettingError
 from ..motion.canonical import CanonicalMotion
-from ..motion.rotation import raised_cosine, yaw_matrix, yaw_of
+from ..motion.rotation import blend_offsets, raised_cosine, yaw_matrix, yaw_of
 
 # About a beat at 120 bpm: long enough for a dancer to turn into the leader's facing without a
 # snap, short enough that the dance leaves the range on the leader's next step.
@@ -88,11 +91,13 @@ def dance_in_unison(dancer: CanonicalMotion, leader: CanonicalMotion, ranges) ->
         if f1 < n:
             _carry_on(local, root, f1, leader.local_rot[f1, 0], unison_root[f1])
         ramp_in = np.arange(e0, f0)
-        _crossfade(local, root, ramp_in, leader.local_rot, unison_root, raised_cosine(f0 - ramp_in, blend))
+        _blend_towards(local, root, ramp_in, f0 - ramp_in, f0, leader.local_rot[f0], unison_root[f0], blend)
+        ramp_out = np.arange(f1, min(f1 + blend, n))
+        if len(ramp_out):
+            last = f1 - 1  # the range's last frame, which the dancer leaves from
+            _blend_towards(local, root, ramp_out, ramp_out - last, f1, leader.local_rot[f1], unison_root[f1], blend)
         local[f0:f1] = leader.local_rot[f0:f1]
         root[f0:f1] = unison_root[f0:f1]
-        ramp_out = np.arange(f1, min(f1 + blend, n))
-        _crossfade(local, root, ramp_out, leader.local_rot, unison_root, raised_cosine(ramp_out - f1 + 1, blend))
     source = dict(dancer.source)
     source["unison"] = [list(r) for r in ranges]
     return CanonicalMotion(local, root, dancer.fps, source)
@@ -109,12 +114,12 @@ def _carry_on(local: np.ndarray, root: np.ndarray, frame: int, to_rot: np.ndarra
     root[frame:, 2] = to_root[2] + turn[2, 0] * offset[:, 0] + turn[2, 2] * offset[:, 1]
 
 
-def _crossfade(local, root, frames, to_local, to_root, weights) -> None:
-    """Move ``local[frames]`` and ``root[frames]`` towards ``to_local`` and ``to_root`` by ``weights``
-    (slerp per joint, linear for the root), in place."""
+def _blend_towards(local, root, frames, distances, at: int, to_local, to_root, width: int) -> None:
+    """Turn ``local[frames]`` and move ``root[frames]`` by a share of how far frame ``at`` is from
+    ``to_local`` [J, 3, 3] and ``to_root`` [3]: all of it at distance 0, nothing from ``width`` on
+    (the cut smoothing's raised cosine), in place."""
     if len(frames) == 0:
         return
-    a = local[frames]
-    step = Rotation.from_matrix(np.swapaxes(a, -1, -2) @ to_local[frames]).as_rotvec()
-    local[frames] = a @ Rotation.from_rotvec(weights[:, None, None] * step).as_matrix()
-    root[frames] += weights[:, None] * (to_root[frames] - root[frames])
+    offsets = Rotation.from_matrix(np.swapaxes(local[at], -1, -2) @ to_local).as_rotvec()
+    blend_offsets(local, frames, distances, offsets, width)
+    root[frames] += raised_cosine(distances, width)[:, None] * (to_root - root[at])

@@ -159,7 +159,8 @@ def test_beat_sync_off_is_the_plain_dance_and_no_beats_warns(small_db):
     db, graph = small_db
     emb = _embeddings(db, 6)
     music = np.arange(0.4, 12.0, 0.48)
-    plain = synthesize(db, graph, *emb, settings=SynthesisSettings(beat_sync=False), music_beats=music)
+    unlocked = SynthesisSettings(beat_sync=False, foot_lock=False)  # the lock is tested on its own
+    plain = synthesize(db, graph, *emb, settings=unlocked, music_beats=music)
     composed = compose(db, plain.path, SynthesisSettings().blend_frames).motion
     assert np.abs(plain.motion.local_rot - composed.local_rot).max() < 1e-12 and plain.beat_sync == {}
     synced = synthesize(db, graph, *emb, settings=SynthesisSettings(), music_beats=music)

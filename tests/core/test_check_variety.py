@@ -15,7 +15,8 @@ SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
     [
         (["--seeds", "0"], "--seeds 0: give a number of seeds, 1 or more"),
         (["--window", "-1"], "--window -1: give"),
-        (["--alpha", "-2"], "--alpha -2.0: give a scale"),
+        (["--alpha", "-2"], "--alpha -2.0: give a finite weight of 0 or more"),
+        (["--energy", "nan"], "--energy nan: give a finite weight of 0 or more"),
     ],
 )
 def test_bad_counts_are_refused_with_a_message(capsys, args, message):
@@ -41,7 +42,8 @@ def test_the_limits_are_the_issues():
 
 
 def test_the_repetition_window_reaches_the_dance_measured():
-    """A window of 1 unit lets the search repeat at will; the default's 8 does not (the fixture clip)."""
+    """A window of 1 unit and no song-wide count lets the search repeat at will; the default does not
+    (the fixture clip)."""
     from pcdance_addon import DEFAULT_DATABASE
     from pcdance_addon.formats.database import load_database
     from pcdance_addon.synthesis.synthesize import SynthesisSettings
@@ -50,7 +52,8 @@ def test_the_repetition_window_reaches_the_dance_measured():
     db = load_database(DEFAULT_DATABASE)
     settings = SynthesisSettings()
     shipped, reference = measure(SONG, settings, db, None, None)
-    loose, _ = measure(SONG, replace(settings, search=replace(settings.search, window=1)), db, None, reference)
+    free = replace(settings.search, window=1, song_repeat=0.0, mirror_repeat=0.0)
+    loose, _ = measure(SONG, replace(settings, search=free), db, None, reference)
     assert (
         shipped["distinct_units"] != loose["distinct_units"] or shipped["pose_recurrence"] != loose["pose_recurrence"]
     )

@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Weight presets: each says where it comes from, sets what it names, and changes the dance."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -52,9 +54,9 @@ def test_an_unknown_preset_is_named():
 
 def test_the_varied_preset_plays_no_unit_or_mirror_image_twice_in_a_song_that_repeats():
     """A 2-minute song whose 4 sections come back again and again (stand-in embeddings, the shipped
-    database, theta 0.5 so that most units stay in the graph): the default comes back to the same
-    units (a loop longer than its window of 8 costs nothing, and a mirror image is a different unit:
-    18 distinct units here); the varied preset plays 60 different ones."""
+    database, theta 0.5 so that most units stay in the graph): the paper's term alone comes back to
+    the same units (a loop longer than its window of 8 costs nothing, and a mirror image is a
+    different unit); the default's song-wide count and the varied preset play 60 different ones."""
     from pcdance_addon import DEFAULT_DATABASE
     from pcdance_addon.formats.database import load_database, mirror_twins
     from pcdance_addon.synthesis.graph import build_graph
@@ -73,10 +75,12 @@ def test_the_varied_preset_plays_no_unit_or_mirror_image_twice_in_a_song_that_re
         material = np.minimum(path, np.where(twins[path] >= 0, twins[path], path))  # a clip and its mirror: one
         return len(path) - len(np.unique(material))
 
-    plain = synthesize(db, graph, music, music, dance, dance, settings=settings)
+    paper = replace(settings, search=replace(settings.search, song_repeat=0.0, mirror_repeat=0.0))
+    plain = synthesize(db, graph, music, music, dance, dance, settings=paper)
+    shipped = synthesize(db, graph, music, music, dance, dance, settings=settings)
     varied = synthesize(db, graph, music, music, dance, dance, settings=preset_settings("varied", settings))
     assert material_repeats(plain.path) > 10
-    assert material_repeats(varied.path) == 0
+    assert material_repeats(shipped.path) == 0 and material_repeats(varied.path) == 0
     assert preset_settings("varied", SynthesisSettings(seed=2)).seed == 2
 
 

@@ -293,20 +293,64 @@ def _cheap_cycle_graph(n_nodes=100, cycle=10):
     return graph, node_cost
 
 
-def test_a_whole_song_window_does_not_go_round_a_cheap_cycle_twice():
-    """90 units (a 3-minute song): with the shipped window of 8 the free 10-unit ring is gone round
-    again and again (a loop longer than the window costs nothing); with the whole song as the window
-    no unit comes back."""
+def test_the_song_wide_count_does_not_go_round_a_cheap_cycle_twice():
+    """90 units (a 3-minute song): with the paper's term alone (a window of 8) the free 10-unit ring
+    is gone round again and again (a loop longer than the window costs nothing); with the shipped
+    song-wide count, or the whole song as the window, no unit comes back."""
     graph, cost = _cheap_cycle_graph()
     steps = 90
     node_cost = np.tile(cost, (steps, 1))
     still = np.zeros((graph.n_nodes, 2)), np.zeros(graph.n_nodes)
-    looping = viterbi(graph, node_cost, *still, SearchWeights())
+    looping = viterbi(graph, node_cost, *still, SearchWeights(song_repeat=0.0))
     assert np.bincount(looping.path, minlength=10)[:10].min() >= 2  # round the ring at least twice
-    whole = viterbi(graph, node_cost, *still, SearchWeights(window=0))
-    assert np.bincount(whole.path).max() == 1
-    assert whole.cost == pytest.approx(path_cost(graph, whole.path, node_cost, *still, SearchWeights(window=0))[0])
-    assert whole.step_costs["repetition"].sum() == 0.0
+    for weights in (SearchWeights(), SearchWeights(window=0), SearchWeights(window=0, song_repeat=0.0)):
+        whole = viterbi(graph, node_cost, *still, weights)
+        assert np.bincount(whole.path).max() == 1 and whole.exact_repetition and whole.looked_back == steps - 1
+        assert whole.cost == pytest.approx(path_cost(graph, whole.path, node_cost, *still, weights)[0])
+        assert whole.step_costs["repetition"].sum() == 0.0
+
+
+def test_the_song_wide_count_is_the_same_from_histories_or_counts_and_says_when_it_is_cut(monkeypatch):
+    """One search three ways: each state's whole path as its history, per-node counts, and, with the
+    memory allowed cut down, a history of the last 12 units only (then an approximation, reported)."""
+    from pcdance_addon.synthesis import search
+
+    rng = np.random.default_rng(5)
+    n = 300
+    graph = random_graph(rng, n, 0.03)
+    steps = 60
+    node_cost = rng.uniform(20, 40, (steps, n))
+    node_cost[:, :15] = rng.uniform(0, 2, (steps, 15))  # 15 cheap units: worth playing again
+    travel, turn = rng.normal(0, 0.3, (n, 2)), rng.uniform(-1, 1, n)
+    weights = SearchWeights(alpha=5.0)
+    twin = np.r_[np.arange(5, 10), np.arange(0, 5), np.full(n - 10, -1)]  # cheap units 0-4 mirror 5-9
+    plan = search.repetition_plan(weights, steps, n, search.STATES_PER_NODE)
+    assert not plan.counted and plan.history == steps - 1  # 300 counts take more memory than 59 entries
+    assert search.repetition_plan(weights, 1800, n, search.STATES_PER_NODE).counted  # an hour: they take less
+    by_history = viterbi(graph, node_cost, travel, turn, weights, twin=twin)
+    monkeypatch.setattr(search, "repetition_plan", _counted_plan(search.repetition_plan))
+    by_counts = viterbi(graph, node_cost, travel, turn, weights, twin=twin)
+    assert np.array_equal(by_history.path, by_counts.path) and by_counts.cost == by_history.cost
+    assert by_counts.step_costs["repetition"].sum() > 0  # the count had work to do
+    monkeypatch.undo()
+    monkeypatch.setattr(search, "REPETITION_BYTES", 2 * n * search.STATES_PER_NODE * 8 * 12)
+    cut = viterbi(graph, node_cost, travel, turn, weights, twin=twin)
+    assert not cut.exact_repetition and cut.looked_back == 12
+    # Its path is still costed exactly, so it can only be as cheap as the exact search's or dearer.
+    assert cut.cost >= by_history.cost - 1e-9
+
+
+def _counted_plan(plan_of):
+    """repetition_plan, but with the song-wide count always kept as per-node counts."""
+    from pcdance_addon.synthesis.search import RepetitionPlan
+
+    def plan(weights, n_steps, n_nodes, k_states, positions=False):
+        exact = plan_of(weights, n_steps, n_nodes, k_states, positions)
+        window = exact.recent if weights.window else 0
+        weight = weights.song_repeat + (0.0 if weights.window else 1.0)
+        return RepetitionPlan(window, window, 1.0, 0.0, True, weight, n_steps - 1, True)
+
+    return plan
 
 
 def test_a_mirror_image_counts_as_the_repeat_it_is_told_to():
@@ -320,11 +364,13 @@ def test_a_mirror_image_counts_as_the_repeat_it_is_told_to():
     node_cost = np.tile(np.array([0.0, 0.0, 60.0, 60.0, 60.0, 60.0]), (steps, 1))
     twin = np.array([1, 0, -1, -1, -1, -1])
     still = np.zeros((n, 2)), np.zeros(n)
-    free = viterbi(graph, node_cost, *still, SearchWeights(window=2), twin=twin)
+    paper = SearchWeights(window=2, mirror_repeat=0.0, song_repeat=0.0)
+    free = viterbi(graph, node_cost, *still, paper, twin=twin)
     assert set(free.path.tolist()) == {0, 1}  # 0, 1, 0, 1, ...: never the same unit twice running
-    counted = viterbi(graph, node_cost, *still, SearchWeights(window=2, mirror_repeat=1.0), twin=twin)
+    mirrored = SearchWeights(window=2, mirror_repeat=1.0, song_repeat=0.0)
+    counted = viterbi(graph, node_cost, *still, mirrored, twin=twin)
     assert set(counted.path.tolist()) - {0, 1}  # now 0 right after 1 is a repeat: dearer units come in
-    for weights, result in ((SearchWeights(window=2), free), (SearchWeights(window=2, mirror_repeat=1.0), counted)):
+    for weights, result in ((paper, free), (mirrored, counted)):
         assert result.cost == pytest.approx(path_cost(graph, result.path, node_cost, *still, weights, twin)[0])
 
 

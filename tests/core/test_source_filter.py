@@ -35,9 +35,10 @@ def _sources_used(dance, db):
 
 
 def test_leaving_out_novelty_changes_the_sources_the_dance_uses(db):
-    plain, _ = generate(SONG, settings=SynthesisSettings())
+    plain, _ = generate(SONG, settings=SynthesisSettings(leave_out=()))
     assert "novelty" in _sources_used(plain, db)  # the clip's dance leans on the Macarena
-    chosen, _ = generate(SONG, settings=SynthesisSettings(leave_out=("novelty",)))
+    assert SynthesisSettings().leave_out == ("novelty",)  # the default leaves it out
+    chosen, _ = generate(SONG, settings=SynthesisSettings())
     assert "novelty" not in _sources_used(chosen, db) and not np.array_equal(plain.result.path, chosen.result.path)
     by_name, _ = generate(SONG, settings=SynthesisSettings(leave_out=("cmu_143_35", "cmu_18_15")))
     assert np.array_equal(by_name.result.path, chosen.result.path)  # the two novelty clips, by name
@@ -50,5 +51,8 @@ def test_a_filter_that_matches_nothing_or_leaves_nothing_is_named(db):
     with pytest.raises(SettingError, match="leaves no source to dance from"):
         excluded_sources(db.sources, every)
     assert excluded_sources(db.sources, [" ", ""]) == [False] * len(db.sources)
+    # A kind of dance the database has none of leaves nothing out (the default on another database).
+    others = [s for s in db.sources if "novelty" not in source_tags(s)]
+    assert excluded_sources(others, ["novelty"]) == [False] * len(others)
     with pytest.raises(SettingError, match="leave out sources"):
         generate(SONG, settings=SynthesisSettings(leave_out=("hiphop",)))

@@ -113,15 +113,19 @@ def test_bad_inputs(setup):
 
 
 def test_feet_slide_no_more_at_cuts_than_inside_units(setup):
+    """The cut smoothing adds no sliding of its own (without the foot lock, which hides it), and the
+    lock then takes most of what there is away, near cuts as inside units."""
     db, graph, dance, _ = setup
     rng = np.random.default_rng(5)
     music = dance[rng.choice(db.n_units, 30)] + rng.normal(scale=0.1, size=(30, 32))
-    result = synthesize(db, graph, music, music, dance, dance)
+    result = synthesize(db, graph, music, music, dance, dance, settings=SynthesisSettings(foot_lock=False))
     assert len(result.cuts) > 10
     sk = result.skating
     print(f"foot sliding: {sk['near_cuts']:.3f} m/s near cuts, {sk['inside_units']:.3f} m/s inside units")
     assert 0.0 < sk["inside_units"] < 0.5
     assert sk["near_cuts"] <= 1.25 * sk["inside_units"]
+    held = synthesize(db, graph, music, music, dance, dance).skating
+    assert held["near_cuts"] < 0.5 * sk["near_cuts"] and held["inside_units"] < 0.5 * sk["inside_units"]
 
 
 def test_foot_skating_of_planted_and_sliding_feet():

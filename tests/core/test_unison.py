@@ -138,7 +138,7 @@ def test_a_followers_own_anchor_inside_a_unison_range_or_its_crossfades_is_refus
 
 def test_shared_anchors_are_held_by_every_dancer_through_a_unison_range():
     """The anchor inside the range is the first dancer's, so every dancer holds it; the one in the
-    crossfade is held by both dances on either side of it, so the crossfade holds it too."""
+    blend after the range is pulled onto again once the blend is made."""
     from pcdance_addon.synthesis.generate import generate
     from pcdance_addon.synthesis.synthesize import _anchor_error_cm
 
