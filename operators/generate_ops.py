@@ -145,8 +145,8 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
         text += f"; beat sync: {describe_sync(r.beat_sync)}"
     if r.feet:
         text += f"; {describe_feet(r.feet)}"
-    if not r.repetition.get("exact", True):
-        text += f"; warning: repeats counted over the last {r.repetition['looked_back']} units only (graph too large)"
+    if r.repetition.get("note"):
+        text += f"; warning: {r.repetition['note']}"
     if request.binding.family != "pcdance":
         text += f"; retargeted ({request.binding.family}), feet lifted up to {moved.foot_lift_cm:.1f} cm"
     if request.binding.family == "rigify_fk" and switch_rigify_limbs_to_fk(obj):

@@ -198,10 +198,8 @@ def _generate(args) -> None:
     print(f"  foot sliding: {sk['near_cuts']:.3f} m/s near cuts, {sk['inside_units']:.3f} inside units")
     if r.feet:
         print(f"  foot lock: {describe_feet(r.feet)}")
-    if not r.repetition.get("exact", True):
-        print(
-            f"  warning: repeats were counted over the last {r.repetition['looked_back']} units only (graph too large)"
-        )
+    if r.repetition.get("note"):
+        print(f"  warning: {r.repetition['note']}")
     print("  time: " + ", ".join(f"{k} {v:.2f} s" for k, v in dance.timings.items()))
     if r.variation:
         print(f"  variation: cost {r.variation['percent_above_best']:+.1f} % against the search's best dance")

@@ -74,11 +74,18 @@ def bas(music: np.ndarray, motion: np.ndarray) -> float:
 
 def jerk_at_cuts(positions: np.ndarray, fps: float, cuts) -> float:
     """The mean joint jerk (m/s^3) over the frames around the cuts (3 before to 1 after each)."""
+    return jerk_near_and_away(positions, fps, cuts)[0]
+
+
+def jerk_near_and_away(positions: np.ndarray, fps: float, cuts) -> tuple[float, float]:
+    """The mean joint jerk (m/s^3) around the cuts (3 frames before to 1 after each) and over every
+    other frame: a cut is as smooth as its dance where the two are alike, whatever the dance's energy."""
     j = jerk(positions, fps)
     near = np.zeros(len(j), dtype=bool)
     for c in cuts:
         near[max(0, c - 3) : c + 2] = True
-    return float(j[near].mean()) if near.any() else 0.0
+    at = float(j[near].mean()) if near.any() else 0.0
+    return at, float(j[~near].mean()) if (~near).any() else 0.0
 
 
 def tracker_agreement(reference: np.ndarray, estimate: np.ndarray, window: float = 0.07) -> tuple[float, float]:

@@ -3,7 +3,7 @@
 
     python -m tools.check_variety [--songs SONG ...] [--seeds N] [--no-validation | --validation-only]
                                   [--db DB] [--preset NAME] [--window UNITS] [--alpha A] [--energy W]
-                                  [--leave-out TAGS]
+                                  [--leave-out TAGS] [--no-foot-lock]
 
 For the 7 songs that ``../shared/data/get-music.sh`` unpacks and the Dance with Melody validation
 songs (``tools/split.json``; not the test split), with seeds 0 .. N-1 (default 5), a dance with the
@@ -15,7 +15,8 @@ measured, from the dance's joint positions and path only):
 - BAS against the medoid of three trackers independent of the add-on's (librosa, essentia,
   madmom's RNN: ``reference_beats.medoid_beats``), beside the same beats shifted by half a beat; a
   song whose medoid agrees with neither other tracker at F >= 0.6 is reported, not judged;
-- foot skating (cm/s) and the mean joint jerk at cuts (m/s^3), as ``tools.check_musicality``.
+- foot skating (cm/s) and the mean joint jerk at cuts and elsewhere (m/s^3), as
+  ``tools.check_musicality``.
 
 Each criterion of the issue "A dance, not a loop" is then counted over every song and seed: pose
 recurrence at most 0.25, energy at least 0.75 of the database's, no source over 20 %, at least half
@@ -41,7 +42,7 @@ from pcdance_addon.synthesis.generate import generate
 from pcdance_addon.synthesis.presets import PRESETS, preset_settings
 from pcdance_addon.synthesis.synthesize import SynthesisSettings
 from tools import variety_metrics as vm
-from tools.check_musicality import jerk_at_cuts, judged_pass, rule_scores, speed_minima
+from tools.check_musicality import jerk_near_and_away, judged_pass, rule_scores, speed_minima
 from tools.reference_beats import librosa_beats, medoid_beats
 from tools.shared_data import needs_data
 
@@ -70,6 +71,7 @@ def measure(song: Path, settings: SynthesisSettings, db, db_path, reference: dic
         reference = song_reference(song, len(dance.analysis.logmel))
     shares = vm.source_shares(result.path, db.source_index, db.sources)
     largest = next(iter(shares.items()))
+    jerk_at, jerk_away = jerk_near_and_away(positions, motion.fps, result.cuts)
     row = {
         "song": song.parent.name if song.stem == "audio" else song.stem,  # Dance with Melody: DANCE_X_N/audio.mp3
         "seed": settings.seed,
@@ -85,7 +87,8 @@ def measure(song: Path, settings: SynthesisSettings, db, db_path, reference: dic
             reference["music"], vm.dance_unit_features(positions, motion.fps, len(reference["music"]))
         ),
         "skating_cm_s": 100.0 * float(foot_skating(positions, motion.fps).mean()),
-        "jerk_at_cuts": jerk_at_cuts(positions, motion.fps, result.cuts),
+        "jerk_at_cuts": jerk_at,
+        "jerk_elsewhere": jerk_away,
     } | rule_scores(reference["beats"], speed_minima(positions, motion.fps), motion.duration)
     return row, reference
 
@@ -114,7 +117,7 @@ def songs_to_check(validation: bool, unseen: bool = True) -> list[Path]:
 
 HEADER = (
     "song          seed units distinct phrases poses  speed  energy  largest source            structure"
-    "  | beats by     BAS   shifted | skating  jerk@cuts"
+    "  | beats by     BAS   shifted | skating  jerk@cuts elsewhere"
 )
 
 
@@ -130,6 +133,7 @@ def print_row(r: dict) -> None:
         f"{r['song'][:13]:13s} {r['seed']:4d} {r['units']:5d} {r['distinct_units']:4d} {r['distinct']:3.0%} "
         f"{r['phrase_recurrence']:7.0%} {r['pose_recurrence']:5.2f} {r['speed']:6.2f} {r['energy_ratio']:7.2f}  "
         f"{source:25s} {r['structure']:9.2f}  | {beat} | {r['skating_cm_s']:7.2f} {r['jerk_at_cuts']:10.0f}"
+        f" {r['jerk_elsewhere']:9.0f}"
     )
     sys.stdout.flush()
 
@@ -150,6 +154,7 @@ def main(argv=None) -> int:
     parser.add_argument("--alpha", type=float, default=None, help="the repetition term's scale alpha (eq. 15)")
     parser.add_argument("--energy", type=float, default=None, help="the energy term's weight")
     parser.add_argument("--leave-out", default=None, help="sources left out: comma-separated tags or names")
+    parser.add_argument("--no-foot-lock", action="store_true", help="the feet as the material has them")
     args = parser.parse_args(argv)
     if args.seeds < 1:
         parser.error(f"--seeds {args.seeds}: give a number of seeds, 1 or more")
@@ -180,6 +185,8 @@ def main(argv=None) -> int:
                     settings = replace(settings, search=replace(settings.search, **{name: getattr(args, name)}))
             if args.energy is not None:
                 settings = replace(settings, cost=replace(settings.cost, energy=args.energy))
+            if args.no_foot_lock:
+                settings = replace(settings, foot_lock=False)
             if args.leave_out is not None:
                 settings = replace(settings, leave_out=tuple(t.strip() for t in args.leave_out.split(",") if t.strip()))
             try:
@@ -199,7 +206,7 @@ def main(argv=None) -> int:
         f"  BAS >= 0.30 and >= 2x shifted: {sum(passes(r, 'beat') for r in judged)} of {len(judged)} judged"
         f" ({len(ambiguous)} songs not judged: {', '.join(ambiguous) or 'none'})"
     )
-    for name in ("phrase_recurrence", "structure", "skating_cm_s", "jerk_at_cuts"):
+    for name in ("phrase_recurrence", "structure", "skating_cm_s", "jerk_at_cuts", "jerk_elsewhere"):
         values = np.array([r[name] for r in rows])
         print(f"  {name}: mean {values.mean():.3f}, range {values.min():.3f} to {values.max():.3f}")
     return 0

@@ -38,6 +38,7 @@ CONTACT_SPEED = 0.5  # m/s: ... if it moves over the floor no faster than this
 MEDIAN_FRAMES = 5  # at 30 fps, 1/6 s: one noisy frame neither starts nor ends a contact
 MIN_CONTACT_FRAMES = 3  # a shorter touch is a tap, not a plant
 BLEND_FRAMES = 4  # frames on each side of a contact over which the hold fades in and out
+CHUNK_FRAMES = 9000  # 5 minutes at 30 fps: the IK's working set
 REACH = 0.995  # share of the leg's length a locked ankle may be from the hip: the knee never locks straight
 
 LEGS = (
@@ -139,27 +140,30 @@ def two_bone_ik(world: np.ndarray, pos: np.ndarray, leg: tuple[str, ...], target
 
 def lock_feet(motion: CanonicalMotion) -> tuple[CanonicalMotion, dict]:
     """``motion`` with its planted feet held in place, and a summary: the share of frames each foot
-    is planted and the largest distance (cm) a foot was moved."""
-    world = world_rotations(motion.local_rot)
-    pos = joint_positions(world, motion.root_pos)
+    is planted and the largest distance (cm) a foot was moved. The IK runs over CHUNK_FRAMES at a
+    time, so an hour's dance needs its world rotations 5 minutes at a time, not all at once."""
+    pos = motion.positions()
     planted = contacts(pos, motion.fps)
-    moved = 0.0
+    ankles = [JOINT_INDEX[names[2]] for names in LEGS]
+    offsets = [lock_offsets(pos[:, ankle], planted[:, leg]) for leg, ankle in enumerate(ankles)]
+    moved = max((float(np.linalg.norm(o, axis=-1).max(initial=0.0)) for o in offsets), default=0.0)
     local = motion.local_rot.copy()
-    for leg, names in enumerate(LEGS):
-        ankle = JOINT_INDEX[names[2]]
-        offsets = lock_offsets(pos[:, ankle], planted[:, leg])
-        frames = np.flatnonzero(np.abs(offsets).sum(axis=1) > 0)
-        if not len(frames):
+    for start in range(0, motion.n_frames, CHUNK_FRAMES):
+        end = min(start + CHUNK_FRAMES, motion.n_frames)
+        moving = [start + np.flatnonzero(np.abs(o[start:end]).sum(axis=1) > 0) for o in offsets]
+        if not any(len(frames) for frames in moving):
             continue
-        goal = pos[frames, ankle] + offsets[frames]
-        moved = max(moved, float(np.linalg.norm(offsets[frames], axis=-1).max()))
-        w, p = world[frames], pos[frames]
-        two_bone_ik(w, p, names, goal)
-        world[frames], pos[frames] = w, p
-        # Only the frames the lock moved take new local rotations (the rest keep theirs bit for bit).
-        for name in names[:3]:
-            j = JOINT_INDEX[name]
-            local[frames, j] = np.swapaxes(w[:, PARENTS[j]], -1, -2) @ w[:, j]
+        world = world_rotations(motion.local_rot[start:end])
+        chunk_pos = joint_positions(world, motion.root_pos[start:end])
+        for names, ankle, offset, frames in zip(LEGS, ankles, offsets, moving, strict=True):
+            if not len(frames):
+                continue
+            w, p = world[frames - start], chunk_pos[frames - start]
+            two_bone_ik(w, p, names, pos[frames, ankle] + offset[frames])
+            # Only the frames the lock moved take new local rotations (the rest keep theirs bit for bit).
+            for name in names[:3]:
+                j = JOINT_INDEX[name]
+                local[frames, j] = np.swapaxes(w[:, PARENTS[j]], -1, -2) @ w[:, j]
     summary = {"planted": [float(v) for v in planted.mean(axis=0)], "largest_move_cm": 100.0 * moved}
     return CanonicalMotion(local, motion.root_pos.copy(), motion.fps, motion.source), summary
 

@@ -23,15 +23,15 @@ CONTEXT_UNITS = 1  # units on each side that must match too
 def unit_repeats(logmel: np.ndarray) -> np.ndarray:
     """[N, N] booleans from the song's log-mel units [N, 1, 96, F]: True at (t, s), s < t, where
     unit t repeats unit s."""
-    logmel = np.asarray(logmel, dtype=np.float64)
+    logmel = np.asarray(logmel)
     if logmel.ndim != 4:
         raise ValueError(f"log-mel units have shape {logmel.shape}, expected [units, 1, bands, frames]")
     n = len(logmel)
     out = np.zeros((n, n), dtype=bool)
     if n <= MIN_LAG_UNITS:
         return out
-    bands = logmel[:, 0]
-    features = np.concatenate([bands.mean(axis=2), bands.std(axis=2)], axis=1)
+    bands = logmel[:, 0]  # float32 kept as it is: an hour of it is 140 MB, twice that in float64
+    features = np.concatenate([bands.mean(axis=2, dtype=np.float64), bands.std(axis=2, dtype=np.float64)], axis=1)
     features = (features - features.mean(axis=0)) / (features.std(axis=0) + 1e-9)
     features /= np.linalg.norm(features, axis=1, keepdims=True) + 1e-9
     similarity = features @ features.T

@@ -5,7 +5,8 @@ Every preset says where its values come from. "default" is the paper's weights (
 PC-Dance's own untuned terms beside them (tempo, energy, song-wide repeats, mirror images). A
 tuned preset is chosen by a tool on the validation split of Dance with Melody's training dances,
 never on the test split; its evidence is in the README.
-"varied" is not tuned: it makes eq. 15's window the whole song.
+"varied" is not tuned: it makes eq. 15's window the whole song. "paper" switches PC-Dance's own
+search terms off, for comparison.
 """
 
 from dataclasses import replace
@@ -45,6 +46,17 @@ PRESETS = {
         ),
         "cost": {},
         "search": {"window": 0},
+    },
+    "paper": {
+        "label": "Paper's Terms Only",
+        "about": (
+            "The paper's eq. 17 alone where PC-Dance adds to it: no energy fit, the repetition window of 8 "
+            "units without the song-wide count, a mirror image a unit of its own (beat sync's tempo fit "
+            "stays, since beat sync is on). The dance before 2026-12-20: it loops and moves at half its "
+            "material's energy (README, Variety)"
+        ),
+        "cost": {"energy": 0.0},
+        "search": {"song_repeat": 0.0, "mirror_repeat": 0.0},
     },
 }
 

@@ -73,10 +73,10 @@ POSITIONS_UP_TO = 600
 class RepetitionPlan:
     """How the search holds what the repetition term counts (see search_kernel)."""
 
-    history: int  # entries in each state's history
-    recent: int  # the newest of them that are eq. 15's window
-    recent_weight: float  # a repeat among those weighs this much ...
-    older_weight: float  # ... and one among the older entries this much
+    window: int  # entries of eq. 15's window in each state's record ...
+    window_weight: float  # ... a repeat among them weighing this much
+    older: int  # entries of the path before the window, in a table of their own ...
+    older_weight: float  # ... a repeat among them weighing this much
     counted: bool  # each state keeps how often every node occurs on its path ...
     count_weight: float  # ... each occurrence weighing this much
     looked_back: int  # how many earlier units the song-wide count sees (n_steps - 1 when exact)
@@ -86,31 +86,29 @@ class RepetitionPlan:
 def repetition_plan(
     weights: SearchWeights, n_steps: int, n_nodes: int, k_states: int, positions: bool = False
 ) -> RepetitionPlan:
-    """The cheapest way to count the repetition term within REPETITION_BYTES: a history of the
-    window alone when there is no song-wide count; else a history of the whole song, or per-node
-    counts where they take less memory than it (a long song on a small database); else the
-    longest history that fits, which makes the song-wide count an approximation. ``positions``:
-    the music repeats itself, which only a history (it knows where each unit was played) can
-    forgive, so it is kept up to POSITIONS_UP_TO units even where counts would be smaller."""
-    window = history_length(weights.window, n_steps)
-    song = weights.song_repeat
+    """The cheapest way to count the repetition term within REPETITION_BYTES: eq. 15's window in
+    each state's record, and for the song-wide count either the path before the window (a table of
+    int32 node numbers beside the records, read only where a signature says a node may be in it) or
+    per-node counts where they take less memory (a long song on a small database); where neither
+    fits, the longest older path that does, which makes the song-wide count an approximation.
+    ``positions``: the music repeats itself, which only the path (it knows where each unit was
+    played) can forgive, so it is kept up to POSITIONS_UP_TO units even where counts are smaller."""
     whole = max(n_steps - 1, 0)
-    # Window 0 is the whole song: its count and the song-wide one are one count.
+    # Window 0 is the whole song: its count and the song-wide one are one count, over older entries.
     window_all = int(weights.window) == 0
-    if not song and not window_all:
-        return RepetitionPlan(window, window, 1.0, 0.0, False, 0.0, window, True)
-    per_state = 2 * n_nodes * k_states  # both tables, per history float or per node count
-    history_bytes, counts_bytes = per_state * 8 * (whole if window_all else window), per_state * 2 * n_nodes
-    smaller = 2 * n_nodes < 8 * whole and not (positions and whole <= POSITIONS_UP_TO)
-    if smaller and counts_bytes + history_bytes <= REPETITION_BYTES:
-        if window_all:
-            return RepetitionPlan(0, 0, 0.0, 0.0, True, 1.0 + song, whole, True)
-        return RepetitionPlan(window, window, 1.0, 0.0, True, song, whole, True)
-    fits = max(REPETITION_BYTES // (per_state * 8), window)
-    history = min(whole, fits)
-    recent = history if window_all else window
-    weight_recent = 1.0 + song
-    return RepetitionPlan(history, recent, weight_recent, song, False, 0.0, history, history == whole)
+    window = 0 if window_all else min(history_length(weights.window, n_steps), whole)
+    song = weights.song_repeat + (1.0 if window_all else 0.0)
+    if not song:
+        return RepetitionPlan(window, 1.0, 0, 0.0, False, 0.0, window, True)
+    before = whole - window
+    per_state = 2 * n_nodes * k_states  # both tables
+    window_bytes = per_state * 8 * window
+    counts_smaller = 2 * n_nodes < 4 * before and not (positions and whole <= POSITIONS_UP_TO)
+    if counts_smaller and window_bytes + per_state * 2 * n_nodes <= REPETITION_BYTES:
+        return RepetitionPlan(window, 1.0, 0, 0.0, True, song, whole, True)
+    fits = max((REPETITION_BYTES - window_bytes) // (per_state * 4), 0)
+    older = min(before, fits)
+    return RepetitionPlan(window, 1.0 + weights.song_repeat, older, song, False, 0.0, window + older, older == before)
 
 
 @dataclass
@@ -122,6 +120,7 @@ class SearchResult:
     # whole song (False only where the graph is too large for it: see repetition_plan).
     looked_back: int = 0
     exact_repetition: bool = True
+    repetition_note: str = ""  # why it is not exact, for the report
 
 
 # Path states kept per node: 4 was exact on all 30 enumerable test graphs at the paper's weights
@@ -162,8 +161,6 @@ def viterbi(
     k_states = int(states_per_node)
     repeats_of = _music_repeats(music_repeats, n_steps)
     plan = repetition_plan(w, n_steps, n_nodes, k_states, repeats_of is not None and bool(repeats_of.any()))
-    p = plan.history
-    keep = np.ones(p)
     twin = _twins(twin, n_nodes)
     dst = np.asarray(graph.dst)
     run_start = np.flatnonzero(np.r_[True, dst[1:] != dst[:-1]]) if len(dst) else np.zeros(0, np.int64)
@@ -182,33 +179,44 @@ def viterbi(
     turn_c = np.exp(1j * np.asarray(turn, dtype=np.float64))
     cost_rows = np.asarray(node_cost, dtype=np.float64)
 
-    record = search_kernel.HISTORY + p
-    states = np.full((n_nodes, k_states, record), -1.0)
+    p, n_older = plan.window, plan.older
+    # A long older path gets a signature of its nodes in the record, so a candidate reads the path
+    # only where its node may be in it.
+    n_words = SIGNATURE_WORDS if n_older >= SIGNATURE_FROM else 0
+    history = search_kernel.SIGNATURE + n_words
+    states = np.full((n_nodes, k_states, history + p), -1.0)
+    states[:, :, search_kernel.SIGNATURE : history] = 0.0  # all bits clear
     states[:, :, search_kernel.COST] = np.inf
     states[:, 0, search_kernel.COST] = cost_rows[0] + w.lambda6 * disp_abs
     rot = disp * turn_c
     states[:, 0, search_kernel.ROT_X], states[:, 0, search_kernel.ROT_Z] = rot.real, rot.imag
+    older = np.full((n_nodes, k_states, n_older), -1, dtype=np.int32)
+    bits = states.view(np.uint64)
     if p:
         states[:, 0, -1] = np.arange(n_nodes)
+    elif n_older:
+        # No window: the first unit is already the older path's newest entry.
+        older[:, 0, -1] = np.arange(n_nodes)
+        if n_words:
+            word = np.arange(n_nodes) % (64 * n_words)
+            bits[np.arange(n_nodes), 0, search_kernel.SIGNATURE + (word >> 6)] = np.left_shift(
+                np.uint64(1), (word & 63).astype(np.uint64)
+            )
+    spare_older = np.empty_like(older)
     # Per-node counts where the plan keeps them (else an empty axis the kernel skips).
     n_counted = n_nodes if plan.counted else 0
     counts = np.zeros((n_nodes, k_states, n_counted), dtype=np.uint16)
     if n_counted:
         counts[np.arange(n_nodes), 0, np.arange(n_nodes)] = 1
     spare_counts = np.zeros_like(counts)
-    # A long history gets a bit per node, so a candidate reads it only where its node may be in it.
-    n_words = SIGNATURE_WORDS if p >= SIGNATURE_FROM else 0
-    seen = np.zeros((n_nodes, k_states, n_words), dtype=np.uint64)
-    if n_words and p:
-        bits = np.arange(n_nodes) % (64 * n_words)
-        seen[np.arange(n_nodes), 0, bits >> 6] = np.left_shift(np.uint64(1), (bits & 63).astype(np.uint64))
-    spare_seen = np.zeros_like(seen)
     # The kernel fills every destination of an edge at every step; a node nothing leads to stays
     # empty. (np.empty: filling the whole table first would cost a pass over 0.5 GB at 10M edges.)
     unreached = np.setdiff1d(np.arange(n_nodes), seg_node)
     back = np.empty((n_steps, n_nodes, k_states), dtype=node_type)
     back[:, unreached] = -1
     spare = np.empty_like(states)
+    spare_bits = spare.view(np.uint64)
+    keep_window, keep_older = np.ones(p), np.ones(n_older)
     # Prefetch hints pay only where the states are far larger than the caches (see HINT_BYTES).
     hint = states.nbytes > search_kernel.HINT_BYTES
     reach = float(disp_abs.max()) if n_nodes else 0.0
@@ -222,12 +230,15 @@ def viterbi(
         if on_step is not None:
             on_step(t / n_steps)
         spare[unreached, :, search_kernel.COST] = np.inf
-        if repeats_of is not None and p:
-            # History slot q holds the unit played at step t - p + q.
-            played_at = t - p + np.arange(p)
-            keep[:] = np.where((played_at >= 0) & repeats_of[t, np.maximum(played_at, 0)], 0.0, 1.0)
+        if repeats_of is not None:
+            # Window slot q holds the unit played at step t - p + q, older slot q at t - p - L + q.
+            for keep, first in ((keep_window, t - p), (keep_older, t - p - n_older)):
+                played_at = first + np.arange(len(keep))
+                keep[:] = np.where((played_at >= 0) & repeats_of[t, np.maximum(played_at, 0)], 0.0, 1.0)
         search_kernel.step(
             states,
+            bits,
+            n_words,
             seg_start,
             seg_node,
             src,
@@ -239,15 +250,16 @@ def viterbi(
             cost_rows[t],
             twin,
             float(w.mirror_repeat),
-            plan.recent,
-            plan.recent_weight,
+            plan.window_weight,
+            older,
             plan.older_weight,
-            keep,
+            keep_window,
+            keep_older,
             counts,
             plan.count_weight,
             spare_counts,
-            seen,
-            spare_seen,
+            spare_older,
+            spare_bits,
             float(w.lambda3),
             float(w.lambda6),
             float(w.lambda7 * w.alpha),
@@ -259,14 +271,17 @@ def viterbi(
             *work,
         )
         states, spare = spare, states
+        bits, spare_bits = spare_bits, bits
+        older, spare_older = spare_older, older
         counts, spare_counts = spare_counts, counts
-        seen, spare_seen = spare_seen, seen
     acc = states[:, :, search_kernel.COST]
     path = _backtrack(back, acc)
     cost, terms = path_cost(graph, path, node_cost, displacement, turn, w, twin, music_repeats)
-    # Per-node counts do not know where a unit was played, so they cannot forgive a chorus.
-    exact = plan.exact and not (plan.counted and repeats_of is not None and repeats_of.any())
-    return SearchResult(path, cost, terms, plan.looked_back, exact)
+    note = "" if plan.exact else f"repeats were counted over the last {plan.looked_back} units only (graph too large)"
+    if plan.counted and repeats_of is not None and repeats_of.any():
+        # Per-node counts do not know where a unit was played, so they cannot forgive a chorus.
+        note = "the dance was not let repeat where the music does (a song over 20 minutes keeps counts, not the path)"
+    return SearchResult(path, cost, terms, plan.looked_back, not note, note)
 
 
 def _music_repeats(music_repeats, n_steps: int) -> np.ndarray | None:

@@ -60,12 +60,15 @@ LINE = 8
 HINT_BYTES = 32 * 2**20
 
 # The fields of a state record: accumulated cost (inf = an empty state), R's x and z, then the
-# history, oldest first (-1 = none).
-COST, ROT_X, ROT_Z, HISTORY = 0, 1, 2, 3
+# signature words of the older history (read as uint64 through a view, none where there is no older
+# history), then eq. 15's window, oldest first (-1 = none).
+COST, ROT_X, ROT_Z, SIGNATURE = 0, 1, 2, 3
 
 
 def _step(
-    states,  # [n, K, 3 + p] the states' records, ascending cost per node
+    states,  # [n, K, 3 + W + p] the states' records, ascending cost per node
+    bits,  # the same memory as uint64, for the signature words
+    n_words,  # W: signature words (0: none)
     seg_start,  # [segments + 1] edge index where each destination's run starts
     seg_node,  # [segments] the destination of each run
     src,  # [E] source node per edge
@@ -77,15 +80,16 @@ def _step(
     node_cost,  # [n] this step's node cost
     twin,  # [n] each node's mirror image among the nodes (-1: none), counted as a repeat ...
     twin_weight,  # ... this much of one (0: not at all)
-    recent,  # how many of the newest history entries are eq. 15's window: each repeat there weighs ...
-    recent_weight,  # ... this much, and one in the older entries ...
-    older_weight,  # ... this much (the song-wide count where the history holds the whole song)
-    keep,  # [p] 1 per history entry, 0 where the music now repeats the music it was played to
+    window_weight,  # a repeat in the record's window weighs this much ...
+    older,  # [n, K, L] int32: the path before the window, oldest first (-1 = none; L = 0: not kept) ...
+    older_weight,  # ... and one there this much (the song-wide count)
+    keep_window,  # [p] 1 per window entry, 0 where the music now repeats the music it was played to
+    keep_older,  # [L] the same for the older entries
     counts,  # [n, K, C] uint16: how often each node occurs on the state's path (C = 0: not kept) ...
     count_weight,  # ... each occurrence weighing this much
     new_counts,  # output: the new states' counts (C = 0: none)
-    seen,  # [n, K, W] uint64: a bit per node (modulo 64 W) in the state's history (W = 0: not kept)
-    new_seen,  # output: the new states' bits
+    new_older,  # output: the new states' older entries
+    new_bits,  # output: new_states as uint64
     lambda3,
     lambda6,
     repeat_weight,
@@ -106,9 +110,10 @@ def _step(
     n_states = states.shape[1]
     last = n_states - 1
     record = states.shape[2]
-    p = record - HISTORY
+    history = SIGNATURE + n_words
+    p = record - history
     n_counted = counts.shape[2]
-    n_words = seen.shape[2]
+    n_older = older.shape[2]
     # Per node, in 32 bits: the floor pass 1 reads for every edge, and for the prefetch hints the
     # dearest state's carried cost (only if all K states are filled) and the most |R| (= |P|).
     # Pass 1 only chooses the seed, skips edges with a margin (SKIP_MARGIN) and gives hints, so its
@@ -190,30 +195,34 @@ def _step(
                     if prune and cost > best[last]:
                         continue
                     if repeat_weight > 0.0:
-                        older, newer, older_mirrored, newer_mirrored = 0.0, 0.0, 0.0, 0.0
-                        # A long history is read only where j or its twin may be in it: where
-                        # neither's bit is set, neither is (the bits never miss a node).
-                        scan = True
-                        if n_words:
-                            bit = j % (64 * n_words)
-                            hit = (seen[i, k, bit >> 6] >> np.uint64(bit & 63)) & np.uint64(1)
-                            if not hit and twin[j] >= 0:
-                                bit = int(twin[j]) % (64 * n_words)
-                                hit = (seen[i, k, bit >> 6] >> np.uint64(bit & 63)) & np.uint64(1)
-                            scan = hit != 0
-                        if scan:
-                            for q in range(p - recent):
-                                older += keep[q] * (states[i, k, HISTORY + q] == j)
-                                older_mirrored += keep[q] * (states[i, k, HISTORY + q] == twin[j])
-                            for q in range(p - recent, p):
-                                newer += keep[q] * (states[i, k, HISTORY + q] == j)
-                                newer_mirrored += keep[q] * (states[i, k, HISTORY + q] == twin[j])
-                        repeats = recent_weight * (newer + twin_weight * newer_mirrored)
-                        repeats += older_weight * (older + twin_weight * older_mirrored)
+                        mate = int(twin[j]) if twin[j] >= 0 else -3  # -3: never a node, never empty
+                        repeats = 0.0
+                        for q in range(p):
+                            entry = states[i, k, history + q]
+                            repeats += keep_window[q] * ((entry == j) + twin_weight * (entry == mate))
+                        repeats *= window_weight
+                        if n_older:
+                            # The older entries are read only where j or its twin may be among them:
+                            # where neither's signature bit is set, neither is (no bit is ever missed).
+                            hit = True
+                            if n_words:
+                                bit = j % (64 * n_words)
+                                word = bits[i, k, SIGNATURE + (bit >> 6)]
+                                hit = ((word >> np.uint64(bit & 63)) & np.uint64(1)) != 0
+                                if not hit and mate >= 0:
+                                    bit = mate % (64 * n_words)
+                                    word = bits[i, k, SIGNATURE + (bit >> 6)]
+                                    hit = ((word >> np.uint64(bit & 63)) & np.uint64(1)) != 0
+                            if hit:
+                                earlier = 0.0
+                                for q in range(n_older):
+                                    entry = older[i, k, q]
+                                    earlier += keep_older[q] * ((entry == j) + twin_weight * (entry == mate))
+                                repeats += older_weight * earlier
                         if n_counted:
                             used = float(counts[i, k, j])
-                            if twin[j] >= 0:
-                                used += twin_weight * counts[i, k, int(twin[j])]
+                            if mate >= 0:
+                                used += twin_weight * counts[i, k, mate]
                             repeats += count_weight * used
                         cost += repeat_weight * repeats
                     # Equal costs go by the candidate's number, so that the result does not depend on
@@ -239,22 +248,33 @@ def _step(
                 best[k] += node_cost[j]
                 rot = (states[i, ki, ROT_X] + 1j * states[i, ki, ROT_Z] + disp[j]) * turn[j]
                 new_states[j, k, ROT_X], new_states[j, k, ROT_Z] = rot.real, rot.imag
+                # The window moves on by one; the unit that leaves it (j itself where there is no
+                # window) joins the older entries, whose oldest drops out.
+                leaving = int(states[i, ki, history]) if p else j
                 for q in range(p - 1):
-                    new_states[j, k, HISTORY + q] = states[i, ki, HISTORY + q + 1]
+                    new_states[j, k, history + q] = states[i, ki, history + q + 1]
                 if p:
-                    new_states[j, k, HISTORY + p - 1] = j
+                    new_states[j, k, history + p - 1] = j
+                if n_older:
+                    dropped = older[i, ki, 0]
+                    for q in range(n_older - 1):
+                        new_older[j, k, q] = older[i, ki, q + 1]
+                    new_older[j, k, n_older - 1] = leaving
+                    if n_words:
+                        # Where nothing dropped out (the whole song is kept) one more bit; else the
+                        # signature is made again from the entries.
+                        for w in range(n_words):
+                            # np.uint64(0): a plain 0 would make numba unify the two as float64.
+                            new_bits[j, k, SIGNATURE + w] = bits[i, ki, SIGNATURE + w] if dropped < 0 else np.uint64(0)
+                        for q in range(n_older - 1 if dropped < 0 else 0, n_older):
+                            node = new_older[j, k, q]
+                            if node >= 0:
+                                bit = node % (64 * n_words)
+                                new_bits[j, k, SIGNATURE + (bit >> 6)] |= np.uint64(1) << np.uint64(bit & 63)
                 if n_counted:
                     for c in range(n_counted):
                         new_counts[j, k, c] = counts[i, ki, c]
                     new_counts[j, k, j] += 1
-                if n_words:
-                    for w in range(n_words):
-                        new_seen[j, k, w] = 0
-                    for q in range(p):
-                        node = int(new_states[j, k, HISTORY + q])
-                        if node >= 0:
-                            bit = node % (64 * n_words)
-                            new_seen[j, k, bit >> 6] |= np.uint64(1) << np.uint64(bit & 63)
 
 
 # Compiled once per machine and package name (kept where NUMBA_CACHE_DIR points, as for librosa).

@@ -275,7 +275,7 @@ def synthesize(
         path = path[: len(starts)]
         result.step_costs = {k: v[: len(path)] for k, v in result.step_costs.items()}
     shares = term_shares(terms, node_path[: len(path)], result.step_costs)
-    repetition = {"looked_back": result.looked_back, "exact": result.exact_repetition}
+    repetition = {"looked_back": result.looked_back, "exact": result.exact_repetition, "note": result.repetition_note}
     feet = {}
     if s.foot_lock:
         # After the warp (it decides when a foot lands; the lock only where) and before the anchors

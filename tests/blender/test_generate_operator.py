@@ -160,6 +160,32 @@ def test_beat_sync_setting_changes_the_keys(fresh_scene):
     assert np.abs(synced - plain).max() > 0.05
 
 
+def test_foot_lock_moves_the_legs_only_and_the_report_says_so(fresh_scene):
+    """Foot Lock is on by default and reported; off leaves the same dance with the legs as the
+    material has them: every key of a bone above the hips is the same, the legs' keys differ."""
+    obj = _dancer()
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    assert scene.pcdance.foot_lock is True
+
+    def keys():
+        assert bpy.ops.pcdance.generate() == {"FINISHED"}
+        curves = fcurves(obj.animation_data.action)
+        return {(fc.data_path, fc.array_index): np.array([k.co[1] for k in fc.keyframe_points]) for fc in curves}
+
+    locked = keys()
+    assert "feet planted" in scene.pcdance.last_report
+    scene.pcdance.foot_lock = False
+    free = keys()
+    assert "feet planted" not in scene.pcdance.last_report
+    legs = ("hip", "knee", "ankle")
+    leg_keys = [k for k in locked if any(f'"{side}_{part}"' in k[0] for side in "lr" for part in legs)]
+    other = [k for k in locked if k not in leg_keys and "rotation" in k[0]]
+    assert leg_keys and other
+    assert max(np.abs(locked[k] - free[k]).max() for k in leg_keys) > 0.01
+    assert max(np.abs(locked[k] - free[k]).max() for k in other) < 1e-6
+
+
 def test_speed_range_bounds_how_fast_the_dance_is_played_and_the_report_says_so(fresh_scene):
     """Speed Range 1.1 keeps the warp's clock within 1/1.1 to 1.1 of the capture's speed; the default
     (sqrt 2) uses more of its range on this song. The report gives the clock's slowest and fastest rate."""

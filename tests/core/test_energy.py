@@ -14,6 +14,7 @@ from pcdance_addon.motion.rotation import yaw_matrix
 from pcdance_addon.music.features import fractional_ranks, unit_intensity
 from pcdance_addon.synthesis.costs import CostWeights, energy
 from pcdance_addon.synthesis.graph import build_graph
+from pcdance_addon.synthesis.search import SearchWeights
 from pcdance_addon.synthesis.synthesize import SynthesisSettings, synthesize
 
 FPS = 30.0
@@ -114,3 +115,7 @@ def test_bad_music_intensities_are_named(shipped):
         synthesize(db, graph, music, music, dance, dance, music_intensity=np.full(4, 0.5))
     with pytest.raises(SettingError, match="energy"):
         synthesize(db, graph, music, music, dance, dance, settings=SynthesisSettings(cost=CostWeights(energy=-1)))
+    with pytest.raises(SettingError, match="song_repeat"):
+        SynthesisSettings(search=SearchWeights(song_repeat=float("nan"))).check()
+    with pytest.raises(SettingError, match="mirror_repeat.*0 to 1"):
+        SynthesisSettings(search=SearchWeights(mirror_repeat=1.5)).check()

@@ -129,3 +129,16 @@ def test_the_lock_on_a_generated_dance_cuts_sliding_and_keeps_the_path():
     slide_held = foot_skating(held.motion.positions(), FPS).mean()
     assert slide_held < 0.5 * slide_free
     assert (knee_angles(held.motion.positions()) < np.pi - 1e-3).all()
+
+
+def test_the_lock_in_chunks_is_the_lock_in_one_piece(monkeypatch):
+    """An hour's dance is locked 5 minutes at a time: chunks of 37 frames give the very same legs."""
+    from pcdance_addon.motion import foot_lock
+
+    db = load_database(DEFAULT_DATABASE)
+    motion = compose(db, np.arange(300, 306)).motion
+    whole, summary = lock_feet(motion)
+    monkeypatch.setattr(foot_lock, "CHUNK_FRAMES", 37)
+    pieces, again = lock_feet(motion)
+    assert np.array_equal(pieces.local_rot, whole.local_rot) and summary == again
+    assert summary["largest_move_cm"] > 0

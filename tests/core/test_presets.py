@@ -96,3 +96,23 @@ def test_the_varied_preset_plays_no_unit_or_mirror_image_twice_in_a_song_that_re
 def test_repetition_settings_out_of_range_are_named(search, message):
     with pytest.raises(SettingError, match=message):
         SynthesisSettings(search=search).check()
+
+
+def test_the_papers_terms_only_preset_switches_pcdance_s_own_search_terms_off_and_loops_again():
+    """On the fixture clip: with the paper's terms alone the dance plays some units twice or more;
+    the default, with the song-wide count and mirror images as repeats, none."""
+    from pcdance_addon.formats.database import mirror_twins
+
+    paper = preset_settings("paper")
+    assert paper.cost.energy == 0.0 and paper.search.song_repeat == 0.0 and paper.search.mirror_repeat == 0.0
+    assert paper.cost.lambda1 == CostWeights().lambda1 and paper.search.window == SearchWeights().window
+    song = FIXTURES / "xmoto_madeirastew_trim.ogg"
+    shipped, db = generate(song, settings=SynthesisSettings(leave_out=()))
+    looped, _ = generate(song, settings=preset_settings("paper", SynthesisSettings(leave_out=())))
+    twins = mirror_twins(db)
+
+    def repeats(path):
+        material = np.minimum(path, np.where(twins[path] >= 0, twins[path], path))
+        return len(path) - len(np.unique(material))
+
+    assert repeats(looped.result.path) > 0 and repeats(shipped.result.path) == 0

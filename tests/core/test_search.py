@@ -311,8 +311,9 @@ def test_the_song_wide_count_does_not_go_round_a_cheap_cycle_twice():
 
 
 def test_the_song_wide_count_is_the_same_from_histories_or_counts_and_says_when_it_is_cut(monkeypatch):
-    """One search three ways: each state's whole path as its history, per-node counts, and, with the
-    memory allowed cut down, a history of the last 12 units only (then an approximation, reported)."""
+    """One search three ways: each state's whole path (its window and the older path), per-node
+    counts, and, with the memory allowed cut down, the last 12 units only (then an approximation,
+    reported)."""
     from pcdance_addon.synthesis import search
 
     rng = np.random.default_rng(5)
@@ -325,7 +326,7 @@ def test_the_song_wide_count_is_the_same_from_histories_or_counts_and_says_when_
     weights = SearchWeights(alpha=5.0)
     twin = np.r_[np.arange(5, 10), np.arange(0, 5), np.full(n - 10, -1)]  # cheap units 0-4 mirror 5-9
     plan = search.repetition_plan(weights, steps, n, search.STATES_PER_NODE)
-    assert not plan.counted and plan.history == steps - 1  # 300 counts take more memory than 59 entries
+    assert not plan.counted and plan.window + plan.older == steps - 1  # 300 counts take more than 52 entries
     assert search.repetition_plan(weights, 1800, n, search.STATES_PER_NODE).counted  # an hour: they take less
     by_history = viterbi(graph, node_cost, travel, turn, weights, twin=twin)
     monkeypatch.setattr(search, "repetition_plan", _counted_plan(search.repetition_plan))
@@ -333,7 +334,8 @@ def test_the_song_wide_count_is_the_same_from_histories_or_counts_and_says_when_
     assert np.array_equal(by_history.path, by_counts.path) and by_counts.cost == by_history.cost
     assert by_counts.step_costs["repetition"].sum() > 0  # the count had work to do
     monkeypatch.undo()
-    monkeypatch.setattr(search, "REPETITION_BYTES", 2 * n * search.STATES_PER_NODE * 8 * 12)
+    per_state = 2 * n * search.STATES_PER_NODE
+    monkeypatch.setattr(search, "REPETITION_BYTES", per_state * (8 * 7 + 4 * 5))  # the window and 5 more
     cut = viterbi(graph, node_cost, travel, turn, weights, twin=twin)
     assert not cut.exact_repetition and cut.looked_back == 12
     # Its path is still costed exactly, so it can only be as cheap as the exact search's or dearer.
@@ -346,9 +348,8 @@ def _counted_plan(plan_of):
 
     def plan(weights, n_steps, n_nodes, k_states, positions=False):
         exact = plan_of(weights, n_steps, n_nodes, k_states, positions)
-        window = exact.recent if weights.window else 0
         weight = weights.song_repeat + (0.0 if weights.window else 1.0)
-        return RepetitionPlan(window, window, 1.0, 0.0, True, weight, n_steps - 1, True)
+        return RepetitionPlan(exact.window, 1.0, 0, 0.0, True, weight, n_steps - 1, True)
 
     return plan
 
