@@ -71,6 +71,12 @@ def extra_dance(limit: float = RATE_LIMIT) -> float:
 RATE_BOUNDS = rate_bounds()
 KNOT_RATE = knot_rates()
 LOOKAHEAD = 6  # beats a step may skip on either side (half and double time need 2)
+# The chain's programme is over every (music beat, motion beat) pair, so its memory grows with the
+# square of the song: an hour took 2.4 GB in it. Longer stretches are planned 5 minutes at a time,
+# each piece seeing 30 s past its end (so its last knots are chosen with what follows in view) and
+# the next starting from the last knot kept. A song up to PIECE_SECONDS is planned whole, as before.
+PIECE_SECONDS = 300.0
+PIECE_OVERLAP_SECONDS = 30.0
 RATE_PENALTY = 2.0  # per unit of |log rate|, against 0.5 to 1 per matched beat
 MIN_BEATS = 4  # fewer music beats than this is "no usable beats"
 CLOCK_PASSES = 6  # corrections of the clock's drift at the knots (see BeatWarp.dance_times)
@@ -217,6 +223,21 @@ def plan_warp(
         s0, d0 = knots_song[-1], knots_dance[-1]
         s1 = end[0] if end else song_seconds
         # Beats strictly inside the piece, clear of a fixed end (a knot there would be a second one).
+        while s1 - s0 > PIECE_SECONDS + PIECE_OVERLAP_SECONDS:
+            # A long stretch: the next 5 minutes and 30 s past them, their knots kept to the 5 minutes.
+            reach = s0 + PIECE_SECONDS + PIECE_OVERLAP_SECONDS
+            m_in = (music > s0 + 1e-6) & (music < reach)
+            j_in = (motion > d0 + 1e-6) & (motion < d0 + (reach - s0) * knot_rates(rate_limit)[1])
+            chain = _chain(
+                music[m_in], motion[j_in], gain[j_in], (s0, d0), None, song_seconds, dance_seconds, rate_limit
+            )
+            kept = [k for k, t in enumerate(chain[0]) if t <= s0 + PIECE_SECONDS]
+            if not kept:
+                break  # nothing to hold on to in this piece: the rest is planned whole
+            knots_song += [chain[0][k] for k in kept]
+            knots_dance += [chain[1][k] for k in kept]
+            matched += len(kept)
+            s0, d0 = knots_song[-1], knots_dance[-1]
         m_in = (music > s0 + 1e-6) & (music < s1 - (0.05 if end else 1e-6))
         j_in = (motion > d0 + 1e-6) & (motion < (end[1] - 0.05 if end else dance_seconds))
         chain = _chain(music[m_in], motion[j_in], gain[j_in], (s0, d0), end, song_seconds, dance_seconds, rate_limit)

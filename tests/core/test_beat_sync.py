@@ -52,6 +52,29 @@ def test_warp_puts_motion_beats_on_music_beats_within_the_rate_bounds():
     assert np.abs(np.interp(knots, t, dance_t) - warp.knots_dance[1:-1]).max() < 0.02
 
 
+def test_a_long_song_is_planned_in_pieces_that_match_as_many_beats_within_the_bounds(monkeypatch):
+    """Pieces of 20 s seeing 5 s past their end (an hour's song is planned 5 minutes at a time, so
+    its programme's memory stays bounded): the same share of beats matched as in one piece, every
+    rate within the bounds and the clock still smooth; a song within one piece plans as before."""
+    from pcdance_addon.synthesis import beat_sync
+
+    music = np.arange(0.5, 119.5, 0.5)
+    motion = 0.13 + np.arange(0, 130, 0.53)
+    whole = plan_warp(music, motion, 120.0, 130.0)
+    monkeypatch.setattr(beat_sync, "PIECE_SECONDS", 20.0)
+    monkeypatch.setattr(beat_sync, "PIECE_OVERLAP_SECONDS", 5.0)
+    pieces = plan_warp(music, motion, 120.0, 130.0)
+    assert pieces.matched >= 0.97 * whole.matched and pieces.matched >= 0.8 * len(music)
+    assert np.all(np.diff(pieces.knots_song) > 0) and np.all(np.diff(pieces.knots_dance) > 0)
+    rates = _rates(pieces, 120.0)
+    assert rates.min() >= RATE_BOUNDS[0] - 1e-9 and rates.max() <= RATE_BOUNDS[1] + 1e-9
+    assert np.abs(np.diff(rates)).max() < 0.04
+    short = plan_warp(music[:30], motion[:40], 15.0, 20.0)
+    monkeypatch.undo()
+    same = plan_warp(music[:30], motion[:40], 15.0, 20.0)
+    assert np.array_equal(short.knots_song, same.knots_song) and np.array_equal(short.knots_dance, same.knots_dance)
+
+
 def test_half_time_matches_every_other_beat():
     music = np.arange(0.5, 29.5, 0.5)
     motion = 0.2 + np.arange(0, 30, 1.02)  # steps on every other beat
