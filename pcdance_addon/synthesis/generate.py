@@ -87,6 +87,8 @@ class SongSetup:
     dance_style: np.ndarray
     dance_rhythm: np.ndarray
     graph: object  # MotionGraph
+    music_intensity: np.ndarray | None = None  # the song units' loudness ranks (music.features.unit_intensity)
+    music_repeats: np.ndarray | None = None  # where the song repeats itself (music.structure.unit_repeats)
     timings: dict = field(default_factory=dict)
     best_costs: dict = field(default_factory=dict)  # the best path's cost, searched once for every dance (synthesize)
 
@@ -112,7 +114,10 @@ def prepare(
     graph = cached_graph(db, delta=delta, cache_dir=cache_dir)
     report("graph", 1.0)
     timings.update(encode=t2 - t1, graph=time.perf_counter() - t2)
-    return SongSetup(db, db_path, analysis, music_style, music_rhythm, dance_style, dance_rhythm, graph, timings)
+    intensity, repeats = unit_intensity(analysis.rhythm), unit_repeats(analysis.logmel)
+    return SongSetup(
+        db, db_path, analysis, music_style, music_rhythm, dance_style, dance_rhythm, graph, intensity, repeats, timings
+    )
 
 
 def dance_for(setup: SongSetup, song, settings: SynthesisSettings, anchors=(), report=None, avoid=()) -> GeneratedDance:
@@ -123,8 +128,7 @@ def dance_for(setup: SongSetup, song, settings: SynthesisSettings, anchors=(), r
     s = setup
     result = synthesize(
         s.db, s.graph, s.music_style, s.music_rhythm, s.dance_style, s.dance_rhythm, list(anchors), settings,
-        s.analysis.beats, report, avoid, s.best_costs, unit_intensity(s.analysis.rhythm),
-        unit_repeats(s.analysis.logmel),
+        s.analysis.beats, report, avoid, s.best_costs, s.music_intensity, s.music_repeats,
     )  # fmt: skip
     report("compose", 1.0)
     timings = dict(s.timings, search_compose=time.perf_counter() - t0)
