@@ -8,15 +8,17 @@ cost, floor position and last nodes), and a step picks, per destination, the ``K
 extensions over every (incoming edge, source state). With ``K`` = 1 this is the plain Viterbi of
 ref. [11] with the path terms carried along.
 
-A state is one record of ``3 + p`` floats: its accumulated cost, its floor position seen from its
-own heading (R = P H as a complex number, see search.py) and the last ``p`` nodes of its path (node
-numbers are exact in a float64). The repetition term counts a node in that history, and, with a
-weight of its own, the node's mirror image (its twin): a clip and its mirror are the same material.
-The newest ``recent`` entries are eq. 15's window and the older ones, where the history holds the
-whole song, count the song-wide repeats with a weight of their own; an entry played where the
-music is the music now (a chorus come back) does not count at all (``keep``). Where a long song would need
-more history than nodes, each state instead keeps how often every node occurs on its path (a
-uint16 per node, ``counts``), read in one access per candidate (search.repetition_plan chooses).
+A state is one record of ``3 + W + p`` floats: its accumulated cost, its floor position seen from
+its own heading (R = P H as a complex number, see search.py), W signature words and the last ``p``
+nodes of its path, eq. 15's window (node numbers are exact in a float64). The repetition term
+counts a node in that window, and, with a weight of its own, the node's mirror image (its twin): a
+clip and its mirror are the same material. For the song-wide count the path before the window is
+kept apart, as int32 node numbers (``older``), with a signature of it in the record: a bit per node
+modulo 64 W, so a candidate reads the older path only where its node's or its twin's bit is set.
+An entry played where the music is the music now (a chorus come back) does not count at all
+(``keep_window``, ``keep_older``). Where a long song would need more of the path than there are
+nodes, each state instead keeps how often every node occurs on its path (a uint16 per node,
+``counts``), read in one access per candidate (search.repetition_plan chooses).
 One record, because a large graph's states do not fit any cache
 and every candidate reads its source's states at a random place: one record is a few neighbouring
 cache lines, where separate arrays of costs, positions, headings and histories were lines far
