@@ -19,7 +19,7 @@ from .skeleton import JOINT_INDEX
 _SPEED_FLOOR = 0.1  # m/s
 _CONTACT_HEIGHT = 0.08  # m above the floor: no contact higher than this
 _CONTACT_SPEED = 0.6  # m/s: no contact faster than this
-_ANKLE_ABOVE_SOLE = 0.05  # m: the canonical ankle's height when the sole is on the floor
+ANKLE_ABOVE_SOLE = 0.05  # m: the canonical ankle's height when the sole is on the floor
 EXTREMITIES = (
     JOINT_INDEX["l_wrist"],
     JOINT_INDEX["r_wrist"],
@@ -51,7 +51,7 @@ def _curvature(path: np.ndarray, fps: float) -> np.ndarray:
 
 
 def _contact(positions, speed, ankle, toe):
-    height = np.minimum(positions[:, toe, 1], positions[:, ankle, 1] - _ANKLE_ABOVE_SOLE)
+    height = np.minimum(positions[:, toe, 1], positions[:, ankle, 1] - ANKLE_ABOVE_SOLE)
     still = np.minimum(speed[:, toe], speed[:, ankle])
     near = np.clip(1.0 - np.maximum(height, 0.0) / _CONTACT_HEIGHT, 0.0, 1.0)
     slow = np.clip(1.0 - still / _CONTACT_SPEED, 0.0, 1.0)

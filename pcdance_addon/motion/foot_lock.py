@@ -28,11 +28,10 @@ from scipy.ndimage import median_filter
 from scipy.spatial.transform import Rotation
 
 from .canonical import CanonicalMotion
+from .features import ANKLE_ABOVE_SOLE
 from .rotation import raised_cosine, swing_between
 from .skeleton import JOINT_INDEX, OFFSETS, PARENTS, joint_positions, world_rotations
 
-# The canonical ankle's height above the floor when the sole is flat on it (motion.features too).
-ANKLE_ABOVE_SOLE = 0.05  # m
 CONTACT_HEIGHT = 0.05  # m: a foot lower than this may be planted ...
 CONTACT_SPEED = 0.5  # m/s: ... if it moves over the floor no faster than this
 MEDIAN_FRAMES = 5  # at 30 fps, 1/6 s: one noisy frame neither starts nor ends a contact
