@@ -3,7 +3,7 @@
 
     python -m tools.check_variety [--songs SONG ...] [--seeds N] [--no-validation | --validation-only]
                                   [--db DB] [--preset NAME] [--window UNITS] [--alpha A] [--energy W]
-                                  [--leave-out TAGS] [--no-foot-lock]
+                                  [--leave-out TAGS] [--no-foot-lock] [--blend-frames N]
 
 For the 7 songs that ``../shared/data/get-music.sh`` unpacks and the Dance with Melody validation
 songs (``tools/split.json``; not the test split), with seeds 0 .. N-1 (default 5), a dance with the
@@ -22,8 +22,9 @@ Each criterion of the issue "A dance, not a loop" is then counted over every son
 recurrence at most 0.25, energy at least 0.75 of the database's, no source over 20 %, at least half
 the units distinct, BAS at least 0.30 and twice its shifted score on every judged song.
 ``--window`` sets the search's repetition window p (units; 0 the whole song), ``--alpha`` the
-repetition term's scale, ``--energy`` the energy term's weight and ``--leave-out`` the sources left
-out (comma-separated tags or names, "" for none), for experiments; each overrides the preset's.
+repetition term's scale, ``--energy`` the energy term's weight, ``--leave-out`` the sources left
+out (comma-separated tags or names, "" for none) and ``--blend-frames`` the cut smoothing's width,
+for experiments; each overrides the preset's.
 ``--validation-only`` checks the validation songs alone: what a preset is chosen on.
 Needs essentia and mir_eval (``make check-musicality`` installs them) and madmom.
 """
@@ -155,9 +156,12 @@ def main(argv=None) -> int:
     parser.add_argument("--energy", type=float, default=None, help="the energy term's weight")
     parser.add_argument("--leave-out", default=None, help="sources left out: comma-separated tags or names")
     parser.add_argument("--no-foot-lock", action="store_true", help="the feet as the material has them")
+    parser.add_argument("--blend-frames", type=int, default=None, help="frames each side of a cut it is smoothed over")
     args = parser.parse_args(argv)
     if args.seeds < 1:
         parser.error(f"--seeds {args.seeds}: give a number of seeds, 1 or more")
+    if args.blend_frames is not None and args.blend_frames < 0:
+        parser.error(f"--blend-frames {args.blend_frames}: give a number of frames, 0 (no smoothing) or more")
     if args.window is not None and args.window < 0:
         parser.error(f"--window {args.window}: give a number of units, 0 (the whole song) or more")
     for name in ("alpha", "energy"):
@@ -187,6 +191,8 @@ def main(argv=None) -> int:
                 settings = replace(settings, cost=replace(settings.cost, energy=args.energy))
             if args.no_foot_lock:
                 settings = replace(settings, foot_lock=False)
+            if args.blend_frames is not None:
+                settings = replace(settings, blend_frames=args.blend_frames)
             if args.leave_out is not None:
                 settings = replace(settings, leave_out=tuple(t.strip() for t in args.leave_out.split(",") if t.strip()))
             try:

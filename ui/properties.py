@@ -315,8 +315,12 @@ class PCDanceSettings(bpy.types.PropertyGroup):
     )
     blend_frames: bpy.props.IntProperty(
         name="Cut Smoothing (frames)",
-        description="Frames on each side of a cut over which the jump is blended away (0: no smoothing)",
-        default=4,
+        description=(
+            "Frames on each side of a cut over which the jump in pose and speed is blended away (0: no "
+            "smoothing). 10 was the narrowest width whose cuts were as smooth as the rest of the dance on the "
+            "validation songs"
+        ),
+        default=10,  # SynthesisSettings.blend_frames (synthesis/compose.py BLEND_FRAMES)
         min=0,
         max=30,
     )

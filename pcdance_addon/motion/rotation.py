@@ -73,6 +73,20 @@ def raised_cosine(distance, width: float) -> np.ndarray:
     return 0.5 * (1.0 + np.cos(np.pi * distance / width))
 
 
+def quintic_fade(distance, width: float) -> tuple[np.ndarray, np.ndarray]:
+    """The two quintic Hermite weights (h0, h1) of a fade from distance 0 to ``width``.
+
+    ``h0 * p + width * h1 * v`` is an offset that is ``p`` with slope ``v`` (per frame) at distance
+    0 and reaches 0 at ``width`` with zero slope and zero curvature, so what it is added to keeps
+    its own velocity and acceleration there: cut smoothing spreads a jump in pose and in velocity
+    this way.
+    """
+    s = np.minimum(np.abs(np.asarray(distance, dtype=np.float64)) / width, 1.0)
+    h0 = 1.0 - 10.0 * s**3 + 15.0 * s**4 - 6.0 * s**5
+    h1 = s - 6.0 * s**3 + 8.0 * s**4 - 3.0 * s**5
+    return h0, h1
+
+
 def blend_offsets(local: np.ndarray, frames, distances, offsets: np.ndarray, width: float) -> None:
     """Turn ``local[frames]`` [F, J, 3, 3] by a share of ``offsets`` [J, 3] (rotation vectors), in place.
 
@@ -87,6 +101,9 @@ def blend_offsets(local: np.ndarray, frames, distances, offsets: np.ndarray, wid
     rotvecs = weights[:, None, None] * np.asarray(offsets)[None]
     turn = Rotation.from_rotvec(rotvecs.reshape(-1, 3)).as_matrix().reshape(len(frames), -1, 3, 3)
     local[frames] = local[frames] @ turn
+
+
+RESAMPLE_PIECE = 4096  # output frames resampled at a time (2 min 16 s at 30 fps)
 
 
 def resample_rotations(rot: np.ndarray, src_fps: float, dst_fps: float) -> np.ndarray:
@@ -111,9 +128,15 @@ def resample_rotations_at(rot: np.ndarray, src_fps: float, times: np.ndarray) ->
     position = times * src_fps
     first = np.clip(np.floor(position).astype(int), 0, n_src - 2)
     fraction = position - first
-    a, b = rot[first], rot[first + 1]  # [T, J, 3, 3]
-    step = Rotation.from_matrix(np.swapaxes(a, -1, -2) @ b).as_rotvec()  # [T, J, 3]
-    return a @ Rotation.from_rotvec(fraction[:, None, None] * step).as_matrix()
+    out = np.empty((len(times), *rot.shape[1:]), dtype=np.float64)
+    # In pieces of the output: each time is slerped on its own, and the temporaries of a whole
+    # 1-hour dance (six arrays the size of the output) were 1.2 GB of its peak memory.
+    for lo in range(0, len(times), RESAMPLE_PIECE):
+        hi = min(lo + RESAMPLE_PIECE, len(times))
+        a, b = rot[first[lo:hi]], rot[first[lo:hi] + 1]  # [T, J, 3, 3]
+        step = Rotation.from_matrix(np.swapaxes(a, -1, -2) @ b).as_rotvec()  # [T, J, 3]
+        out[lo:hi] = a @ Rotation.from_rotvec(fraction[lo:hi, None, None] * step).as_matrix()
+    return out
 
 
 def resample_times(n_src: int, src_fps: float, dst_fps: float) -> np.ndarray:

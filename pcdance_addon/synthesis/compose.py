@@ -4,10 +4,12 @@
 Each unit is placed where the previous one ended: its root starts one frame-step beyond the
 previous unit's last root position and its heading continues the previous one's. Consecutive units
 of one source clip continue as they were recorded. At every other cut the discontinuity is spread
-over ``blend_frames`` frames on both sides (Arikan and Forsyth, ref. [2]): both sides turn towards
-the pose halfway between the two boundary poses, with an offset that decays smoothly to nothing,
-in rotation space for the joints (rotation vectors of the offset, so it stays a rotation) and
-linearly for the root height.
+over ``blend_frames`` frames on both sides (after Arikan and Forsyth, ref. [2], whose blend evens out
+the pose): each side's motion is carried on to the instant between the two boundary frames, and
+both sides take half of the gap there, in pose and in velocity, with an offset that fades out over
+the blend (``rotation.quintic_fade``). So the joined motion keeps its speed through the cut instead
+of stalling on a shared midpoint pose. The offsets are rotation vectors for the joints (applied in
+each joint's own frame, so they stay rotations) and metres for the root.
 """
 
 from dataclasses import dataclass
@@ -17,8 +19,14 @@ from scipy.spatial.transform import Rotation
 
 from ..formats.database import MotionDatabase
 from ..motion.canonical import CanonicalMotion
-from ..motion.rotation import blend_offsets, raised_cosine, sixd_to_matrix, yaw_matrix, yaw_of
+from ..motion.rotation import quintic_fade, sixd_to_matrix, yaw_matrix, yaw_of
 from ..timing import TARGET_FPS, UNIT_FRAMES
+
+# Frames on each side of a cut that its jump is spread over. 10 (1/3 s) is the narrowest of 4, 6, 8, 10
+# and 12 at which the jerk around cuts was at most the jerk elsewhere on every Dance with Melody
+# validation song (tools/split.json; the 7 songs check_variety runs on were not used): 420 to 317
+# against 447 to 350 m/s^3 at 10, 444 against 435 at 8 on one song.
+BLEND_FRAMES = 10
 
 
 @dataclass
@@ -32,7 +40,7 @@ def unit_rotations(db: MotionDatabase, unit: int) -> np.ndarray:
     return sixd_to_matrix(np.transpose(db.rot6d[unit], (2, 1, 0)))
 
 
-def compose(db: MotionDatabase, path, blend_frames: int = 4, on_unit=None) -> ComposedMotion:
+def compose(db: MotionDatabase, path, blend_frames: int = BLEND_FRAMES, on_unit=None) -> ComposedMotion:
     """One motion at 30 fps from the database units in ``path``; ``on_unit(fraction)`` is called per unit
     (progress, or a cancel that raises)."""
     path = [int(u) for u in path]
@@ -45,6 +53,8 @@ def compose(db: MotionDatabase, path, blend_frames: int = 4, on_unit=None) -> Co
             on_unit(k / len(path))
         rot = unit_rotations(db, unit).copy()
         root = db.root_pos[unit].astype(np.float64)
+        if db.frame_start[unit] == 0:
+            _hold_opening_frame(rot, root)
         if k > 0 and _follows(db, path[k - 1], unit):
             turn, shift = placement  # recorded continuation: the same rigid placement as before
         else:
@@ -70,26 +80,50 @@ def compose(db: MotionDatabase, path, blend_frames: int = 4, on_unit=None) -> Co
     return ComposedMotion(CanonicalMotion(local, root, TARGET_FPS, {"path": path}), np.array(cuts, dtype=int))
 
 
+def _hold_opening_frame(rot: np.ndarray, root: np.ndarray) -> None:
+    """Give a clip's first frame its second frame's pose, in place (the root steps back by the next
+    step). A take may open on its calibration pose: every CMU salsa take in the default database
+    does, a T-pose 16 to 18 m/s from the dance in one frame, which flashed on screen wherever a dance
+    cut into a clip's first unit and which a cut's velocity would carry into the frames around it."""
+    rot[0] = rot[1]
+    root[0] = 2.0 * root[1] - root[2]
+
+
 def _follows(db: MotionDatabase, a: int, b: int) -> bool:
     return bool(db.clip_index[a] == db.clip_index[b] and db.frame_end[a] == db.frame_start[b])
 
 
 def _smooth_cut(local: np.ndarray, root: np.ndarray, cut: int, width: int) -> None:
-    """Blend frames [cut - width, cut + width) towards the midpoint of frames cut - 1 and cut, in place."""
+    """Spread the jump in pose and velocity between frames cut - 1 and cut over ``width`` frames on
+    each side, in place."""
     if width < 1:
         return
     a, b = cut - 1, cut
-    before = np.arange(a, max(a - width, -1), -1)
-    after = np.arange(b, min(b + width, len(local)))
-    # The midpoint of each joint's two boundary rotations A and B is A exp(h), h = log(A^-1 B) / 2
-    # (slerp at one half), so the offsets that turn A and B onto it are h and -h.
-    half = 0.5 * (Rotation.from_matrix(local[a]).inv() * Rotation.from_matrix(local[b])).as_rotvec()
-    for frames, offsets in ((before, half), (after, -half)):
-        blend_offsets(local, frames, np.arange(len(frames)), offsets, width)
-    mid_y = 0.5 * (root[a, 1] + root[b, 1])
-    for anchor, step in ((a, -1), (b, 1)):
-        delta = mid_y - root[anchor, 1]
-        for dist in range(width):
-            f = anchor + step * dist
-            if 0 <= f < len(root):
-                root[f, 1] += raised_cosine(dist, width) * delta
+    if a < 1 or b + 1 >= len(local):
+        return  # no velocity on one side: the composed path's cuts are always a unit inside
+    # Each side's per-frame velocity at its boundary (rotation vectors in the joint's own frame).
+    v_before = _turn_between(local[a - 1], local[a])
+    v_after = _turn_between(local[b], local[b + 1])
+    # Each side carried on half a frame, to the instant of the cut; the gap is what turns the after
+    # side's pose there onto the before side's.
+    met_before = Rotation.from_matrix(local[a]) * Rotation.from_rotvec(0.5 * v_before)
+    met_after = Rotation.from_matrix(local[b]) * Rotation.from_rotvec(-0.5 * v_after)
+    gap = (met_after.inv() * met_before).as_rotvec()
+    root_v_before, root_v_after = root[a] - root[a - 1], root[b + 1] - root[b]
+    root_gap = (root[a] + 0.5 * root_v_before) - (root[b] - 0.5 * root_v_after)
+    steps = np.arange(width)
+    h0, h1 = quintic_fade(steps + 0.5, width)  # frame k of a side is k + 1/2 frames from the cut
+    for side, frames in ((1.0, b + steps), (-1.0, a - steps)):
+        keep = (frames >= 0) & (frames < len(local))
+        frames, p, v = frames[keep], h0[keep], width * h1[keep]
+        # The after side takes +gap/2 and the before side -gap/2; both move their velocity half way to
+        # the other's (the slope is the same seen from either side, as distance runs away from the cut).
+        offsets = side * 0.5 * gap * p[:, None, None] + 0.5 * (v_before - v_after) * v[:, None, None]
+        turn = Rotation.from_rotvec(offsets.reshape(-1, 3)).as_matrix().reshape(len(frames), -1, 3, 3)
+        local[frames] = local[frames] @ turn
+        root[frames] += side * 0.5 * root_gap * p[:, None] + 0.5 * (root_v_before - root_v_after) * v[:, None]
+
+
+def _turn_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Rotation vectors [J, 3] of a^-1 b, joint by joint: b seen from a."""
+    return (Rotation.from_matrix(a).inv() * Rotation.from_matrix(b)).as_rotvec()

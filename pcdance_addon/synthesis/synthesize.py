@@ -33,7 +33,7 @@ from .beat_sync import (
     usable_beats,
     warp_motion,
 )
-from .compose import compose
+from .compose import BLEND_FRAMES, compose
 from .costs import (
     CostWeights,
     anchor_similarity,
@@ -66,7 +66,7 @@ class SynthesisSettings:
     delta: float = 20.0  # eq. 2: the largest transition gap (cm) that makes an edge
     cost: CostWeights = field(default_factory=CostWeights)
     search: SearchWeights = field(default_factory=SearchWeights)
-    blend_frames: int = 4
+    blend_frames: int = BLEND_FRAMES  # compose.py: chosen on the validation songs
     anchor_blend_frames: int = 8
     # Beyond the paper: seed 0 is the best dance; another seed a variation near it (see _varied).
     seed: int = 0

@@ -17,7 +17,8 @@ def db():
 def _natural_run(db, length=3):
     for start in range(db.n_units - length):
         units = list(range(start, start + length))
-        if len(set(db.clip_index[units])) == 1:
+        # Not from a clip's first unit, whose opening frame is held (see the calibration-pose test).
+        if len(set(db.clip_index[units])) == 1 and db.frame_start[start] > 0:
             return units
     raise AssertionError("no run of consecutive units")
 
@@ -59,19 +60,59 @@ def test_cuts_continue_position_and_heading_and_are_smoothed(db):
     assert np.isfinite(forward_kinematics(smooth.motion.local_rot, smooth.motion.root_pos)).all()
 
 
-def test_both_sides_of_a_cut_meet_at_the_slerp_midpoint_of_their_poses(db):
-    """The frames either side of a cut are turned onto the midpoint of their two poses (scipy's
-    Slerp at one half, joint by joint)."""
-    from scipy.spatial.transform import Rotation, Slerp
+def test_a_cut_keeps_the_speed_it_had_instead_of_stalling_on_one_pose(db):
+    """Smoothing closes the jump in pose and in velocity: at each cut the joints' acceleration (the
+    second difference of their positions about the pelvis) falls far below the raw cut's, and the
+    two boundary frames do not share one pose (which would stop every joint for a frame)."""
+    units = [0, 100, 200, 300]
+    raw = compose(db, units, blend_frames=0).motion
+    smooth = compose(db, units, blend_frames=10).motion
 
+    def body(motion):
+        pos = motion.positions()
+        return pos - pos[:, :1]
+
+    pos_raw, pos_smooth = body(raw), body(smooth)
+    for cut in (60, 120, 180):
+        frames = [cut - 2, cut - 1, cut, cut + 1]
+        acc_raw = np.linalg.norm(np.diff(pos_raw[frames], n=2, axis=0), axis=-1).max()
+        acc_smooth = np.linalg.norm(np.diff(pos_smooth[frames], n=2, axis=0), axis=-1).max()
+        assert acc_smooth < 0.3 * acc_raw, (cut, acc_smooth, acc_raw)
+        step_across = np.linalg.norm(pos_smooth[cut] - pos_smooth[cut - 1], axis=-1).mean()
+        steps_beside = np.linalg.norm(np.diff(pos_smooth[[cut - 2, cut - 1]], axis=0), axis=-1).mean()
+        assert step_across > 0.3 * steps_beside  # still moving through the cut
+
+
+def test_wider_smoothing_touches_more_frames(db):
+    """blend_frames is how many frames on each side a cut's correction reaches."""
     raw = compose(db, [0, 100], blend_frames=0).motion.local_rot
-    smooth = compose(db, [0, 100], blend_frames=4).motion.local_rot
-    for j in range(raw.shape[1]):
-        ends = Rotation.from_matrix(raw[[59, 60], j])
-        mid = Slerp([0.0, 1.0], ends)([0.5]).as_matrix()[0]
-        assert np.abs(smooth[59, j] - mid).max() < 1e-9 and np.abs(smooth[60, j] - mid).max() < 1e-9
+    for width in (4, 10):
+        smooth = compose(db, [0, 100], blend_frames=width).motion.local_rot
+        changed = np.flatnonzero(np.abs(smooth - raw).max(axis=(1, 2, 3)) > 1e-9)
+        assert changed.min() == 60 - width and changed.max() == 60 + width - 1, (width, changed)
 
 
 def test_empty_path_is_refused(db):
     with pytest.raises(ValueError, match="empty path"):
         compose(db, [])
+
+
+def _peak_joint_speed(motion, frames) -> float:
+    """The fastest joint's speed (m/s, about the pelvis) between consecutive ``frames``."""
+    pos = motion.positions()
+    rel = pos - pos[:, :1]
+    return float(np.linalg.norm(np.diff(rel[frames], axis=0), axis=-1).max() * motion.fps)
+
+
+def test_a_clip_opening_on_its_calibration_pose_does_not_flash_it(db):
+    """Every CMU salsa take opens on a T-pose a frame away from the dance. A unit that opens its clip
+    starts on its second frame's pose, so a cut into it moves no faster than the two units do."""
+    opening = int(np.flatnonzero(db.frame_start == 0)[0])
+    other = int(np.flatnonzero((db.frame_start > 0) & (db.clip_index != db.clip_index[opening]))[0])
+    alone = compose(db, [opening], blend_frames=0).motion
+    assert np.array_equal(alone.local_rot[0], alone.local_rot[1])
+    own = max(
+        _peak_joint_speed(compose(db, [u], blend_frames=0).motion, np.arange(1, 60)) for u in (opening, other)
+    )
+    cut = compose(db, [other, opening], blend_frames=10).motion
+    assert _peak_joint_speed(cut, np.arange(45, 76)) < 1.5 * own

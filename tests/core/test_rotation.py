@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation, Slerp
 
+from pcdance_addon.motion import rotation
 from pcdance_addon.motion.rotation import (
     matrix_to_6d,
     resample_rotations,
@@ -52,7 +53,7 @@ def test_slerp_resampling_keeps_endpoints_and_interpolates_angle():
     assert np.allclose(got, np.linspace(0, 90, 31), atol=1e-9)
 
 
-def test_resampling_is_scipys_slerp_for_every_joint_at_any_time():
+def test_resampling_is_scipys_slerp_for_every_joint_at_any_time(monkeypatch):
     """The one-call resampling against scipy's Slerp run joint by joint, at random times, the clip's
     ends included; a time outside the clip is refused, as Slerp refuses it."""
     rng = np.random.default_rng(4)
@@ -65,7 +66,11 @@ def test_resampling_is_scipys_slerp_for_every_joint_at_any_time():
     want = np.stack(
         [Slerp(np.arange(40) / 30, Rotation.from_matrix(rot[:, j]))(times).as_matrix() for j in range(5)], 1
     )
-    assert np.abs(resample_rotations_at(rot, 30.0, times) - want).max() < 1e-12
+    whole = resample_rotations_at(rot, 30.0, times)
+    assert np.abs(whole - want).max() < 1e-12
+    # In pieces of 7 times (a long dance goes in pieces, to bound its memory), the same to the last bit.
+    monkeypatch.setattr(rotation, "RESAMPLE_PIECE", 7)
+    assert np.array_equal(resample_rotations_at(rot, 30.0, times), whole)
     with pytest.raises(ValueError, match="within the clip"):
         resample_rotations_at(rot, 30.0, np.array([39 / 30 + 0.01]))
 
