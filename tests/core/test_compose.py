@@ -111,8 +111,6 @@ def test_a_clip_opening_on_its_calibration_pose_does_not_flash_it(db):
     other = int(np.flatnonzero((db.frame_start > 0) & (db.clip_index != db.clip_index[opening]))[0])
     alone = compose(db, [opening], blend_frames=0).motion
     assert np.array_equal(alone.local_rot[0], alone.local_rot[1])
-    own = max(
-        _peak_joint_speed(compose(db, [u], blend_frames=0).motion, np.arange(1, 60)) for u in (opening, other)
-    )
+    own = max(_peak_joint_speed(compose(db, [u], blend_frames=0).motion, np.arange(1, 60)) for u in (opening, other))
     cut = compose(db, [other, opening], blend_frames=10).motion
     assert _peak_joint_speed(cut, np.arange(45, 76)) < 1.5 * own
