@@ -93,14 +93,14 @@ class SynthesisSettings:
 
     def check(self) -> None:
         """Raise SettingError naming the first setting that cannot work."""
-        if not 0.0 <= self.general_fraction <= 1.0:
+        if not _within(self.general_fraction, 0.0, 1.0):
             raise SettingError("general_fraction", f"{self.general_fraction} is not between 0 and 1")
         if not self.delta > 0 or not np.isfinite(self.delta):
             raise SettingError("delta", f"{self.delta} cm: the transition threshold must be a positive number")
-        if not 0.0 <= self.variation <= 2.0:
+        if not _within(self.variation, 0.0, 2.0):
             raise SettingError("variation", f"{self.variation} is not between 0 and 2")
         check_tracker(self.beat_tracker)
-        if not (np.isfinite(self.rate_limit) and 1.05 <= self.rate_limit <= 2.0):
+        if not _within(self.rate_limit, 1.05, 2.0):
             raise SettingError(
                 "speed range (rate_limit)",
                 f"{self.rate_limit}: beat sync's speed range must be between 1.05 and 2 (default 1.41)",
@@ -108,7 +108,7 @@ class SynthesisSettings:
         for name in ("blend_frames", "anchor_blend_frames", "seed", "alternative"):
             if getattr(self, name) < 0:
                 raise SettingError(name, f"{getattr(self, name)} is negative")
-        if not 0.0 <= self.search.mirror_repeat <= 1.0:
+        if not _within(self.search.mirror_repeat, 0.0, 1.0):
             raise SettingError(
                 "mirror_repeat", f"{self.search.mirror_repeat}: a mirror image counts as 0 to 1 of a repeat"
             )
@@ -120,6 +120,19 @@ class SynthesisSettings:
             for name, value in vars(group).items():
                 if not (np.isfinite(value) and value >= 0):
                     raise SettingError(name, f"{value}: cost weights must be finite and zero or positive")
+
+
+# Blender keeps a FloatProperty in 32 bits, so a limit the panel allows may arrive just outside the
+# core's (the speed range's 1.05 is 1.0499999523): the range checks let that rounding through.
+FLOAT32_SLACK = 1e-6
+
+
+def _within(value: float, low: float, high: float) -> bool:
+    """Whether ``value`` is finite and in [low, high], up to a 32-bit float's rounding of either limit."""
+    return bool(
+        np.isfinite(value)
+        and low - FLOAT32_SLACK * max(abs(low), 1.0) <= value <= high + FLOAT32_SLACK * max(abs(high), 1.0)
+    )
 
 
 @dataclass

@@ -2,6 +2,7 @@
 """The Generate Dance operator end to end inside Blender: song -> dance in a new action on the dancer."""
 
 import importlib
+from dataclasses import asdict
 
 import bpy
 import numpy as np
@@ -301,3 +302,37 @@ def test_blender_cancelling_the_modal_generate_frees_the_button_and_stops_the_wo
     assert run.job.wait(60) and run.job.cancelled and run.job.result is None  # stopped at a progress report
     assert ops._running["job"] is None and not scene.pcdance.running
     assert bpy.ops.pcdance.generate.poll() and obj.animation_data is None
+
+
+def test_the_panels_defaults_and_bounds_are_the_cores(fresh_scene, installed):
+    """A fresh scene's settings are SynthesisSettings' defaults, field by field (a default restated in
+    ui/properties.py that drifts from the core fails here), and each bounded setting's limits in the
+    panel are where the core's check starts refusing."""
+    core = importlib.import_module(f"{installed}.pcdance_addon.synthesis.synthesize")
+    errors = importlib.import_module(f"{installed}.pcdance_addon.errors")
+    props = bpy.context.scene.pcdance
+    panel, defaults = asdict(props.synthesis_settings()), asdict(core.SynthesisSettings())
+    flat = {}
+    for group in ("cost", "search"):
+        flat |= {f"{group}.{k}": (v, defaults[group][k]) for k, v in panel.pop(group).items()}
+        defaults.pop(group)
+    flat |= {k: (v, defaults[k]) for k, v in panel.items()}
+    for name, (shown, core_default) in flat.items():
+        if isinstance(core_default, float):
+            # Blender keeps a FloatProperty in 32 bits.
+            assert shown == pytest.approx(core_default, rel=1e-6), name
+        else:
+            assert shown == core_default, name
+    rna = props.bl_rna.properties
+    for name, field in (("speed_range", "rate_limit"), ("variation", "variation"), ("general_fraction", None)):
+        field = field or name
+        low, high = rna[name].hard_min, rna[name].hard_max
+        for value in (low, high):
+            setattr(props, name, value)
+            props.synthesis_settings().check()  # the panel's limits are accepted ...
+        for value in (low - 0.01, high + 0.01):  # ... and just beyond them the core refuses
+            settings = props.synthesis_settings()
+            setattr(settings, field, value)
+            with pytest.raises(errors.SettingError):
+                settings.check()
+        setattr(props, name, rna[name].default)

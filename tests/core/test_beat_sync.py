@@ -108,6 +108,16 @@ def test_a_rate_limit_outside_1_05_to_2_is_refused_by_name(limit):
         SynthesisSettings(rate_limit=limit).check()
 
 
+def test_the_speed_ranges_limits_pass_as_blenders_32_bit_floats_bring_them():
+    """The panel's limits 1.05 and 2 arrive as float32 (1.05 as 1.0499999523); both are accepted, and
+    a step beyond either is not."""
+    for limit in (1.05, 2.0):
+        SynthesisSettings(rate_limit=float(np.float32(limit))).check()
+    for limit in (1.0499, 2.0001):
+        with pytest.raises(SettingError, match="rate_limit"):
+            SynthesisSettings(rate_limit=limit).check()
+
+
 @pytest.mark.parametrize("music", [np.zeros(0), np.array([1.0, 2.0]), np.array([3.0, 9.5, 17.0])])
 def test_no_usable_beats_gives_no_warp(music):
     assert plan_warp(music, np.arange(0.3, 20, 0.5), 20.0, 20.0) is None
