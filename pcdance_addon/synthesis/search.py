@@ -59,8 +59,9 @@ def history_length(window: int, n_steps: int) -> int:
 # histories or counts): 128 MB. Within it the song-wide count is exact; beyond it (graphs of
 # hundreds of thousands of units) the history is cut to what fits and the result says so.
 REPETITION_BYTES = 128 * 2**20
-# Histories this long or longer carry a 256-bit signature of their nodes (search_kernel): the
-# 100k-edge bench's whole-song histories (29 units) took 0.047 s a search without it.
+# Paths kept this long or longer (window and older entries) carry a 256-bit signature of their nodes
+# (search_kernel): the 100k-edge bench's whole-song histories (29 units) took 0.047 s a search
+# without it.
 SIGNATURE_FROM = 16
 SIGNATURE_WORDS = 4
 # Where the music repeats itself, a history is kept instead of counts for songs up to 20 minutes:
@@ -180,9 +181,9 @@ def viterbi(
     cost_rows = np.asarray(node_cost, dtype=np.float64)
 
     p, n_older = plan.window, plan.older
-    # A long older path gets a signature of its nodes in the record, so a candidate reads the path
-    # only where its node may be in it.
-    n_words = SIGNATURE_WORDS if n_older >= SIGNATURE_FROM else 0
+    # A long path kept (window and older entries) gets a signature of its nodes in the record, so a
+    # candidate reads the path only where its node may be on it.
+    n_words = SIGNATURE_WORDS if p + n_older >= SIGNATURE_FROM else 0
     history = search_kernel.SIGNATURE + n_words
     states = np.full((n_nodes, k_states, history + p), -1.0)
     states[:, :, search_kernel.SIGNATURE : history] = 0.0  # all bits clear
@@ -197,11 +198,11 @@ def viterbi(
     elif n_older:
         # No window: the first unit is already the older path's newest entry.
         older[:, 0, -1] = np.arange(n_nodes)
-        if n_words:
-            word = np.arange(n_nodes) % (64 * n_words)
-            bits[np.arange(n_nodes), 0, search_kernel.SIGNATURE + (word >> 6)] = np.left_shift(
-                np.uint64(1), (word & 63).astype(np.uint64)
-            )
+    if n_words:
+        word = np.arange(n_nodes) % (64 * n_words)
+        bits[np.arange(n_nodes), 0, search_kernel.SIGNATURE + (word >> 6)] = np.left_shift(
+            np.uint64(1), (word & 63).astype(np.uint64)
+        )
     spare_older = np.empty_like(older)
     # Per-node counts where the plan keeps them (else an empty axis the kernel skips).
     n_counted = n_nodes if plan.counted else 0

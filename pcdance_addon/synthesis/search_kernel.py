@@ -13,8 +13,9 @@ its own heading (R = P H as a complex number, see search.py), W signature words 
 nodes of its path, eq. 15's window (node numbers are exact in a float64). The repetition term
 counts a node in that window, and, with a weight of its own, the node's mirror image (its twin): a
 clip and its mirror are the same material. For the song-wide count the path before the window is
-kept apart, as int32 node numbers (``older``), with a signature of it in the record: a bit per node
-modulo 64 W, so a candidate reads the older path only where its node's or its twin's bit is set.
+kept apart, as int32 node numbers (``older``). A long path has a signature in the record: a bit per
+node modulo 64 W, over the window and the older entries, so a candidate reads the path only where
+its node's or its twin's bit is set.
 An entry played where the music is the music now (a chorus come back) does not count at all
 (``keep_window``, ``keep_older``). Where a long song would need more of the path than there are
 nodes, each state instead keeps how often every node occurs on its path (a uint16 per node,
@@ -62,8 +63,8 @@ LINE = 8
 HINT_BYTES = 32 * 2**20
 
 # The fields of a state record: accumulated cost (inf = an empty state), R's x and z, then the
-# signature words of the older history (read as uint64 through a view, none where there is no older
-# history), then eq. 15's window, oldest first (-1 = none).
+# signature words of the path kept, window and older entries (read as uint64 through a view, none
+# where the path kept is short), then eq. 15's window, oldest first (-1 = none).
 COST, ROT_X, ROT_Z, SIGNATURE = 0, 1, 2, 3
 
 
@@ -199,28 +200,28 @@ def _step(
                     if repeat_weight > 0.0:
                         mate = int(twin[j]) if twin[j] >= 0 else -3  # -3: never a node, never empty
                         repeats = 0.0
-                        for q in range(p):
-                            entry = states[i, k, history + q]
-                            repeats += keep_window[q] * ((entry == j) + twin_weight * (entry == mate))
-                        repeats *= window_weight
-                        if n_older:
-                            # The older entries are read only where j or its twin may be among them:
-                            # where neither's signature bit is set, neither is (no bit is ever missed).
-                            hit = True
-                            if n_words:
-                                bit = j % (64 * n_words)
+                        # The path (window and older entries) is read only where j or its twin may be
+                        # on it: where neither's signature bit is set, neither is (no bit is ever
+                        # missed), and most candidates stop at this test.
+                        hit = True
+                        if n_words:
+                            bit = j % (64 * n_words)
+                            word = bits[i, k, SIGNATURE + (bit >> 6)]
+                            hit = ((word >> np.uint64(bit & 63)) & np.uint64(1)) != 0
+                            if not hit and mate >= 0:
+                                bit = mate % (64 * n_words)
                                 word = bits[i, k, SIGNATURE + (bit >> 6)]
                                 hit = ((word >> np.uint64(bit & 63)) & np.uint64(1)) != 0
-                                if not hit and mate >= 0:
-                                    bit = mate % (64 * n_words)
-                                    word = bits[i, k, SIGNATURE + (bit >> 6)]
-                                    hit = ((word >> np.uint64(bit & 63)) & np.uint64(1)) != 0
-                            if hit:
-                                earlier = 0.0
-                                for q in range(n_older):
-                                    entry = older[i, k, q]
-                                    earlier += keep_older[q] * ((entry == j) + twin_weight * (entry == mate))
-                                repeats += older_weight * earlier
+                        if hit:
+                            for q in range(p):
+                                entry = states[i, k, history + q]
+                                repeats += keep_window[q] * ((entry == j) + twin_weight * (entry == mate))
+                            repeats *= window_weight
+                            earlier = 0.0
+                            for q in range(n_older):
+                                entry = older[i, k, q]
+                                earlier += keep_older[q] * ((entry == j) + twin_weight * (entry == mate))
+                            repeats += older_weight * earlier
                         if n_counted:
                             used = float(counts[i, k, j])
                             if mate >= 0:
@@ -257,19 +258,25 @@ def _step(
                     new_states[j, k, history + q] = states[i, ki, history + q + 1]
                 if p:
                     new_states[j, k, history + p - 1] = j
+                # What leaves the path as kept: the oldest older entry, or without older entries the
+                # unit that leaves the window (-1: none yet).
+                dropped = older[i, ki, 0] if n_older else leaving if p else -1
                 if n_older:
-                    dropped = older[i, ki, 0]
                     for q in range(n_older - 1):
                         new_older[j, k, q] = older[i, ki, q + 1]
                     new_older[j, k, n_older - 1] = leaving
-                    if n_words:
-                        # Where nothing dropped out (the whole song is kept) one more bit; else the
-                        # signature is made again from the entries.
-                        for w in range(n_words):
-                            # np.uint64(0): a plain 0 would make numba unify the two as float64.
-                            new_bits[j, k, SIGNATURE + w] = bits[i, ki, SIGNATURE + w] if dropped < 0 else np.uint64(0)
-                        for q in range(n_older - 1 if dropped < 0 else 0, n_older):
-                            node = new_older[j, k, q]
+                if n_words:
+                    # The signature covers the window and the older entries. Where nothing dropped
+                    # out (the whole song is kept) j is one more bit; else it is made again from them.
+                    for w in range(n_words):
+                        # np.uint64(0): a plain 0 would make numba unify the two as float64.
+                        new_bits[j, k, SIGNATURE + w] = bits[i, ki, SIGNATURE + w] if dropped < 0 else np.uint64(0)
+                    if dropped < 0:
+                        bit = j % (64 * n_words)
+                        new_bits[j, k, SIGNATURE + (bit >> 6)] |= np.uint64(1) << np.uint64(bit & 63)
+                    else:
+                        for q in range(p + n_older):
+                            node = int(new_states[j, k, history + q]) if q < p else new_older[j, k, q - p]
                             if node >= 0:
                                 bit = node % (64 * n_words)
                                 new_bits[j, k, SIGNATURE + (bit >> 6)] |= np.uint64(1) << np.uint64(bit & 63)

@@ -396,3 +396,41 @@ def test_gap_to_the_exact_optimum_with_a_whole_song_window_and_mirror_twins():
     gaps = np.array(gaps)
     print(f"whole song, mirrors counted: exact {np.mean(gaps == 0):.0%}, mean {gaps.mean():.3%}, max {gaps.max():.3%}")
     assert np.mean(gaps == 0) >= 0.5 and gaps.mean() < 0.05 and gaps.max() < 0.25
+
+
+@pytest.mark.parametrize(
+    "weights, memory_entries",
+    [
+        (SearchWeights(alpha=5.0), None),  # the whole path kept: the signature only gains bits
+        (SearchWeights(alpha=5.0), 7 + 12),  # the window and 12 older units: entries drop out of it
+        (SearchWeights(alpha=5.0, window=20, song_repeat=0.0), None),  # a long window alone
+    ],
+)
+def test_the_path_signature_changes_nothing(monkeypatch, weights, memory_entries):
+    """The signature only spares a candidate reading a path its unit is not on: the search with it
+    (from the shortest path up) and without it finds the same path at the same cost, whether the
+    whole path is kept, entries drop out of a cut one, or only a window is kept; with mirror twins
+    and a chorus that may come back."""
+    from pcdance_addon.synthesis import search
+
+    rng = np.random.default_rng(8)
+    n, steps = 200, 50
+    graph = random_graph(rng, n, 0.04)
+    node_cost = rng.uniform(20, 40, (steps, n))
+    node_cost[:, :12] = rng.uniform(0, 2, (steps, 12))  # cheap units, worth playing again
+    travel, turn = rng.normal(0, 0.3, (n, 2)), rng.uniform(-1, 1, n)
+    twin = np.r_[np.arange(6, 12), np.arange(0, 6), np.full(n - 12, -1)]
+    chorus = np.zeros((steps, steps), dtype=bool)
+    chorus[30:36, 10:16] = np.eye(6, dtype=bool)  # steps 30-35 repeat the music of 10-15
+    if memory_entries is not None:
+        per_state = 2 * n * search.STATES_PER_NODE
+        monkeypatch.setattr(search, "REPETITION_BYTES", per_state * (8 * 7 + 4 * (memory_entries - 7)))
+    found = {}
+    for signature_from in (1, 10**9):
+        monkeypatch.setattr(search, "SIGNATURE_FROM", signature_from)
+        found[signature_from] = viterbi(graph, node_cost, travel, turn, weights, twin=twin, music_repeats=chorus)
+    with_it, without = found[1], found[10**9]
+    assert np.array_equal(with_it.path, without.path) and with_it.cost == without.cost
+    assert with_it.step_costs["repetition"].sum() > 0  # the term had repeats to count
+    if memory_entries is not None:
+        assert not with_it.exact_repetition and with_it.looked_back == memory_entries
