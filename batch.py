@@ -37,6 +37,9 @@ Options:
                       models, the separate madmom zip) or librosa; default: the preferences' choice
   --beat-markers      put the song's beats on the timeline as markers "PC-Dance beat N"
   --nla               push the dance into an NLA track named after the song
+  --key-reduction DEG,CM
+                      key each bone only where needed (Bezier), within DEG degrees of rotation and CM
+                      of root travel, keeping every beat's and anchor's frame (default: a key on every frame)
   --out OUT.blend     save the scene, the dance and the song strip
   --bvh OUT.bvh       the dance on the canonical skeleton
   --render OUT.mp4    the whole dance, Workbench, with the song muxed in as AAC
@@ -89,6 +92,7 @@ def _arguments(argv):
     parser.add_argument("--beat-tracker", choices=("beatnet", "madmom", "librosa"))
     parser.add_argument("--beat-markers", action="store_true")
     parser.add_argument("--nla", action="store_true")
+    parser.add_argument("--key-reduction", type=_key_tolerance, default=None, metavar="DEG,CM")
     parser.add_argument("--out")
     parser.add_argument("--bvh")
     parser.add_argument("--render")
@@ -106,6 +110,17 @@ def _resolution(text: str) -> tuple[int, int]:
     if not (16 <= width <= 8192 and 16 <= height <= 8192):
         raise argparse.ArgumentTypeError(f"'{text}': width and height must be 16 to 8192 pixels")
     return width, height
+
+
+def _key_tolerance(text: str) -> tuple[float, float]:
+    """``DEG,CM`` as two numbers; the core's KeyTolerance.check refuses a negative one by name."""
+    try:
+        angle, distance = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"'{text}' is not DEG,CM, e.g. 1,1 (degrees of rotation, cm of travel)"
+        ) from None
+    return angle, distance
 
 
 def parse_unison_range(text: str) -> tuple[float, float]:
@@ -261,6 +276,14 @@ def run(argv) -> int:
             synthesize.SynthesisSettings(rate_limit=args.speed_range).check()
             settings.speed_range = args.speed_range
         settings.beat_markers, settings.push_to_nla = args.beat_markers, args.nla
+        if args.key_reduction is not None:
+            # Refused by the core's rule before the scene's property could clamp a negative one to 0.
+            tolerance = importlib.import_module(f"{pkg}.pcdance_addon.rig.key_reduction").KeyTolerance(
+                *args.key_reduction
+            )
+            tolerance.check()
+            settings.key_reduction = True
+            settings.key_angle_tolerance, settings.key_distance_tolerance = args.key_reduction
         settings.song_to_sequencer = False  # placed below in any case, replacing an earlier song's strip
         if args.unison:
             _set_unison(pkg, context.scene, args.unison)

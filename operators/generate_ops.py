@@ -33,6 +33,7 @@ class Request:
     anchors: list = field(default_factory=list)
     fps: float = TARGET_FPS
     cache_dir: str | None = None  # the motion-graph cache: the extension's user folder
+    key_tolerance: object = None  # Key Reduction's rig.key_reduction.KeyTolerance, None: every frame keyed
 
 
 def extension_cache_dir(kind: str) -> str | None:
@@ -74,6 +75,9 @@ def gather(context, obj=None, anchors_from=None) -> Request:
         synthesis = settings.synthesis_settings()
         synthesis.beat_tracker = beat_tracker(context)
         synthesis.check()
+        key_tolerance = settings.key_tolerance()
+        if key_tolerance is not None:
+            key_tolerance.check()
     except SettingError as exc:
         raise UserError(str(exc)) from exc
     fps = scene_fps(scene)
@@ -96,6 +100,7 @@ def gather(context, obj=None, anchors_from=None) -> Request:
         anchors=anchors,
         fps=fps,
         cache_dir=extension_cache_dir("graphs"),
+        key_tolerance=key_tolerance,
     )
 
 
@@ -131,11 +136,20 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     obj = bpy.data.objects[request.armature]
     motion = dance.result.motion
     name = f"Dance {Path(request.song).stem}"
-    action, moved = write_action(obj, motion, request.fps, name, request.binding, SONG_START_FRAME)
+    # Key Reduction keeps a key on every beat and every anchor (frames from the song's start).
+    keep = [round(t * request.fps) for t in dance.analysis.beats] + [
+        round(a.time * request.fps) for a in request.anchors
+    ]
+    action, moved, keys = write_action(
+        obj, motion, request.fps, name, request.binding, SONG_START_FRAME, request.key_tolerance, keep
+    )
     scene.frame_start = SONG_START_FRAME
     scene.frame_end = song_end_frame(request.fps, motion.duration)
     r = dance.result
     text = f"'{action.name}': {len(r.path)} units, {len(r.cuts)} cuts"
+    if request.key_tolerance is not None:
+        every = moved.quats.shape[0] * (4 * moved.quats.shape[1] + 3)
+        text += f", {keys:,} keys ({every / max(keys, 1):.1f} times fewer than a key on every frame)"
     if r.anchor_error_cm:
         text += f", {len(r.anchor_error_cm)} anchors hit within {max(a for _, a in r.anchor_error_cm):.2g} cm"
     if r.variation:

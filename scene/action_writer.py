@@ -62,32 +62,89 @@ def _leaf_direction(j, parents, heads):
     return d / max(np.linalg.norm(d), 1e-9)
 
 
-def write_action(obj, motion, fps_scene: float, name: str, binding, frame_start: int = 1):
+def write_action(
+    obj, motion, fps_scene: float, name: str, binding, frame_start: int = 1, tolerance=None, keep_frames=()
+):
     """Write a canonical motion onto ``obj`` through ``binding`` (its bone map) in a new action.
 
-    The motion is resampled to the scene's frame rate and every scene frame gets a key. The mapped
-    bones and the bones above them get rotation keys, the root bone its location. The previous
-    action stays in ``bpy.data`` (kept with a fake user) so nothing the user had is lost.
-    Returns (action, the core's RetargetedMotion).
+    The motion is resampled to the scene's frame rate. The mapped bones and the bones above them get
+    rotation keys, the root bone its location. Without a ``tolerance`` every scene frame gets a
+    LINEAR key; with one (a ``KeyTolerance``, Key Reduction) each bone keeps the Bezier keys that
+    stay within it (rig/key_reduction.py), and every frame in ``keep_frames`` (0 = the first frame
+    written: the beats, the anchors) on every curve. The previous action stays in ``bpy.data``
+    (kept with a fake user) so nothing the user had is lost.
+    Returns (action, the core's RetargetedMotion, keys written).
     """
     from ..pcdance_addon.rig.retarget import retarget
 
     motion = motion.resampled(fps_scene)
     out = retarget(binding, motion.local_rot, motion.root_pos)
     frames = frame_start + np.arange(motion.n_frames, dtype=np.float64)
-    channels = []
-    for k, bone in enumerate(out.bones):
-        channels += [(f'pose.bones["{bone}"].rotation_quaternion', i, bone, out.quats[:, k, i]) for i in range(4)]
+    groups = [(bone, f'pose.bones["{bone}"].rotation_quaternion', out.quats[:, k]) for k, bone in enumerate(out.bones)]
     root = out.root_bone
-    channels += [(f'pose.bones["{root}"].location', i, root, out.root_location[:, i]) for i in range(3)]
-    action = keyed_action(obj, name, frames, channels)
+    groups.append((root, f'pose.bones["{root}"].location', out.root_location))
+    action, curves = keyed_action(obj, name, frames, groups)
+    if tolerance is not None:
+        for (_bone, path, values), fcs in zip(groups, curves, strict=True):
+            _reduce_keys(fcs, frames, values, tolerance, keep_frames, path.endswith("rotation_quaternion"))
     for bone in out.bones:
         obj.pose.bones[bone].rotation_mode = "QUATERNION"
-    return action, out
+    keys = sum(len(fc.keyframe_points) for fcs in curves for fc in fcs)
+    return action, out, keys
 
 
-def keyed_action(obj, name: str, frames: np.ndarray, channels):
-    """A new action on ``obj`` with one F-curve per (data path, index, group, values) channel."""
+# Rounds of adding keys where the written Bezier curves stray beyond the tolerance; after them every
+# frame is keyed.
+REFINE_ROUNDS = 40
+# The linear split starts at this many times the tolerance: a Bezier curve follows a smooth motion on
+# fewer keys than straight lines do. On the demo song (3 degrees) 2 kept 14 % fewer keys than 1, and
+# 3 or 5 about as many as 2 (2026-12-20).
+COARSE_START = 2.0
+
+
+def _reduce_keys(fcurves, frames: np.ndarray, values: np.ndarray, tolerance, keep_frames, rotation: bool) -> None:
+    """Thin one bone's curves (all keyed on every frame) to Bezier keys within ``tolerance``: a coarse
+    linear split first, then, round by round, a key at the frame that strays furthest in each stretch
+    between keys, as Blender evaluates the curves, until none strays."""
+    from ..pcdance_addon.rig.key_reduction import kept_frames, quaternion_angle
+
+    kind, limit = ("rotation", tolerance.angle_radians()) if rotation else ("distance", tolerance.location_metres())
+    keep = kept_frames(values, COARSE_START * limit, keep_frames, kind)
+    for _ in range(REFINE_ROUNDS):
+        _set_keys(fcurves, frames[keep], values[keep])
+        played = np.array([[fc.evaluate(f) for fc in fcurves] for f in frames])
+        error = quaternion_angle(played, values) if rotation else np.linalg.norm(played - values, axis=1)
+        # A hair over the tolerance lets through Blender's 32-bit evaluation of its curves.
+        astray = np.flatnonzero(error > limit + 1e-5)
+        if not len(astray):
+            return
+        stretch = np.searchsorted(keep, astray)
+        order = np.lexsort((-error[astray], stretch))
+        first = np.r_[True, stretch[order][1:] != stretch[order][:-1]]
+        keep = np.union1d(keep, astray[order][first])
+    _set_keys(fcurves, frames, values)  # the curves would not settle within the tolerance: every frame
+
+
+def _set_keys(fcurves, frames: np.ndarray, values: np.ndarray) -> None:
+    """Replace the keys of each F-curve by Bezier keys (auto-clamped handles) at ``frames``."""
+    co = np.empty(2 * len(frames), dtype=np.float32)
+    co[0::2] = frames
+    bezier = np.full(len(frames), BEZIER, dtype=np.int32)
+    for c, fc in enumerate(fcurves):
+        fc.keyframe_points.clear()
+        fc.keyframe_points.add(len(frames))  # new keys have auto-clamped handles
+        co[1::2] = values[:, c]
+        fc.keyframe_points.foreach_set("co", co)
+        fc.keyframe_points.foreach_set("interpolation", bezier)
+        fc.update()
+
+
+LINEAR, BEZIER = 1, 2  # Keyframe.interpolation as foreach_set takes it
+
+
+def keyed_action(obj, name: str, frames: np.ndarray, groups):
+    """A new action on ``obj`` with F-curves keyed on every frame (LINEAR), one group per (group name,
+    data path, values [T, C]) with one F-curve per column. Returns (action, each group's F-curves)."""
     if obj.animation_data and obj.animation_data.action:
         obj.animation_data.action.use_fake_user = True
     action = bpy.data.actions.new(name)
@@ -96,30 +153,35 @@ def keyed_action(obj, name: str, frames: np.ndarray, channels):
         slot = action.slots.new(id_type="OBJECT", name=obj.name)
         strip = action.layers.new("Layer").strips.new(type="KEYFRAME")
         bag = strip.channelbag(slot, ensure=True)
-        fcurves, groups = bag.fcurves, bag.groups
+        fcurves, bone_groups = bag.fcurves, bag.groups
     else:  # Blender 4.2 and 4.3: a legacy action holds its F-curves and groups itself
-        fcurves, groups = action.fcurves, action.groups
-    made = {}
+        fcurves, bone_groups = action.fcurves, action.groups
+    made, curves = {}, []
     co = np.empty(2 * len(frames), dtype=np.float32)
     co[0::2] = frames
-    linear = np.full(len(frames), 1, dtype=np.int32)  # LINEAR: every frame is keyed
-    for path, index, group, values in channels:
-        # Groups are set afterwards: 4.5's channelbag F-curves take no group name when created.
-        fc = fcurves.new(path, index=index)
-        if group not in made:
-            made[group] = groups.new(group)
-        fc.group = made[group]
-        fc.keyframe_points.add(len(frames))
-        co[1::2] = values
-        fc.keyframe_points.foreach_set("co", co)
-        fc.keyframe_points.foreach_set("interpolation", linear)
-        fc.update()
+    linear = np.full(len(frames), LINEAR, dtype=np.int32)  # every frame is keyed
+    for group, path, values in groups:
+        values = np.asarray(values).reshape(len(frames), -1)
+        mine = []
+        for index in range(values.shape[1]):
+            # Groups are set afterwards: 4.5's channelbag F-curves take no group name when created.
+            fc = fcurves.new(path, index=index)
+            if group not in made:
+                made[group] = bone_groups.new(group)
+            fc.group = made[group]
+            fc.keyframe_points.add(len(frames))
+            co[1::2] = values[:, index]
+            fc.keyframe_points.foreach_set("co", co)
+            fc.keyframe_points.foreach_set("interpolation", linear)
+            fc.update()
+            mine.append(fc)
+        curves.append(mine)
     if obj.animation_data is None:
         obj.animation_data_create()
     obj.animation_data.action = action
     if slot is not None:
         obj.animation_data.action_slot = slot
-    return action
+    return action, curves
 
 
 def action_fcurves(action):

@@ -40,6 +40,11 @@ class PCDANCE_PT_main(_PCDancePanel, bpy.types.Panel):
             col.prop(settings, "song_to_sequencer")
             col.prop(settings, "beat_markers")
             col.prop(settings, "push_to_nla")
+            col.prop(settings, "key_reduction")
+            if settings.key_reduction:
+                row = col.row(align=True)
+                row.prop(settings, "key_angle_tolerance", text="Angle")
+                row.prop(settings, "key_distance_tolerance", text="cm")
         if settings.last_report:
             layout.label(text=settings.last_report, icon="INFO")
 

@@ -352,6 +352,28 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         description="Generate puts the song's beats on the timeline as markers 'PC-Dance beat N' (anchor markers stay)",
         default=False,
     )
+    key_reduction: bpy.props.BoolProperty(
+        name="Key Reduction",
+        description=(
+            "Key each bone only where the dance needs it, with Bezier curves that stay within the tolerances "
+            "below, instead of a LINEAR key on every frame. Every beat's and every anchor's frame keeps its key"
+        ),
+        default=False,
+    )
+    key_angle_tolerance: bpy.props.FloatProperty(
+        name="Angle Tolerance",
+        description="How far (degrees) a bone's rotation may stray from the dance between keys (0 keys every frame)",
+        default=4.0,  # rig/key_reduction.py KeyTolerance
+        min=0.0,
+        soft_max=10.0,
+    )
+    key_distance_tolerance: bpy.props.FloatProperty(
+        name="Distance Tolerance",
+        description="How far (cm) the root may stray from the dance between keys (0 keys every frame)",
+        default=1.0,  # rig/key_reduction.py KeyTolerance
+        min=0.0,
+        soft_max=10.0,
+    )
     push_to_nla: bpy.props.BoolProperty(
         name="Push to NLA",
         description="Generate moves the new action into an NLA track named after the song, to layer with others",
@@ -392,6 +414,14 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         self.lambda_carry, self.lambda_transition, self.lambda_range = w.lambda3, w.lambda4, w.lambda6
         self.lambda_repetition, self.repetition_alpha, self.repetition_window = w.lambda7, w.alpha, w.window
         self.mirror_repeat, self.song_repeat = w.mirror_repeat, w.song_repeat
+
+    def key_tolerance(self):
+        """Key Reduction's tolerances as the core's KeyTolerance, or None when it is off."""
+        from ..pcdance_addon.rig.key_reduction import KeyTolerance
+
+        if not self.key_reduction:
+            return None
+        return KeyTolerance(self.key_angle_tolerance, self.key_distance_tolerance)
 
     def synthesis_settings(self):
         """These settings as the core's SynthesisSettings."""

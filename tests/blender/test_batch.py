@@ -87,6 +87,9 @@ def test_batch_renders_a_video_with_the_song(installed, tmp_path):
         (["--audio", SONG, "--db", "nowhere.npz"], "nowhere.npz"),
         (["--audio", SONG, "--out", "/no/such/folder/x.blend"], "x.blend: --out: folder /no/such/folder does not"),
         (["--audio", SONG, "--beat-tracker", "aubio"], "--beat-tracker: invalid choice: 'aubio'"),
+        # The scene's property would clamp -1 to 0 without a word; the core's rule names it first.
+        (["--audio", SONG, "--key-reduction=-1,1"], "setting 'key reduction angle': -1.0"),
+        (["--audio", SONG, "--key-reduction", "1"], "'1' is not DEG,CM"),
     ],
 )
 def test_batch_failures_exit_non_zero_with_the_error_on_stderr(installed, tmp_path, args, message):

@@ -336,3 +336,59 @@ def test_the_panels_defaults_and_bounds_are_the_cores(fresh_scene, installed):
             with pytest.raises(errors.SettingError):
                 settings.check()
         setattr(props, name, rna[name].default)
+
+
+def test_key_reduction_keeps_the_dance_within_its_tolerance_on_fewer_bezier_keys(fresh_scene, installed):
+    """On the demo song: Key Reduction (off by default) writes at least 3 times fewer keys, Bezier
+    with auto-clamped handles; every curve has a key on every beat's frame and the anchor's; as
+    Blender plays them, every bone stays within the angle of the dense dance and the root within the
+    distance; and the report gives the key count. A tighter angle (1 degree against the default 4)
+    keeps more keys."""
+    analysis = importlib.import_module(f"{installed}.pcdance_addon.music.analysis")
+    obj = _dancer()
+    scene = bpy.context.scene
+    settings = scene.pcdance
+    settings.song = str(SONG)
+    scene.frame_set(100)
+    assert bpy.ops.pcdance.add_anchor() == {"FINISHED"}
+    assert settings.key_reduction is False
+
+    def generated():
+        assert bpy.ops.pcdance.generate() == {"FINISHED"}
+        return {(fc.data_path, fc.array_index): fc for fc in fcurves(obj.animation_data.action)}
+
+    dense = generated()
+    frames = [k.co[0] for k in next(iter(dense.values())).keyframe_points]
+    played = {key: np.array([fc.evaluate(f) for f in frames]) for key, fc in dense.items()}
+    n_dense = sum(len(fc.keyframe_points) for fc in dense.values())
+    settings.key_reduction = True
+    assert (settings.key_angle_tolerance, settings.key_distance_tolerance) == (4.0, 1.0)
+    thin = generated()
+    n_thin = sum(len(fc.keyframe_points) for fc in thin.values())
+    assert n_dense >= 3 * n_thin, (n_dense, n_thin)
+    assert f"{n_thin:,} keys" in settings.last_report
+    beats = analysis.analyze_cached(str(SONG)).beats
+    fps = scene.render.fps / scene.render.fps_base
+    must = {1 + round(b * fps) for b in beats if 1 + round(b * fps) <= frames[-1]} | {100}
+    for fc in thin.values():
+        keyed = {round(k.co[0]) for k in fc.keyframe_points}
+        assert must <= keyed, sorted(must - keyed)
+        assert {k.interpolation for k in fc.keyframe_points} == {"BEZIER"}
+        assert {k.handle_left_type for k in fc.keyframe_points} == {"AUTO_CLAMPED"}
+    for key in thin:
+        if not key[0].endswith("rotation_quaternion") or key[1]:
+            continue
+        path = key[0]
+        want = np.stack([played[(path, i)] for i in range(4)], axis=1)
+        got = np.stack([[thin[(path, i)].evaluate(f) for f in frames] for i in range(4)], axis=1)
+        got /= np.linalg.norm(got, axis=1, keepdims=True)
+        want /= np.linalg.norm(want, axis=1, keepdims=True)
+        angle = np.degrees(2 * np.arccos(np.clip(np.abs(np.sum(got * want, axis=1)), 0, 1)))
+        assert angle.max() <= 4.0 + 1e-3, (path, angle.max())
+    location = [key for key in thin if key[0].endswith("location")]
+    assert len(location) == 3
+    got = np.stack([[thin[k].evaluate(f) for f in frames] for k in sorted(location)], axis=1)
+    want = np.stack([played[k] for k in sorted(location)], axis=1)
+    assert np.linalg.norm(got - want, axis=1).max() <= 0.01 + 1e-5
+    settings.key_angle_tolerance = 1.0
+    assert sum(len(fc.keyframe_points) for fc in generated().values()) > n_thin
