@@ -140,7 +140,7 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     keep = [round(t * request.fps) for t in dance.analysis.beats] + [
         round(a.time * request.fps) for a in request.anchors
     ]
-    action, moved, keys = write_action(
+    action, moved, keys, switched = write_action(
         obj, motion, request.fps, name, request.binding, SONG_START_FRAME, request.key_tolerance, keep
     )
     scene.frame_start = SONG_START_FRAME
@@ -163,6 +163,8 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
         text += f"; warning: {r.repetition['note']}"
     if request.binding.family != "pcdance":
         text += f"; retargeted ({request.binding.family}), feet lifted up to {moved.foot_lift_cm:.1f} cm"
+    if switched:
+        text += f"; {', '.join(switched[:3])}{' and more' if len(switched) > 3 else ''} switched to quaternions"
     if request.binding.family == "rigify_fk" and switch_rigify_limbs_to_fk(obj):
         text += "; Rigify arms and legs switched to FK"
     if settings.push_to_nla:

@@ -62,35 +62,78 @@ def _leaf_direction(j, parents, heads):
     return d / max(np.linalg.norm(d), 1e-9)
 
 
+EULER_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
+
+
 def write_action(
     obj, motion, fps_scene: float, name: str, binding, frame_start: int = 1, tolerance=None, keep_frames=()
 ):
     """Write a canonical motion onto ``obj`` through ``binding`` (its bone map) in a new action.
 
     The motion is resampled to the scene's frame rate. The mapped bones and the bones above them get
-    rotation keys, the root bone its location. Without a ``tolerance`` every scene frame gets a
-    LINEAR key; with one (a ``KeyTolerance``, Key Reduction) each bone keeps the Bezier keys that
-    stay within it (rig/key_reduction.py), and every frame in ``keep_frames`` (0 = the first frame
-    written: the beats, the anchors) on every curve. The previous action stays in ``bpy.data``
-    (kept with a fake user) so nothing the user had is lost.
-    Returns (action, the core's RetargetedMotion, keys written).
+    rotation keys, the root bone its location. Each bone keeps its rotation mode: a quaternion bone
+    gets quaternion curves, an Euler bone Euler curves in its own order, each frame's angles the
+    ones nearest the frame before (Blender's own discontinuity filter, ``to_euler`` with a
+    compatible Euler); an axis-angle bone is switched to quaternions (returned in ``switched``).
+    Without a ``tolerance`` every scene frame gets a LINEAR key; with one (a ``KeyTolerance``, Key
+    Reduction) each bone keeps the Bezier keys that stay within it (rig/key_reduction.py), and every
+    frame in ``keep_frames`` (0 = the first frame written: the beats, the anchors) on every curve.
+    The previous action stays in ``bpy.data`` (kept with a fake user) so nothing the user had is lost.
+    Returns (action, the core's RetargetedMotion, keys written, bones switched to quaternions).
     """
     from ..pcdance_addon.rig.retarget import retarget
 
     motion = motion.resampled(fps_scene)
     out = retarget(binding, motion.local_rot, motion.root_pos)
     frames = frame_start + np.arange(motion.n_frames, dtype=np.float64)
-    groups = [(bone, f'pose.bones["{bone}"].rotation_quaternion', out.quats[:, k]) for k, bone in enumerate(out.bones)]
+    groups, switched = [], []
+    for k, bone in enumerate(out.bones):
+        mode = obj.pose.bones[bone].rotation_mode
+        if mode in EULER_ORDERS:
+            groups.append((bone, f'pose.bones["{bone}"].rotation_euler', euler_angles(out.quats[:, k], mode)))
+        else:
+            if mode != "QUATERNION":
+                switched.append(bone)
+            groups.append((bone, f'pose.bones["{bone}"].rotation_quaternion', out.quats[:, k]))
     root = out.root_bone
     groups.append((root, f'pose.bones["{root}"].location', out.root_location))
     action, curves = keyed_action(obj, name, frames, groups)
     if tolerance is not None:
-        for (_bone, path, values), fcs in zip(groups, curves, strict=True):
-            _reduce_keys(fcs, frames, values, tolerance, keep_frames, path.endswith("rotation_quaternion"))
-    for bone in out.bones:
+        for k, ((_bone, path, values), fcs) in enumerate(zip(groups, curves, strict=True)):
+            if path.endswith("location"):
+                _reduce_keys(fcs, frames, values, tolerance.location_metres(), keep_frames, "distance")
+            else:
+                order = None if path.endswith("quaternion") else obj.pose.bones[out.bones[k]].rotation_mode
+                _reduce_keys(
+                    fcs, frames, values, tolerance.angle_radians(), keep_frames, "rotation", out.quats[:, k], order
+                )
+    for bone in switched:
         obj.pose.bones[bone].rotation_mode = "QUATERNION"
     keys = sum(len(fc.keyframe_points) for fcs in curves for fc in fcs)
-    return action, out, keys
+    return action, out, keys, switched
+
+
+def euler_angles(quats: np.ndarray, order: str) -> np.ndarray:
+    """Euler angles [T, 3] in ``order`` of quaternions [T, 4] (w, x, y, z), each frame's the ones
+    nearest the frame before, so no curve jumps by a turn (mathutils' compatible Euler)."""
+    from mathutils import Quaternion
+
+    out = np.empty((len(quats), 3))
+    previous = None
+    for t, q in enumerate(quats):
+        euler = Quaternion(q).to_euler(order, previous) if previous is not None else Quaternion(q).to_euler(order)
+        out[t] = euler
+        previous = euler
+    return out
+
+
+def _as_quaternions(played: np.ndarray, order: str | None) -> np.ndarray:
+    """Played rotation curves [T, 3 or 4] as quaternions [T, 4]: Euler angles in ``order``, or as they are."""
+    if order is None:
+        return played
+    from mathutils import Euler
+
+    return np.array([Euler(e, order).to_quaternion() for e in played])
 
 
 # Rounds of adding keys where the written Bezier curves stray beyond the tolerance; after them every
@@ -102,26 +145,31 @@ REFINE_ROUNDS = 40
 COARSE_START = 2.0
 
 
-def _reduce_keys(fcurves, frames: np.ndarray, values: np.ndarray, tolerance, keep_frames, rotation: bool) -> None:
-    """Thin one bone's curves (all keyed on every frame) to Bezier keys within ``tolerance``: a coarse
-    linear split first, then, round by round, a key at the frame that strays furthest in each stretch
-    between keys, as Blender evaluates the curves, until none strays."""
+def _reduce_keys(fcurves, frames, values, limit: float, keep_frames, kind: str, quats=None, order=None) -> None:
+    """Thin one bone's curves (all keyed on every frame, ``values`` [T, C]) to Bezier keys within
+    ``limit``: the angle (rad) to the bone's rotation ``quats`` (its curves are quaternions, or Euler
+    angles in ``order``), or the distance (m) for a location. A coarse linear split first, then,
+    round by round, a key at the frame that strays furthest in each stretch between keys, as Blender
+    evaluates the curves, until none strays."""
     from ..pcdance_addon.rig.key_reduction import kept_frames, quaternion_angle
 
-    kind, limit = ("rotation", tolerance.angle_radians()) if rotation else ("distance", tolerance.location_metres())
-    keep = kept_frames(values, COARSE_START * limit, keep_frames, kind)
+    target = quats if kind == "rotation" else values
+    keep = kept_frames(target, COARSE_START * limit, keep_frames, kind)
     for _ in range(REFINE_ROUNDS):
         _set_keys(fcurves, frames[keep], values[keep])
         played = np.array([[fc.evaluate(f) for fc in fcurves] for f in frames])
-        error = quaternion_angle(played, values) if rotation else np.linalg.norm(played - values, axis=1)
+        if kind == "rotation":
+            error = quaternion_angle(_as_quaternions(played, order), quats)
+        else:
+            error = np.linalg.norm(played - values, axis=1)
         # A hair over the tolerance lets through Blender's 32-bit evaluation of its curves.
         astray = np.flatnonzero(error > limit + 1e-5)
         if not len(astray):
             return
         stretch = np.searchsorted(keep, astray)
-        order = np.lexsort((-error[astray], stretch))
-        first = np.r_[True, stretch[order][1:] != stretch[order][:-1]]
-        keep = np.union1d(keep, astray[order][first])
+        order_of = np.lexsort((-error[astray], stretch))
+        first = np.r_[True, stretch[order_of][1:] != stretch[order_of][:-1]]
+        keep = np.union1d(keep, astray[order_of][first])
     _set_keys(fcurves, frames, values)  # the curves would not settle within the tolerance: every frame
 
 

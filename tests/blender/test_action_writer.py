@@ -97,3 +97,40 @@ def test_create_dancer_operator(fresh_scene):
     assert body.parent == obj and body.modifiers["Armature"].object == obj
     assert {g.name for g in body.vertex_groups} == {b.name for b in obj.data.bones}
     assert len(body.data.vertices) > 22 * 16
+
+
+def test_each_bone_keeps_its_rotation_mode_and_euler_curves_never_jump_a_turn(fresh_scene, installed):
+    """Bones in Euler orders get rotation_euler curves in their order and stay in it, and play the
+    same pose as the quaternion keys; an axis-angle bone is switched to quaternions and named; no
+    Euler curve steps by more than a quarter turn between frames (the discontinuity filter).
+    With Key Reduction an Euler bone stays within the angle too."""
+    aw, sk, obj, motion = _dancer_and_motion(installed)
+    key_reduction = importlib.import_module(f"{installed}.pcdance_addon.rig.key_reduction")
+    positions = sk.forward_kinematics(motion.local_rot, motion.root_pos) @ aw.BLENDER_AXES.T
+    orders = {"l_shoulder": "XYZ", "r_elbow": "ZXY", "spine2": "YZX", "l_knee": "ZYX"}
+    for bone, order in orders.items():
+        obj.pose.bones[bone].rotation_mode = order
+    obj.pose.bones["head"].rotation_mode = "AXIS_ANGLE"
+    action, _, _, switched = aw.write_action(obj, motion, 30.0, "euler", _binding(installed, obj))
+    assert switched == ["head"] and obj.pose.bones["head"].rotation_mode == "QUATERNION"
+    curves = {(fc.data_path, fc.array_index): fc for fc in fcurves(action)}
+    for bone, order in orders.items():
+        assert obj.pose.bones[bone].rotation_mode == order
+        assert (f'pose.bones["{bone}"].rotation_quaternion', 0) not in curves
+        for axis in range(3):
+            values = np.array([k.co[1] for k in curves[(f'pose.bones["{bone}"].rotation_euler', axis)].keyframe_points])
+            assert np.abs(np.diff(values)).max() < np.pi / 2, (bone, axis)
+    for frame in (0, 59, 60, 131):
+        assert np.abs(_bone_heads(obj, sk.JOINT_NAMES, 1 + frame) - positions[frame]).max() < 1e-4
+    tolerance = key_reduction.KeyTolerance(angle_degrees=2.0)
+    thin = aw.write_action(obj, motion, 30.0, "thin", _binding(installed, obj), tolerance=tolerance)[0]
+    thin_curves = {(fc.data_path, fc.array_index): fc for fc in fcurves(thin)}
+    mathutils = importlib.import_module("mathutils")
+    for bone, order in orders.items():
+        keyed = [thin_curves[(f'pose.bones["{bone}"].rotation_euler', axis)] for axis in range(3)]
+        dense = [curves[(f'pose.bones["{bone}"].rotation_euler', axis)] for axis in range(3)]
+        assert len(keyed[0].keyframe_points) < len(dense[0].keyframe_points) / 2
+        for f in range(1, 181):
+            want = mathutils.Euler([fc.evaluate(f) for fc in dense], order).to_quaternion()
+            got = mathutils.Euler([fc.evaluate(f) for fc in keyed], order).to_quaternion()
+            assert np.degrees(want.rotation_difference(got).angle) <= 2.0 + 1e-3, (bone, f)
