@@ -37,6 +37,7 @@ Options:
                       models, the separate madmom zip) or librosa; default: the preferences' choice
   --beat-markers      put the song's beats on the timeline as markers "PC-Dance beat N"
   --nla               push the dance into an NLA track named after the song
+  --in-place          the dance without ground travel or turning (the action and the BVH), for game engines
   --key-reduction DEG,CM
                       key each bone only where needed (Bezier), within DEG degrees of rotation and CM
                       of root travel, keeping every beat's and anchor's frame (default: a key on every frame)
@@ -93,6 +94,7 @@ def _arguments(argv):
     parser.add_argument("--beat-markers", action="store_true")
     parser.add_argument("--nla", action="store_true")
     parser.add_argument("--key-reduction", type=_key_tolerance, default=None, metavar="DEG,CM")
+    parser.add_argument("--in-place", action="store_true")
     parser.add_argument("--out")
     parser.add_argument("--bvh")
     parser.add_argument("--render")
@@ -276,6 +278,7 @@ def run(argv) -> int:
             synthesize.SynthesisSettings(rate_limit=args.speed_range).check()
             settings.speed_range = args.speed_range
         settings.beat_markers, settings.push_to_nla = args.beat_markers, args.nla
+        settings.root_motion = "IN_PLACE" if args.in_place else "TRAVEL"
         if args.key_reduction is not None:
             # Refused by the core's rule before the scene's property could clamp a negative one to 0.
             tolerance = importlib.import_module(f"{pkg}.pcdance_addon.rig.key_reduction").KeyTolerance(
@@ -442,12 +445,14 @@ def _outputs(bpy, args, pkg, scene, rigs, dances, db):
 
     obj = rigs[0]
     preview = importlib.import_module(f"{pkg}.scene.preview")
+    generate_ops = importlib.import_module(f"{pkg}.operators.generate_ops")
     if args.bvh:
         write_bvh = importlib.import_module(f"{pkg}.pcdance_addon.formats.bvh_export").write_bvh
         files = importlib.import_module(f"{pkg}.pcdance_addon.files")
         base = Path(args.bvh).resolve()
         for k, dance in enumerate(dances):
-            out = write_bvh(dance.result.motion, dancer_bvh_path(base, k, len(dances)))
+            motion = generate_ops.delivered_motion(scene.pcdance, dance.result.motion)
+            out = write_bvh(motion, dancer_bvh_path(base, k, len(dances)))
             summary = files.write_text_atomic(files.summary_path(out), dance.path_summary(db) + "\n")
             print(f"PC-Dance: BVH -> {out}, its path -> {summary}", file=sys.stderr)
     if args.render or args.preview:

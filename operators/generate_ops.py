@@ -119,6 +119,13 @@ def run_core(request: Request, progress=None, cancel=None):
     )
 
 
+def delivered_motion(settings, motion):
+    """The dance as the scene's Root Motion asks for it: as danced, or in place."""
+    from ..pcdance_addon.motion.root_motion import in_place
+
+    return in_place(motion) if settings.root_motion == "IN_PLACE" else motion
+
+
 def apply_result(context, request: Request, dance, seconds: float) -> str:
     """Write the dance into a new action on the armature, set the frame range; returns the report.
 
@@ -134,7 +141,7 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     scene = context.scene
     settings = scene.pcdance
     obj = bpy.data.objects[request.armature]
-    motion = dance.result.motion
+    motion = delivered_motion(settings, dance.result.motion)
     name = f"Dance {Path(request.song).stem}"
     # Key Reduction keeps a key on every beat and every anchor (frames from the song's start).
     keep = [round(t * request.fps) for t in dance.analysis.beats] + [
@@ -163,6 +170,8 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
         text += f"; warning: {r.repetition['note']}"
     if request.binding.family != "pcdance":
         text += f"; retargeted ({request.binding.family}), feet lifted up to {moved.foot_lift_cm:.1f} cm"
+    if settings.root_motion == "IN_PLACE":
+        text += "; in place (no ground travel or turning)"
     if switched:
         text += f"; {', '.join(switched[:3])}{' and more' if len(switched) > 3 else ''} switched to quaternions"
     if request.binding.family == "rigify_fk" and switch_rigify_limbs_to_fk(obj):

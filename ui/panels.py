@@ -40,6 +40,7 @@ class PCDANCE_PT_main(_PCDancePanel, bpy.types.Panel):
             col.prop(settings, "song_to_sequencer")
             col.prop(settings, "beat_markers")
             col.prop(settings, "push_to_nla")
+            col.prop(settings, "root_motion")
             col.prop(settings, "key_reduction")
             if settings.key_reduction:
                 row = col.row(align=True)

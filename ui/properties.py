@@ -352,6 +352,20 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         description="Generate puts the song's beats on the timeline as markers 'PC-Dance beat N' (anchor markers stay)",
         default=False,
     )
+    root_motion: bpy.props.EnumProperty(
+        name="Root Motion",
+        description="Where the dance's travel goes in the action (and the BVH in batch mode)",
+        items=(
+            ("TRAVEL", "Travel", "The dancer travels and turns over the floor as the dance does"),
+            (
+                "IN_PLACE",
+                "In Place",
+                "The pelvis keeps its first spot and facing (its height and sway stay), as game engines such as "
+                "Unreal and Unity expect of an animation they move themselves",
+            ),
+        ),
+        default="TRAVEL",
+    )
     key_reduction: bpy.props.BoolProperty(
         name="Key Reduction",
         description=(

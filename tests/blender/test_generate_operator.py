@@ -392,3 +392,34 @@ def test_key_reduction_keeps_the_dance_within_its_tolerance_on_fewer_bezier_keys
     assert np.linalg.norm(got - want, axis=1).max() <= 0.01 + 1e-5
     settings.key_angle_tolerance = 1.0
     assert sum(len(fc.keyframe_points) for fc in generated().values()) > n_thin
+
+
+def test_in_place_keeps_the_pelvis_on_one_spot_of_the_floor_facing_one_way(fresh_scene):
+    """Root Motion In Place: the pelvis's ground position stays as on the first frame while its height
+    moves, and the hips' line keeps its direction over the floor (up to the pelvis's tilt); Travel (the
+    default) leaves the dance travelling and turning. The report says so."""
+    obj = _dancer()
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    assert scene.pcdance.root_motion == "TRAVEL"
+
+    def pelvis_path():
+        assert bpy.ops.pcdance.generate() == {"FINISHED"}
+        spots, heading = [], []
+        for frame in range(1, scene.frame_end, 7):
+            scene.frame_set(frame)
+            bones = obj.pose.bones
+            spots.append(np.array(obj.matrix_world @ bones["pelvis"].head))
+            hips = np.array(obj.matrix_world @ bones["l_hip"].head) - np.array(obj.matrix_world @ bones["r_hip"].head)
+            heading.append(np.arctan2(hips[1], hips[0]))
+        turned = np.abs(np.angle(np.exp(1j * (np.array(heading) - heading[0]))))
+        return np.array(spots), turned
+
+    travel, turned = pelvis_path()
+    assert np.linalg.norm(travel[:, :2] - travel[0, :2], axis=1).max() > 0.1 and turned.max() > 0.5
+    scene.pcdance.root_motion = "IN_PLACE"
+    still, still_turned = pelvis_path()
+    assert "in place" in scene.pcdance.last_report
+    assert np.abs(still[:, :2] - still[0, :2]).max() < 1e-4
+    assert np.ptp(still[:, 2]) > 0.005  # the pelvis still rises and falls
+    assert still_turned.max() < 0.1
