@@ -38,6 +38,7 @@ Options:
   --beat-markers      put the song's beats on the timeline as markers "PC-Dance beat N"
   --nla               push the dance into an NLA track named after the song
   --in-place          the dance without ground travel or turning (the action and the BVH), for game engines
+  --root-bone         the travel and turning on the rig's root bone, the pelvis in place (the action)
   --key-reduction DEG,CM
                       key each bone only where needed (Bezier), within DEG degrees of rotation and CM
                       of root travel, keeping every beat's and anchor's frame (default: a key on every frame)
@@ -94,7 +95,9 @@ def _arguments(argv):
     parser.add_argument("--beat-markers", action="store_true")
     parser.add_argument("--nla", action="store_true")
     parser.add_argument("--key-reduction", type=_key_tolerance, default=None, metavar="DEG,CM")
-    parser.add_argument("--in-place", action="store_true")
+    root_motion = parser.add_mutually_exclusive_group()
+    root_motion.add_argument("--in-place", action="store_true")
+    root_motion.add_argument("--root-bone", action="store_true")
     parser.add_argument("--out")
     parser.add_argument("--bvh")
     parser.add_argument("--render")
@@ -278,7 +281,7 @@ def run(argv) -> int:
             synthesize.SynthesisSettings(rate_limit=args.speed_range).check()
             settings.speed_range = args.speed_range
         settings.beat_markers, settings.push_to_nla = args.beat_markers, args.nla
-        settings.root_motion = "IN_PLACE" if args.in_place else "TRAVEL"
+        settings.root_motion = "IN_PLACE" if args.in_place else "ROOT_BONE" if args.root_bone else "TRAVEL"
         if args.key_reduction is not None:
             # Refused by the core's rule before the scene's property could clamp a negative one to 0.
             tolerance = importlib.import_module(f"{pkg}.pcdance_addon.rig.key_reduction").KeyTolerance(

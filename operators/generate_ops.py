@@ -57,6 +57,7 @@ def gather(context, obj=None, anchors_from=None) -> Request:
     """Read and check the scene's settings, the armature (the active one unless ``obj``) and the anchors
     (of ``anchors_from``, by default the armature itself); raise UserError if unusable."""
     from ..pcdance_addon.errors import SettingError
+    from ..pcdance_addon.rig.root_bone import root_bone
     from ..pcdance_addon.synthesis.synthesize import Anchor
     from ..scene.rig_binding import RigError, anchor_to_canonical, binding_for
 
@@ -78,6 +79,8 @@ def gather(context, obj=None, anchors_from=None) -> Request:
         key_tolerance = settings.key_tolerance()
         if key_tolerance is not None:
             key_tolerance.check()
+        if settings.root_motion == "ROOT_BONE":
+            root_bone(binding)  # a rig without one is refused before the work starts
     except SettingError as exc:
         raise UserError(str(exc)) from exc
     fps = scene_fps(scene)
@@ -120,7 +123,8 @@ def run_core(request: Request, progress=None, cancel=None):
 
 
 def delivered_motion(settings, motion):
-    """The dance as the scene's Root Motion asks for it: as danced, or in place."""
+    """The dance on the canonical skeleton (the BVH) as the scene's Root Motion asks for it: in place
+    for In Place; as danced otherwise (the skeleton has no root bone to carry the travel)."""
     from ..pcdance_addon.motion.root_motion import in_place
 
     return in_place(motion) if settings.root_motion == "IN_PLACE" else motion
@@ -133,6 +137,7 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     scene has no PC-Dance strip yet, so Play is heard. Beat Markers and Push to NLA are opt-in.
     """
     from ..pcdance_addon.motion.foot_lock import describe_feet
+    from ..pcdance_addon.rig.root_bone import root_bone
     from ..pcdance_addon.synthesis.beat_sync import describe_sync
     from ..scene.action_writer import push_to_nla, write_action
     from ..scene.rig_binding import constrained_bones, switch_rigify_limbs_to_fk
@@ -141,14 +146,22 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     scene = context.scene
     settings = scene.pcdance
     obj = bpy.data.objects[request.armature]
-    motion = delivered_motion(settings, dance.result.motion)
+    motion = dance.result.motion
     name = f"Dance {Path(request.song).stem}"
     # Key Reduction keeps a key on every beat and every anchor (frames from the song's start).
     keep = [round(t * request.fps) for t in dance.analysis.beats] + [
         round(a.time * request.fps) for a in request.anchors
     ]
     action, moved, keys, switched = write_action(
-        obj, motion, request.fps, name, request.binding, SONG_START_FRAME, request.key_tolerance, keep
+        obj,
+        motion,
+        request.fps,
+        name,
+        request.binding,
+        SONG_START_FRAME,
+        request.key_tolerance,
+        keep,
+        settings.root_motion,
     )
     scene.frame_start = SONG_START_FRAME
     scene.frame_end = song_end_frame(request.fps, motion.duration)
@@ -172,6 +185,8 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
         text += f"; retargeted ({request.binding.family}), feet lifted up to {moved.foot_lift_cm:.1f} cm"
     if settings.root_motion == "IN_PLACE":
         text += "; in place (no ground travel or turning)"
+    elif settings.root_motion == "ROOT_BONE":
+        text += f"; travel and turning on the root bone '{request.binding.rig.bone_names[root_bone(request.binding)]}'"
     if switched:
         text += f"; {', '.join(switched[:3])}{' and more' if len(switched) > 3 else ''} switched to quaternions"
     if request.binding.family == "rigify_fk" and switch_rigify_limbs_to_fk(obj):

@@ -66,7 +66,15 @@ EULER_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
 
 
 def write_action(
-    obj, motion, fps_scene: float, name: str, binding, frame_start: int = 1, tolerance=None, keep_frames=()
+    obj,
+    motion,
+    fps_scene: float,
+    name: str,
+    binding,
+    frame_start: int = 1,
+    tolerance=None,
+    keep_frames=(),
+    root_motion: str = "TRAVEL",
 ):
     """Write a canonical motion onto ``obj`` through ``binding`` (its bone map) in a new action.
 
@@ -78,13 +86,32 @@ def write_action(
     Without a ``tolerance`` every scene frame gets a LINEAR key; with one (a ``KeyTolerance``, Key
     Reduction) each bone keeps the Bezier keys that stay within it (rig/key_reduction.py), and every
     frame in ``keep_frames`` (0 = the first frame written: the beats, the anchors) on every curve.
+    ``root_motion``: TRAVEL as danced, IN_PLACE without ground travel or turning, ROOT_BONE with them
+    on the rig's top bone above the pelvis (rig/root_bone.py; SettingError where there is none).
     The previous action stays in ``bpy.data`` (kept with a fake user) so nothing the user had is lost.
     Returns (action, the core's RetargetedMotion, keys written, bones switched to quaternions).
     """
+    from ..pcdance_addon.motion.root_motion import in_place
     from ..pcdance_addon.rig.retarget import retarget
+    from ..pcdance_addon.rig.root_bone import root_bone, root_bone_travel
 
     motion = motion.resampled(fps_scene)
+    danced = motion
+    if root_motion in ("IN_PLACE", "ROOT_BONE"):
+        top = root_bone(binding) if root_motion == "ROOT_BONE" else None  # refused before anything is written
+        motion = in_place(motion)
     out = retarget(binding, motion.local_rot, motion.root_pos)
+    extra = []
+    if root_motion == "ROOT_BONE":
+        pivot = out.positions[0, int(binding.bone_of[0])]
+        _, top, location, turn = root_bone_travel(binding, danced, pivot)
+        top_name = binding.rig.bone_names[top]
+        if top_name in out.bones:
+            out.quats[:, out.bones.index(top_name)] = turn
+        else:
+            out.bones.append(top_name)
+            out.quats = np.concatenate([out.quats, turn[:, None]], axis=1)
+        extra.append((top_name, f'pose.bones["{top_name}"].location', location))
     frames = frame_start + np.arange(motion.n_frames, dtype=np.float64)
     groups, switched = [], []
     for k, bone in enumerate(out.bones):
@@ -97,6 +124,7 @@ def write_action(
             groups.append((bone, f'pose.bones["{bone}"].rotation_quaternion', out.quats[:, k]))
     root = out.root_bone
     groups.append((root, f'pose.bones["{root}"].location', out.root_location))
+    groups += extra
     action, curves = keyed_action(obj, name, frames, groups)
     if tolerance is not None:
         for k, ((_bone, path, values), fcs) in enumerate(zip(groups, curves, strict=True)):

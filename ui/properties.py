@@ -363,6 +363,12 @@ class PCDanceSettings(bpy.types.PropertyGroup):
                 "The pelvis keeps its first spot and facing (its height and sway stay), as game engines such as "
                 "Unreal and Unity expect of an animation they move themselves",
             ),
+            (
+                "ROOT_BONE",
+                "Root Bone",
+                "The pelvis dances in place and the rig's top bone above it carries the travel and the turning "
+                "(the Unreal and Unity root-motion convention); needs a rig whose pelvis has a parent bone",
+            ),
         ),
         default="TRAVEL",
     )

@@ -423,3 +423,52 @@ def test_in_place_keeps_the_pelvis_on_one_spot_of_the_floor_facing_one_way(fresh
     assert np.abs(still[:, :2] - still[0, :2]).max() < 1e-4
     assert np.ptp(still[:, 2]) > 0.005  # the pelvis still rises and falls
     assert still_turned.max() < 0.1
+
+
+def _add_root_bone(obj):
+    """Parent the dancer's pelvis to a new bone 'root' on the floor (as UE5's and Rigify's rigs have)."""
+    bpy.context.view_layer.objects.active = obj
+    bpy.ops.object.mode_set(mode="EDIT")
+    bones = obj.data.edit_bones
+    root = bones.new("root")
+    root.head, root.tail = (0.0, 0.0, 0.0), (0.0, 0.3, 0.0)
+    bones["pelvis"].parent = root
+    bpy.ops.object.mode_set(mode="OBJECT")
+
+
+def test_root_bone_carries_the_travel_and_the_dance_ends_where_it_travelled(fresh_scene):
+    """Root Motion Root Bone: the root bone's keys move it over the floor and turn it, the pelvis stays
+    on its spot relative to it, and every bone is where the travelling dance puts it. A rig whose pelvis
+    has no parent bone is refused by name, with nothing written."""
+    obj = _dancer()
+    scene = bpy.context.scene
+    scene.pcdance.song = str(SONG)
+    scene.pcdance.root_motion = "ROOT_BONE"
+    before = obj.animation_data.action if obj.animation_data else None
+    with pytest.raises(RuntimeError, match="no bone above its pelvis bone 'pelvis'"):
+        bpy.ops.pcdance.generate()
+    assert (obj.animation_data.action if obj.animation_data else None) == before
+    _add_root_bone(obj)
+    names = [b.name for b in obj.pose.bones if b.name != "root"]
+    frames = range(1, 300, 23)
+
+    def heads():
+        out = []
+        for frame in frames:
+            scene.frame_set(frame)
+            out.append([np.array(obj.matrix_world @ obj.pose.bones[n].head) for n in names])
+        return np.array(out)
+
+    scene.pcdance.root_motion = "TRAVEL"
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    travelled = heads()
+    scene.pcdance.root_motion = "ROOT_BONE"
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    assert "on the root bone 'root'" in scene.pcdance.last_report
+    assert np.abs(heads() - travelled).max() < 1e-3
+    curves = {(fc.data_path, fc.array_index): fc for fc in fcurves(obj.animation_data.action)}
+    root_x = np.array([k.co[1] for k in curves[('pose.bones["root"].location', 0)].keyframe_points])
+    root_z = np.array([k.co[1] for k in curves[('pose.bones["root"].location', 2)].keyframe_points])
+    assert max(np.ptp(root_x), np.ptp(root_z)) > 0.1  # the root bone travels (its rest frame: y up the bone)
+    pelvis_x = np.array([k.co[1] for k in curves[('pose.bones["pelvis"].location', 0)].keyframe_points])
+    assert np.ptp(pelvis_x) < 1e-4  # ... and the pelvis does not, sideways
