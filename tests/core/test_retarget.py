@@ -107,3 +107,44 @@ def test_bad_bone_maps_are_named():
     nameless = TargetRig("blob", [f"Bone.{k:03d}" for k in range(22)], list(PARENTS), rig.rest_heads, rig.rest_rots)
     with pytest.raises(SettingError, match="armature 'blob': no joint names this add-on knows"):
         detect_bone_map(nameless)
+
+
+def _rig_with_root_bone():
+    """The canonical rig with its pelvis parented to a bone 'root' on the floor, turned at rest."""
+    rig = _canonical_rig()
+    names = [*rig.bone_names, "root"]
+    parents = [22 if j == 0 else p for j, p in enumerate(rig.parents)] + [-1]
+    heads = np.vstack([rig.rest_heads, [0.05, -0.02, 0.0]])
+    rots = np.concatenate([rig.rest_rots, Rotation.from_euler("xz", [90, 30], degrees=True).as_matrix()[None]])
+    return TargetRig("rig", names, parents, heads, rots)
+
+
+def test_the_root_bone_carries_the_travel_so_every_bone_ends_where_the_travelling_dance_has_it(motion):
+    """The pelvis in place under the root bone's pose (its location and rotation in its rest frame)
+    puts every bone where retargeting the travelling dance does; the root bone moves and turns."""
+    from pcdance_addon.motion.root_motion import in_place
+    from pcdance_addon.rig.rig_pose import matrix_from_wxyz
+    from pcdance_addon.rig.root_bone import root_bone_travel
+
+    rig = _rig_with_root_bone()
+    binding = bind(rig, {n: n for n in JOINT_NAMES})
+    travelling = retarget(binding, motion.local_rot, motion.root_pos)
+    still_motion = in_place(motion)
+    still = retarget(binding, still_motion.local_rot, still_motion.root_pos)
+    _, top, location, turn = root_bone_travel(binding, motion, still.positions[0, 0])
+    assert rig.bone_names[top] == "root"
+    rest, head = rig.rest_rots[top], rig.rest_heads[top]
+    for t in (0, 50, 120, 179):
+        # The root bone's pose in armature space is rest (basis) and its head moves by rest @ location;
+        # every bone below it turns and moves with it.
+        world_turn = rest @ matrix_from_wxyz(turn[t]) @ rest.T
+        moved = (still.positions[t, :22] - head) @ world_turn.T + head + rest @ location[t]
+        assert np.abs(moved - travelling.positions[t, :22]).max() < 1e-9, t  # (the root bone: at rest in both)
+    assert np.linalg.norm(location[-1] - location[0]) > 0.1
+
+
+def test_root_bone_on_a_rig_without_one_is_refused_by_name():
+    from pcdance_addon.rig.root_bone import root_bone
+
+    with pytest.raises(SettingError, match="no bone above its pelvis bone 'pelvis'"):
+        root_bone(bind(_canonical_rig(), {n: n for n in JOINT_NAMES}))
