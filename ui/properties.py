@@ -8,6 +8,10 @@ anchor stores the pose as the bones' own rotations, by bone name.
 
 import bpy
 
+from ..pcdance_addon.rig.key_reduction import KeyTolerance
+
+KEYS = KeyTolerance()  # Key Reduction's defaults, defined once in the core
+
 
 def _song_changed(self, context):
     """Choosing a song analyses it, so its duration, tempo and beats show in the panel.
@@ -383,14 +387,14 @@ class PCDanceSettings(bpy.types.PropertyGroup):
     key_angle_tolerance: bpy.props.FloatProperty(
         name="Angle Tolerance",
         description="How far (degrees) a bone's rotation may stray from the dance between keys (0 keys every frame)",
-        default=4.0,  # rig/key_reduction.py KeyTolerance
+        default=KEYS.angle_degrees,
         min=0.0,
         soft_max=10.0,
     )
     key_distance_tolerance: bpy.props.FloatProperty(
         name="Distance Tolerance",
         description="How far (cm) the root may stray from the dance between keys (0 keys every frame)",
-        default=1.0,  # rig/key_reduction.py KeyTolerance
+        default=KEYS.distance_cm,
         min=0.0,
         soft_max=10.0,
     )

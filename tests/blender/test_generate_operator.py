@@ -323,6 +323,11 @@ def test_the_panels_defaults_and_bounds_are_the_cores(fresh_scene, installed):
             assert shown == pytest.approx(core_default, rel=1e-6), name
         else:
             assert shown == core_default, name
+    key_reduction = importlib.import_module(f"{installed}.pcdance_addon.rig.key_reduction")
+    assert props.key_tolerance() is None  # Key Reduction is off by default ...
+    props.key_reduction = True  # ... and its tolerances are the core's
+    assert asdict(props.key_tolerance()) == pytest.approx(asdict(key_reduction.KeyTolerance()), rel=1e-6)
+    props.key_reduction = False
     rna = props.bl_rna.properties
     for name, field in (("speed_range", "rate_limit"), ("variation", "variation"), ("general_fraction", None)):
         field = field or name
