@@ -97,14 +97,15 @@ def write_action(
 
     motion = motion.resampled(fps_scene)
     danced = motion
+    if root_motion == "ROOT_BONE":
+        root_bone(binding)  # a rig without one is refused before anything is written
     if root_motion in ("IN_PLACE", "ROOT_BONE"):
-        top = root_bone(binding) if root_motion == "ROOT_BONE" else None  # refused before anything is written
         motion = in_place(motion)
     out = retarget(binding, motion.local_rot, motion.root_pos)
     extra = []
     if root_motion == "ROOT_BONE":
         pivot = out.positions[0, int(binding.bone_of[0])]
-        _, top, location, turn = root_bone_travel(binding, danced, pivot)
+        top, location, turn = root_bone_travel(binding, danced, pivot)
         top_name = binding.rig.bone_names[top]
         if top_name in out.bones:
             out.quats[:, out.bones.index(top_name)] = turn
@@ -168,8 +169,8 @@ def _as_quaternions(played: np.ndarray, order: str | None) -> np.ndarray:
 # frame is keyed.
 REFINE_ROUNDS = 40
 # The linear split starts at this many times the tolerance: a Bezier curve follows a smooth motion on
-# fewer keys than straight lines do. On the demo song (3 degrees) 2 kept 14 % fewer keys than 1, and
-# 3 or 5 about as many as 2 (2026-12-20).
+# fewer keys than straight lines do. On the demo song's rotations (3 degrees, 30 fps) 2 kept 14 % fewer
+# keys than 1, and 3 or 5 about as many as 2 (2026-12-20).
 COARSE_START = 2.0
 
 

@@ -11,7 +11,6 @@ import numpy as np
 
 from ..errors import SettingError
 from ..motion.canonical import CanonicalMotion
-from ..motion.root_motion import in_place
 from ..motion.rotation import yaw_matrix, yaw_of
 from .retarget import Binding
 from .rig_pose import BLENDER_AXES, quat_wxyz
@@ -34,10 +33,10 @@ def root_bone(binding: Binding) -> int:
 
 
 def root_bone_travel(binding: Binding, motion: CanonicalMotion, pivot: np.ndarray):
-    """(The motion in place, the root bone's index, its pose location [T, 3] and rotation [T, 4] (w, x,
-    y, z) in its rest frame) that together play ``motion`` on the rig. ``pivot``: the armature-space
-    point the rig turns about (the pelvis head's spot of the first frame; only its ground position
-    counts)."""
+    """(The root bone's index, its pose location [T, 3] and rotation [T, 4] (w, x, y, z) in its rest
+    frame) that, over ``motion`` in place (``in_place``), play ``motion`` on the rig. ``pivot``: the
+    armature-space point the rig turns about (the pelvis head's spot of the first frame; only its
+    ground position counts)."""
     rig = binding.rig
     top = root_bone(binding)
     heading = yaw_of(motion.local_rot[:, 0])
@@ -52,4 +51,4 @@ def root_bone_travel(binding: Binding, motion: CanonicalMotion, pivot: np.ndarra
     basis = np.einsum("ba,tbc,cd->tad", rest, turn, rest)
     moved = np.einsum("tab,b->ta", turn, head - pivot) + pivot + shift - head
     location = moved @ rest  # R^T v per row
-    return in_place(motion), top, location, quat_wxyz(basis[:, None])[:, 0]  # sign-continuous in time
+    return top, location, quat_wxyz(basis[:, None])[:, 0]  # sign-continuous in time

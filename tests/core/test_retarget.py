@@ -131,7 +131,7 @@ def test_the_root_bone_carries_the_travel_so_every_bone_ends_where_the_travellin
     travelling = retarget(binding, motion.local_rot, motion.root_pos)
     still_motion = in_place(motion)
     still = retarget(binding, still_motion.local_rot, still_motion.root_pos)
-    _, top, location, turn = root_bone_travel(binding, motion, still.positions[0, 0])
+    top, location, turn = root_bone_travel(binding, motion, still.positions[0, 0])
     assert rig.bone_names[top] == "root"
     rest, head = rig.rest_rots[top], rig.rest_heads[top]
     for t in (0, 50, 120, 179):
