@@ -18,7 +18,8 @@ retargeting:
   those after it, while the foot is in the air (``lock_offsets``).
 - **The knee** bends only in its own plane and never straightens past the rest pose: a target
   beyond ``REACH`` of the leg's length is pulled in to it (the foot then slides by what the leg
-  cannot reach, rather than the knee snapping straight).
+  cannot reach, rather than the knee snapping straight). A knee the material bends backwards, past
+  its rest pose, comes out of the IK bent the normal way.
 - **Timing** is untouched: the lock changes where a foot is, never when anything happens, so beat
   sync's beats stay where the warp put them.
 """
@@ -121,10 +122,16 @@ def two_bone_ik(world: np.ndarray, pos: np.ndarray, leg: tuple[str, ...], target
     cosine = (thigh**2 + shin**2 - wanted**2) / np.maximum(2.0 * thigh * shin, 1e-12)
     then = np.arccos(np.clip(cosine, -1.0, 1.0))
     # The bend axis: the knee's plane, or on a straight leg the knee's hinge (its -x, the way the
-    # canonical knee bends, shin going back).
+    # canonical knee bends, shin going back: turning about it opens the knee).
     axis = np.cross(a - b, c - b)
     hinge = world[:, knee] @ np.array([-1.0, 0.0, 0.0])
     axis = np.where(np.linalg.norm(axis, axis=-1, keepdims=True) > 1e-6, _unit(axis), hinge)
+    # A knee the material bends past its rest pose (shin forward) is bent about the hinge the other
+    # way: measured round the hinge its angle is beyond pi, and the new angle is a normal bend, so
+    # the lock never bends a knee further past its rest (it took batcave's from -3.6 to -14 degrees).
+    backwards = np.sum(axis * hinge, axis=-1) < 0.0
+    axis = np.where(backwards[:, None], -axis, axis)
+    now = np.where(backwards, 2.0 * np.pi - now, now)
     bend = _turn(axis, then - now)
     bent_ankle = b + np.einsum("fab,fb->fa", bend, c - b)
     swing = swing_between(bent_ankle - a, target - a)

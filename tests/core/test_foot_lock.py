@@ -142,3 +142,21 @@ def test_the_lock_in_chunks_is_the_lock_in_one_piece(monkeypatch):
     pieces, again = lock_feet(motion)
     assert np.array_equal(pieces.local_rot, whole.local_rot) and summary == again
     assert summary["largest_move_cm"] > 0
+
+
+def test_a_knee_bent_past_its_rest_comes_out_of_the_ik_bent_the_normal_way():
+    """A knee the material bends backwards (the shin forward of straight): moving the ankle closer to
+    the hip bends it the way a knee bends, never further back (batcave's dance had one locked from
+    3.6 to 14 degrees past its rest)."""
+    frames = 5
+    rot = np.tile(np.eye(3), (frames, 22, 1, 1))
+    knee, ankle, hip = JOINT_INDEX["l_knee"], JOINT_INDEX["l_ankle"], JOINT_INDEX["l_hip"]
+    rot[:, knee] = Rotation.from_rotvec([-0.1, 0.0, 0.0]).as_matrix()  # about +x, negative: shin forward
+    world = world_rotations(rot)
+    pos = joint_positions(world, np.tile([0.0, 1.0, 0.0], (frames, 1)))
+    target = pos[:, hip] + 0.85 * (pos[:, ankle] - pos[:, hip])  # closer: the knee must bend more
+    two_bone_ik(world, pos, LEGS[0], target)
+    assert np.linalg.norm(pos[:, ankle] - target, axis=-1).max() < 1e-9
+    thigh, shin = pos[:, knee] - pos[:, hip], pos[:, ankle] - pos[:, knee]
+    bend = np.sum(np.cross(thigh, shin) * world[:, knee, :, 0], axis=-1)  # > 0: bent the normal way
+    assert (bend > 0).all(), bend
