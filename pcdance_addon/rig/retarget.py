@@ -51,13 +51,26 @@ NEXT_ON_CHAIN.update({1: 4, 2: 5, 4: 7, 5: 8, 7: 10, 8: 11})
 
 @dataclass
 class TargetRig:
-    """An armature's rest pose in armature space (metres, z up); parents before children."""
+    """An armature's rest pose in armature space (metres, z up), its bones put parents before
+    children (forward kinematics chains them in that order), otherwise in the order given."""
 
     name: str
     bone_names: list[str]
     parents: list[int]
     rest_heads: np.ndarray  # [B, 3]
     rest_rots: np.ndarray  # [B, 3, 3] bone rest orientation (Blender's matrix_local rotation)
+
+    def __post_init__(self):
+        # An armature lists its bones in the order they were made: a root bone added under an
+        # existing rig comes after the pelvis it now carries, which left that chain reading a position
+        # not computed yet.
+        order = parents_first(self.parents)
+        if order != list(range(len(order))):
+            new = {old: k for k, old in enumerate(order)}
+            self.bone_names = [self.bone_names[o] for o in order]
+            self.parents = [new[self.parents[o]] if self.parents[o] >= 0 else -1 for o in order]
+            self.rest_heads = np.asarray(self.rest_heads)[order]
+            self.rest_rots = np.asarray(self.rest_rots)[order]
 
     def index(self, bone: str) -> int:
         return self.bone_names.index(bone)
@@ -68,6 +81,24 @@ class TargetRig:
             b = self.parents[b]
             out.append(b)
         return out
+
+
+def parents_first(parents: list[int]) -> list[int]:
+    """The bones in an order that puts every parent before its children, keeping the given order
+    wherever it already does; ValueError where the parents form a cycle."""
+    placed, order, pending = set(), [], list(range(len(parents)))
+    while pending:
+        later = []
+        for b in pending:
+            if parents[b] < 0 or parents[b] in placed:
+                order.append(b)
+                placed.add(b)
+            else:
+                later.append(b)
+        if len(later) == len(pending):
+            raise ValueError(f"the bone parents form a cycle: {later}")
+        pending = later
+    return order
 
 
 @dataclass

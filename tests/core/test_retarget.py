@@ -110,7 +110,8 @@ def test_bad_bone_maps_are_named():
 
 
 def _rig_with_root_bone():
-    """The canonical rig with its pelvis parented to a bone 'root' on the floor, turned at rest."""
+    """The canonical rig with its pelvis parented to a bone 'root' on the floor, turned at rest, listed
+    last (as an armature lists a root bone added under an existing rig)."""
     rig = _canonical_rig()
     names = [*rig.bone_names, "root"]
     parents = [22 if j == 0 else p for j, p in enumerate(rig.parents)] + [-1]
@@ -131,15 +132,16 @@ def test_the_root_bone_carries_the_travel_so_every_bone_ends_where_the_travellin
     travelling = retarget(binding, motion.local_rot, motion.root_pos)
     still_motion = in_place(motion)
     still = retarget(binding, still_motion.local_rot, still_motion.root_pos)
-    top, location, turn = root_bone_travel(binding, motion, still.positions[0, 0])
+    top, location, turn = root_bone_travel(binding, motion, still.positions[0, rig.index("pelvis")])
     assert rig.bone_names[top] == "root"
+    below = [b for b in range(len(rig.bone_names)) if b != top]  # (the root bone: at rest in both)
     rest, head = rig.rest_rots[top], rig.rest_heads[top]
     for t in (0, 50, 120, 179):
         # The root bone's pose in armature space is rest (basis) and its head moves by rest @ location;
         # every bone below it turns and moves with it.
         world_turn = rest @ matrix_from_wxyz(turn[t]) @ rest.T
-        moved = (still.positions[t, :22] - head) @ world_turn.T + head + rest @ location[t]
-        assert np.abs(moved - travelling.positions[t, :22]).max() < 1e-9, t  # (the root bone: at rest in both)
+        moved = (still.positions[t, below] - head) @ world_turn.T + head + rest @ location[t]
+        assert np.abs(moved - travelling.positions[t, below]).max() < 1e-9, t
     assert np.linalg.norm(location[-1] - location[0]) > 0.1
 
 
@@ -148,3 +150,14 @@ def test_root_bone_on_a_rig_without_one_is_refused_by_name():
 
     with pytest.raises(SettingError, match="no bone above its pelvis bone 'pelvis'"):
         root_bone(bind(_canonical_rig(), {n: n for n in JOINT_NAMES}))
+
+
+def test_a_rig_listing_a_parent_after_its_child_is_put_parents_first():
+    """The root bone listed last: the rig puts it first and the rest in their order, every parent
+    before its children (forward kinematics read the root's position before computing it: the root
+    bone test was 2.6 cm off in one run and exact in the next); parents in a cycle are refused."""
+    last = _rig_with_root_bone()
+    assert last.bone_names[0] == "root" and last.bone_names[1:] == list(JOINT_NAMES)
+    assert last.parents[last.index("pelvis")] == 0 and all(p < b for b, p in enumerate(last.parents))
+    with pytest.raises(ValueError, match="cycle"):
+        TargetRig("loop", ["a", "b"], [1, 0], np.zeros((2, 3)), np.tile(np.eye(3), (2, 1, 1)))
