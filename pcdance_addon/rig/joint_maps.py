@@ -196,6 +196,100 @@ RIG_TABLES: dict[str, dict[str, str]] = {
         "L",
         "R",
     ),
+    # The Unreal Engine 5 mannequin (Manny, Quinn and the MetaHuman body): five spine bones, two neck
+    # bones; the canonical spine takes every other one.
+    "ue5_mannequin": _sided(
+        {
+            "pelvis": "pelvis",
+            "spine1": "spine_01",
+            "spine2": "spine_03",
+            "spine3": "spine_05",
+            "neck": "neck_01",
+            "head": "head",
+            "{s}_collar": "clavicle_{s}",
+            "{s}_shoulder": "upperarm_{s}",
+            "{s}_elbow": "lowerarm_{s}",
+            "{s}_wrist": "hand_{s}",
+            "{s}_hip": "thigh_{s}",
+            "{s}_knee": "calf_{s}",
+            "{s}_ankle": "foot_{s}",
+            "{s}_foot": "ball_{s}",
+        },
+        "l",
+        "r",
+    ),
+    # Auto-Rig Pro's deform bones ('.x' for the middle, '.l'/'.r' for the sides); its controls
+    # ('c_' bones) drive them by constraints.
+    "auto_rig_pro": _sided(
+        {
+            "pelvis": "root.x",
+            "spine1": "spine_01.x",
+            "spine2": "spine_02.x",
+            "spine3": "spine_03.x",
+            "neck": "neck.x",
+            "head": "head.x",
+            "{s}_collar": "shoulder.{s}",
+            "{s}_shoulder": "arm_stretch.{s}",
+            "{s}_elbow": "forearm_stretch.{s}",
+            "{s}_wrist": "hand.{s}",
+            "{s}_hip": "thigh_stretch.{s}",
+            "{s}_knee": "leg_stretch.{s}",
+            "{s}_ankle": "foot.{s}",
+            "{s}_foot": "toes_01.{s}",
+        },
+        "l",
+        "r",
+    ),
+    # VRM humanoids named by the VRM specification's humanoid bones (as UniVRM and the VRM add-on
+    # export them).
+    "vrm": _sided(
+        {
+            "pelvis": "hips",
+            "spine1": "spine",
+            "spine2": "chest",
+            "spine3": "upperChest",
+            "neck": "neck",
+            "head": "head",
+            "{s}_collar": "{s}Shoulder",
+            "{s}_shoulder": "{s}UpperArm",
+            "{s}_elbow": "{s}LowerArm",
+            "{s}_wrist": "{s}Hand",
+            "{s}_hip": "{s}UpperLeg",
+            "{s}_knee": "{s}LowerLeg",
+            "{s}_ankle": "{s}Foot",
+            "{s}_foot": "{s}Toes",
+        },
+        "left",
+        "right",
+    ),
+    # VRoid Studio's VRM models (J_Bip_C_ for the middle, J_Bip_L_/J_Bip_R_ for the sides).
+    "vroid": _sided(
+        {
+            "pelvis": "J_Bip_C_Hips",
+            "spine1": "J_Bip_C_Spine",
+            "spine2": "J_Bip_C_Chest",
+            "spine3": "J_Bip_C_UpperChest",
+            "neck": "J_Bip_C_Neck",
+            "head": "J_Bip_C_Head",
+            "{s}_collar": "J_Bip_{s}_Shoulder",
+            "{s}_shoulder": "J_Bip_{s}_UpperArm",
+            "{s}_elbow": "J_Bip_{s}_LowerArm",
+            "{s}_wrist": "J_Bip_{s}_Hand",
+            "{s}_hip": "J_Bip_{s}_UpperLeg",
+            "{s}_knee": "J_Bip_{s}_LowerLeg",
+            "{s}_ankle": "J_Bip_{s}_Foot",
+            "{s}_foot": "J_Bip_{s}_ToeBase",
+        },
+        "L",
+        "R",
+    ),
+}
+# The Unreal Engine 4 mannequin: three spine bones, one neck bone, otherwise UE5's names.
+RIG_TABLES["ue4_mannequin"] = {
+    **RIG_TABLES["ue5_mannequin"],
+    "spine1": "spine_01",
+    "spine2": "spine_02",
+    "spine3": "spine_03",
 }
 # A generated Rigify rig animates through its FK controls: its DEF- bones follow them by constraints,
 # so keys on DEF- bones would do nothing. The torso control carries the pelvis; the FK spine's hip
@@ -265,7 +359,8 @@ def detect_mapping(source_names: list[str], path: str = "", parents=None) -> tup
         if n_essential == 0:
             raise InputFileError(
                 path,
-                "no joint names this add-on knows (CMU, Mixamo, SMPL, MMD, Rigify): give an explicit joint mapping",
+                "no joint names this add-on knows (CMU, Mixamo, SMPL, MMD, Rigify, UE4/UE5, Auto-Rig Pro, VRM): "
+                "give an explicit joint mapping",
             )
         raise InputFileError(
             path, f"closest rig '{rig}' lacks essential joints {', '.join(missing)}: give an explicit joint mapping"

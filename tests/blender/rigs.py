@@ -164,6 +164,110 @@ def cmu_bvh(context, sk):
     return obj
 
 
+def _mid(a, b, t=0.5):
+    return a + (b - a) * t
+
+
+def _limb_rows(p, s, names, twist=None):
+    """Arm and leg rows of one side, from {canonical joint: bone}; twist bones as the limb's children."""
+    hand_tip = p[f"{s}_wrist"] + (p[f"{s}_wrist"] - p[f"{s}_elbow"]).normalized() * 0.09
+    toe_tip = p[f"{s}_foot"] + Vector((0, -0.06, 0))
+    n = {j: names[f"{s}_{j}"] for j in ("collar", "shoulder", "elbow", "wrist", "hip", "knee", "ankle", "foot")}
+    rows = [
+        (n["collar"], names["spine3_top"], p[f"{s}_collar"], p[f"{s}_shoulder"]),
+        (n["shoulder"], n["collar"], p[f"{s}_shoulder"], p[f"{s}_elbow"]),
+        (n["elbow"], n["shoulder"], p[f"{s}_elbow"], p[f"{s}_wrist"]),
+        (n["wrist"], n["elbow"], p[f"{s}_wrist"], hand_tip),
+        (n["hip"], names["pelvis"], p[f"{s}_hip"], p[f"{s}_knee"]),
+        (n["knee"], n["hip"], p[f"{s}_knee"], p[f"{s}_ankle"]),
+        (n["ankle"], n["knee"], p[f"{s}_ankle"], p[f"{s}_foot"]),
+        (n["foot"], n["ankle"], p[f"{s}_foot"], toe_tip),
+    ]
+    for joint, child, bone in twist or ():
+        rows.append((bone, n[joint], _mid(p[f"{s}_{joint}"], p[f"{s}_{child}"]), p[f"{s}_{child}"]))
+    return rows
+
+
+def ue5_mannequin(context, sk):
+    """The UE5 mannequin as its FBX imports: a root bone, five spine and two neck bones, twist and IK
+    helper bones, A-pose (40 degrees), centimetres (0.01 object scale)."""
+    p = _canonical_points(sk, 1.05, 40.0)
+    s1, s2, s3, nk, hd = p["spine1"], p["spine2"], p["spine3"], p["neck"], p["head"]
+    rows = [
+        ("root", None, Vector((0, 0, 0)), Vector((0, 0.25, 0))),
+        ("pelvis", "root", p["pelvis"], s1),
+        ("spine_01", "pelvis", s1, _mid(s1, s2)),
+        ("spine_02", "spine_01", _mid(s1, s2), s2),
+        ("spine_03", "spine_02", s2, _mid(s2, s3)),
+        ("spine_04", "spine_03", _mid(s2, s3), s3),
+        ("spine_05", "spine_04", s3, nk),
+        ("neck_01", "spine_05", nk, _mid(nk, hd)),
+        ("neck_02", "neck_01", _mid(nk, hd), hd),
+        ("head", "neck_02", hd, _up(hd, 0.18)),
+        ("ik_foot_root", "root", Vector((0, 0, 0)), Vector((0, 0.2, 0))),
+    ]
+    for s in ("l", "r"):
+        names = {"pelvis": "pelvis", "spine3_top": "spine_05"}
+        for j, ue in (("collar", "clavicle"), ("shoulder", "upperarm"), ("elbow", "lowerarm"), ("wrist", "hand")):
+            names[f"{s}_{j}"] = f"{ue}_{s}"
+        for j, ue in (("hip", "thigh"), ("knee", "calf"), ("ankle", "foot"), ("foot", "ball")):
+            names[f"{s}_{j}"] = f"{ue}_{s}"
+        twist = [("shoulder", "elbow", f"upperarm_twist_01_{s}"), ("elbow", "wrist", f"lowerarm_twist_01_{s}")]
+        twist += [("hip", "knee", f"thigh_twist_01_{s}"), ("knee", "ankle", f"calf_twist_01_{s}")]
+        rows += _limb_rows(p, s, names, twist)
+        rows.append((f"ik_foot_{s}", "ik_foot_root", p[f"{s}_ankle"], _up(p[f"{s}_ankle"], 0.1)))
+    return _build(context, "UE5 Mannequin", rows, object_scale=0.01, seed=5)
+
+
+def auto_rig_pro(context, sk):
+    """Auto-Rig Pro's deform bones: 'c_traj' at the root, '.x' middles, stretch and twist bones, arms
+    dropped 20 degrees."""
+    p = _canonical_points(sk, 0.97, 20.0)
+    rows = [
+        ("c_traj", None, Vector((0, 0, 0)), Vector((0, 0.3, 0))),
+        ("root.x", "c_traj", p["pelvis"], p["spine1"]),
+        ("spine_01.x", "root.x", p["spine1"], p["spine2"]),
+        ("spine_02.x", "spine_01.x", p["spine2"], p["spine3"]),
+        ("spine_03.x", "spine_02.x", p["spine3"], p["neck"]),
+        ("neck.x", "spine_03.x", p["neck"], p["head"]),
+        ("head.x", "neck.x", p["head"], _up(p["head"], 0.16)),
+    ]
+    for s in ("l", "r"):
+        names = {"pelvis": "root.x", "spine3_top": "spine_03.x"}
+        for j, arp in (("collar", "shoulder"), ("shoulder", "arm_stretch"), ("elbow", "forearm_stretch")):
+            names[f"{s}_{j}"] = f"{arp}.{s}"
+        for j, arp in (("wrist", "hand"), ("hip", "thigh_stretch"), ("knee", "leg_stretch"), ("ankle", "foot")):
+            names[f"{s}_{j}"] = f"{arp}.{s}"
+        names[f"{s}_foot"] = f"toes_01.{s}"
+        twist = [("shoulder", "elbow", f"arm_twist.{s}"), ("elbow", "wrist", f"forearm_twist.{s}")]
+        twist += [("hip", "knee", f"thigh_twist.{s}"), ("knee", "ankle", f"leg_twist.{s}")]
+        rows += _limb_rows(p, s, names, twist)
+    return _build(context, "ARP Character", rows, seed=6)
+
+
+def vroid(context, sk):
+    """A VRoid Studio VRM: J_Bip_ names under a 'Root', T-pose, small (anime proportions), hair bones."""
+    p = _canonical_points(sk, 0.86, 0.0)
+    rows = [
+        ("Root", None, Vector((0, 0, 0)), Vector((0, 0, 0.1))),
+        ("J_Bip_C_Hips", "Root", p["pelvis"], p["spine1"]),
+        ("J_Bip_C_Spine", "J_Bip_C_Hips", p["spine1"], p["spine2"]),
+        ("J_Bip_C_Chest", "J_Bip_C_Spine", p["spine2"], p["spine3"]),
+        ("J_Bip_C_UpperChest", "J_Bip_C_Chest", p["spine3"], p["neck"]),
+        ("J_Bip_C_Neck", "J_Bip_C_UpperChest", p["neck"], p["head"]),
+        ("J_Bip_C_Head", "J_Bip_C_Neck", p["head"], _up(p["head"], 0.14)),
+        ("J_Sec_Hair1_01", "J_Bip_C_Head", _up(p["head"], 0.14), _up(p["head"], 0.05) + Vector((0, 0.08, 0))),
+    ]
+    for s, side in (("l", "L"), ("r", "R")):
+        names = {"pelvis": "J_Bip_C_Hips", "spine3_top": "J_Bip_C_UpperChest"}
+        for j, v in (("collar", "Shoulder"), ("shoulder", "UpperArm"), ("elbow", "LowerArm"), ("wrist", "Hand")):
+            names[f"{s}_{j}"] = f"J_Bip_{side}_{v}"
+        for j, v in (("hip", "UpperLeg"), ("knee", "LowerLeg"), ("ankle", "Foot"), ("foot", "ToeBase")):
+            names[f"{s}_{j}"] = f"J_Bip_{side}_{v}"
+        rows += _limb_rows(p, s, names)
+    return _build(context, "VRoid Avatar", rows, seed=7)
+
+
 def _direct_rows(sk, p, names):
     """Bones that match the canonical joints one to one (each to its main child)."""
     main_child = {0: 3, 3: 6, 6: 9, 9: 12, 12: 15, 13: 16, 14: 17, 16: 18, 17: 19, 18: 20, 19: 21}
@@ -181,4 +285,13 @@ def _direct_rows(sk, p, names):
     return rows
 
 
-FAMILIES = {"mixamo": mixamo, "smpl_short": smpl_like, "rigify": rigify, "mmd": mmd, "cmu_bvh": cmu_bvh}
+FAMILIES = {
+    "mixamo": mixamo,
+    "smpl_short": smpl_like,
+    "rigify": rigify,
+    "mmd": mmd,
+    "cmu_bvh": cmu_bvh,
+    "ue5_mannequin": ue5_mannequin,
+    "auto_rig_pro": auto_rig_pro,
+    "vroid": vroid,
+}

@@ -73,7 +73,8 @@ def test_each_rig_family_dances_the_canonical_directions_with_feet_on_the_floor(
     print(f"\n{family}: {len(binding.mapping)} joints mapped, {len(pairs)} bone directions, max angle "
           f"{angle.max():.2g} deg (mean {angle.mean():.2g}), foot height error {foot_cm:.2g} cm, "
           f"leg scale {binding.scale:.3g}")  # fmt: skip
-    assert angle.max() < 2.0
+    # The bound (limb directions within 1 degree on every family); all measure under 0.03.
+    assert angle.max() < 1.0
     assert foot_cm < 1.0
 
 

@@ -75,6 +75,25 @@ def test_name_normalisation_and_tables():
     assert rig == "mixamo" and mapping["l_knee"] == "mixamorig:LeftLeg"
 
 
+# Bones each family brings besides the mapped ones (roots, twist and IK helpers, the spine and neck
+# bones the canonical joints skip), so detection meets them as in a real rig.
+_EXTRAS = {
+    "ue5_mannequin": ["root", "spine_02", "spine_04", "neck_02", "upperarm_twist_01_l", "ik_foot_root", "ik_foot_l"],
+    "ue4_mannequin": ["root", "upperarm_twist_01_l", "calf_twist_01_r", "ik_hand_gun"],
+    "auto_rig_pro": ["c_traj", "arm_twist.l", "thigh_twist.r", "c_foot_ik.l", "c_root_master.x"],
+    "vrm": ["leftThumbProximal", "jaw", "leftEye"],
+    "vroid": ["Root", "J_Bip_L_Index1", "J_Adj_L_FaceEye", "J_Sec_Hair1_01"],
+}
+
+
+@pytest.mark.parametrize("family", ["ue5_mannequin", "ue4_mannequin", "auto_rig_pro", "vrm", "vroid"])
+def test_each_new_rig_family_is_detected_from_its_own_names(family):
+    names = list(RIG_TABLES[family].values()) + _EXTRAS[family]
+    rig, mapping = detect_mapping(names)
+    assert rig == family
+    assert mapping == RIG_TABLES[family]
+
+
 def test_unmappable_and_bad_mappings(salsa_bvh):
     src = load_bvh(salsa_bvh)
     renamed = load_bvh(salsa_bvh)
