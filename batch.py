@@ -98,6 +98,9 @@ def _arguments(argv):
     root_motion = parser.add_mutually_exclusive_group()
     root_motion.add_argument("--in-place", action="store_true")
     root_motion.add_argument("--root-bone", action="store_true")
+    parser.add_argument(
+        "--rig-controls", choices=("fk", "ik", "both"), default="fk", help="a Rigify rig's controls to key"
+    )
     parser.add_argument("--out")
     parser.add_argument("--bvh")
     parser.add_argument("--render")
@@ -282,6 +285,7 @@ def run(argv) -> int:
             settings.speed_range = args.speed_range
         settings.beat_markers, settings.push_to_nla = args.beat_markers, args.nla
         settings.root_motion = "IN_PLACE" if args.in_place else "ROOT_BONE" if args.root_bone else "TRAVEL"
+        settings.rig_controls = args.rig_controls.upper()
         if args.key_reduction is not None:
             # Refused by the core's rule before the scene's property could clamp a negative one to 0.
             tolerance = importlib.import_module(f"{pkg}.pcdance_addon.rig.key_reduction").KeyTolerance(

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import bpy
+import numpy as np
 
 from ..pcdance_addon.timing import SONG_START_FRAME, TARGET_FPS, song_seconds
 from ..scene.timeline import scene_fps, song_end_frame
@@ -60,6 +61,7 @@ def gather(context, obj=None, anchors_from=None) -> Request:
     from ..pcdance_addon.rig.root_bone import root_bone
     from ..pcdance_addon.synthesis.synthesize import Anchor
     from ..scene.rig_binding import RigError, anchor_to_canonical, binding_for
+    from ..scene.rigify_ik import check_ik_controls
 
     scene = context.scene
     settings = scene.pcdance
@@ -81,6 +83,7 @@ def gather(context, obj=None, anchors_from=None) -> Request:
             key_tolerance.check()
         if settings.root_motion == "ROOT_BONE":
             root_bone(binding)  # a rig without one is refused before the work starts
+        check_ik_controls(obj, settings.rig_controls)
     except SettingError as exc:
         raise UserError(str(exc)) from exc
     fps = scene_fps(scene)
@@ -140,7 +143,8 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     from ..pcdance_addon.rig.root_bone import root_bone
     from ..pcdance_addon.synthesis.beat_sync import describe_sync
     from ..scene.action_writer import push_to_nla, write_action
-    from ..scene.rig_binding import constrained_bones, switch_rigify_limbs_to_fk
+    from ..scene.rig_binding import constrained_bones
+    from ..scene.rigify_ik import bake_ik_controls, set_switches
     from .song_ops import NO_AUDIO, add_song_strip, has_song_strip, set_beat_markers
 
     scene = context.scene
@@ -163,6 +167,9 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
         keep,
         settings.root_motion,
     )
+    if settings.rig_controls != "FK":
+        frames = SONG_START_FRAME + np.arange(moved.quats.shape[0], dtype=np.float64)
+        keys += bake_ik_controls(obj, action, frames, request.key_tolerance, keep)
     scene.frame_start = SONG_START_FRAME
     scene.frame_end = song_end_frame(request.fps, motion.duration)
     r = dance.result
@@ -189,8 +196,9 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
         text += f"; travel and turning on the root bone '{request.binding.rig.bone_names[root_bone(request.binding)]}'"
     if switched:
         text += f"; {', '.join(switched[:3])}{' and more' if len(switched) > 3 else ''} switched to quaternions"
-    if request.binding.family == "rigify_fk" and switch_rigify_limbs_to_fk(obj):
-        text += "; Rigify arms and legs switched to FK"
+    switches = set_switches(obj, settings.rig_controls) if request.binding.family == "rigify_fk" else ""
+    if switches:
+        text += f"; {switches}"
     if settings.push_to_nla:
         track = push_to_nla(obj, action, f"PC-Dance {Path(request.song).stem}", SONG_START_FRAME)
         text += f"; in NLA track '{track.name}'"

@@ -114,32 +114,39 @@ def write_action(
             out.quats = np.concatenate([out.quats, turn[:, None]], axis=1)
         extra.append((top_name, f'pose.bones["{top_name}"].location', location))
     frames = frame_start + np.arange(motion.n_frames, dtype=np.float64)
-    groups, switched = [], []
-    for k, bone in enumerate(out.bones):
-        mode = obj.pose.bones[bone].rotation_mode
-        if mode in EULER_ORDERS:
-            groups.append((bone, f'pose.bones["{bone}"].rotation_euler', euler_angles(out.quats[:, k], mode)))
-        else:
-            if mode != "QUATERNION":
-                switched.append(bone)
-            groups.append((bone, f'pose.bones["{bone}"].rotation_quaternion', out.quats[:, k]))
+    groups = [rotation_group(obj, bone, out.quats[:, k]) for k, bone in enumerate(out.bones)]
+    switched = [bone for bone in out.bones if obj.pose.bones[bone].rotation_mode not in ("QUATERNION", *EULER_ORDERS)]
+    quats = dict(enumerate(out.quats.transpose(1, 0, 2)))
     root = out.root_bone
     groups.append((root, f'pose.bones["{root}"].location', out.root_location))
     groups += extra
     action, curves = keyed_action(obj, name, frames, groups)
     if tolerance is not None:
-        for k, ((_bone, path, values), fcs) in enumerate(zip(groups, curves, strict=True)):
-            if path.endswith("location"):
-                _reduce_keys(fcs, frames, values, tolerance.location_metres(), keep_frames, "distance")
-            else:
-                order = None if path.endswith("quaternion") else obj.pose.bones[out.bones[k]].rotation_mode
-                _reduce_keys(
-                    fcs, frames, values, tolerance.angle_radians(), keep_frames, "rotation", out.quats[:, k], order
-                )
+        thin_keys(obj, groups, curves, frames, tolerance, keep_frames, quats)
     for bone in switched:
         obj.pose.bones[bone].rotation_mode = "QUATERNION"
     keys = sum(len(fc.keyframe_points) for fcs in curves for fc in fcs)
     return action, out, keys, switched
+
+
+def rotation_group(obj, bone: str, quats: np.ndarray):
+    """The (group, data path, values) that key ``bone``'s rotations ``quats`` [T, 4] in its own mode:
+    Euler angles for an Euler bone, quaternions otherwise (an axis-angle bone is to be switched)."""
+    mode = obj.pose.bones[bone].rotation_mode
+    if mode in EULER_ORDERS:
+        return bone, f'pose.bones["{bone}"].rotation_euler', euler_angles(quats, mode)
+    return bone, f'pose.bones["{bone}"].rotation_quaternion', quats
+
+
+def thin_keys(obj, groups, curves, frames, tolerance, keep_frames, quats) -> None:
+    """Key Reduction over written ``groups`` and their F-curves ``curves``: locations within the
+    tolerance's distance, rotations (``quats``: {group index: its rotations [T, 4]}) within its angle."""
+    for k, ((bone, path, values), fcs) in enumerate(zip(groups, curves, strict=True)):
+        if path.endswith("location"):
+            _reduce_keys(fcs, frames, values, tolerance.location_metres(), keep_frames, "distance")
+        else:
+            order = None if path.endswith("quaternion") else obj.pose.bones[bone].rotation_mode
+            _reduce_keys(fcs, frames, values, tolerance.angle_radians(), keep_frames, "rotation", quats[k], order)
 
 
 def euler_angles(quats: np.ndarray, order: str) -> np.ndarray:
@@ -233,7 +240,29 @@ def keyed_action(obj, name: str, frames: np.ndarray, groups):
         fcurves, bone_groups = bag.fcurves, bag.groups
     else:  # Blender 4.2 and 4.3: a legacy action holds its F-curves and groups itself
         fcurves, bone_groups = action.fcurves, action.groups
-    made, curves = {}, []
+    curves = _new_curves(fcurves, bone_groups, frames, groups)
+    if obj.animation_data is None:
+        obj.animation_data_create()
+    obj.animation_data.action = action
+    if slot is not None:
+        obj.animation_data.action_slot = slot
+    return action, curves
+
+
+def add_keyed_groups(action, frames: np.ndarray, groups):
+    """More groups (as ``keyed_action`` takes them) keyed on every frame of ``action`` (one this
+    module made); returns each group's F-curves."""
+    if hasattr(action, "slots"):
+        bag = action.layers[0].strips[0].channelbag(action.slots[0])
+        return _new_curves(bag.fcurves, bag.groups, frames, groups)
+    return _new_curves(action.fcurves, action.groups, frames, groups)
+
+
+def _new_curves(fcurves, bone_groups, frames, groups):
+    """F-curves keyed on every frame (LINEAR) in ``fcurves``, grouped in ``bone_groups``, for each
+    (group name, data path, values [T, C]) of ``groups``; returns each group's F-curves."""
+    made = {g.name: g for g in bone_groups}
+    curves = []
     co = np.empty(2 * len(frames), dtype=np.float32)
     co[0::2] = frames
     linear = np.full(len(frames), LINEAR, dtype=np.int32)  # every frame is keyed
@@ -253,12 +282,7 @@ def keyed_action(obj, name: str, frames: np.ndarray, groups):
             fc.update()
             mine.append(fc)
         curves.append(mine)
-    if obj.animation_data is None:
-        obj.animation_data_create()
-    obj.animation_data.action = action
-    if slot is not None:
-        obj.animation_data.action_slot = slot
-    return action, curves
+    return curves
 
 
 def action_fcurves(action):

@@ -81,20 +81,6 @@ def binding_for(obj, mapping: dict | None = None):
         raise RigError(str(exc)) from None
 
 
-def switch_rigify_limbs_to_fk(obj) -> list[str]:
-    """Set a generated Rigify rig's IK/FK switches to FK (1.0), so its FK controls, which the dance is
-    keyed on, move the limbs. Returns the switched bones."""
-    from ..pcdance_addon.rig.joint_maps import RIGIFY_FK_SWITCHES
-
-    switched = []
-    for name in RIGIFY_FK_SWITCHES:
-        pose_bone = obj.pose.bones.get(name)
-        if pose_bone is not None and pose_bone.get("IK_FK") is not None:
-            pose_bone["IK_FK"] = 1.0
-            switched.append(name)
-    return switched
-
-
 def constrained_bones(obj, binding) -> list[str]:
     """Mapped bones whose constraints (IK, copy rotation...) would override the keys written to them."""
     names = set(binding.mapping.values())

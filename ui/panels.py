@@ -41,6 +41,7 @@ class PCDANCE_PT_main(_PCDancePanel, bpy.types.Panel):
             col.prop(settings, "beat_markers")
             col.prop(settings, "push_to_nla")
             col.prop(settings, "root_motion")
+            col.prop(settings, "rig_controls")
             col.prop(settings, "key_reduction")
             if settings.key_reduction:
                 row = col.row(align=True)

@@ -376,6 +376,25 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         ),
         default="TRAVEL",
     )
+    rig_controls: bpy.props.EnumProperty(
+        name="Rig Controls",
+        description="Which controls of a Rigify rig the dance is keyed on (other rigs: their bones, FK)",
+        items=(
+            ("FK", "FK", "The FK controls, with the arms and legs switched to FK"),
+            (
+                "IK",
+                "IK",
+                "The FK controls, then the IK controls from them: IK feet and hands where the FK ones are (the "
+                "planted feet), pole targets off the knees and elbows; the limbs switched to IK, poles on",
+            ),
+            (
+                "BOTH",
+                "FK and IK",
+                "Both sets keyed to play the same dance; the IK/FK switches stay as they are (poles on)",
+            ),
+        ),
+        default="FK",
+    )
     key_reduction: bpy.props.BoolProperty(
         name="Key Reduction",
         description=(

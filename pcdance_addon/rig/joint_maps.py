@@ -313,7 +313,6 @@ RIG_TABLES["rigify_fk"] = _sided(
     "L",
     "R",
 )
-RIGIFY_FK_SWITCHES = ("upper_arm_parent.L", "upper_arm_parent.R", "thigh_parent.L", "thigh_parent.R")
 RIG_TABLES["pcdance"] = {name: name for name in JOINT_NAMES}
 
 

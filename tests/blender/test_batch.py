@@ -90,6 +90,8 @@ def test_batch_renders_a_video_with_the_song(installed, tmp_path):
         # The scene's property would clamp -1 to 0 without a word; the core's rule names it first.
         (["--audio", SONG, "--key-reduction=-1,1"], "setting 'key reduction angle': -1.0"),
         (["--audio", SONG, "--key-reduction", "1"], "'1' is not DEG,CM"),
+        # The batch's own dancer is no Rigify rig: IK keys have no controls to go on.
+        (["--audio", SONG, "--rig-controls", "ik"], "has no Rigify IK controls"),
     ],
 )
 def test_batch_failures_exit_non_zero_with_the_error_on_stderr(installed, tmp_path, args, message):

@@ -12,6 +12,7 @@ import pytest
 from mathutils import Quaternion
 
 from tests.blender import rigs
+from tests.blender.keys import fcurves as action_fcurves
 from tests.conftest import FIXTURES
 
 SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
@@ -175,15 +176,19 @@ def _segment(k):
     return Vector((k, 0, 0)), Vector((k, 0, 1))
 
 
-def test_a_rig_that_rigify_generates_dances_through_its_fk_controls(fresh_scene, installed):
-    """Rigify, the add-on that ships with Blender, generates the rig here. The dance is keyed on its FK
-    controls with the limbs switched to FK; what deforms (its DEF- bones) points as the canonical bones do."""
+@pytest.fixture
+def rigify_rig(fresh_scene):
+    """A rig that Rigify, the add-on that ships with Blender, generates from its human metarig."""
     import addon_utils
 
-    sk, generate, rig_binding = _core(installed)
     addon_utils.enable("rigify", default_set=True)
     try:
-        _rigify_dance(sk, generate, rig_binding)
+        assert bpy.ops.object.armature_human_metarig_add() == {"FINISHED"}
+        metarig = bpy.context.active_object
+        assert bpy.ops.pose.rigify_generate() == {"FINISHED"}
+        rig = next(o for o in bpy.data.objects if o.type == "ARMATURE" and o is not metarig)
+        bpy.context.view_layer.objects.active = rig
+        yield rig
     finally:
         # The generated rig's UI script registered panels and operators of its own; left registered,
         # they hang the bpy module of 4.5 at exit. The script's own unregister takes them out (it
@@ -195,14 +200,87 @@ def test_a_rig_that_rigify_generates_dances_through_its_fk_controls(fresh_scene,
         addon_utils.disable("rigify", default_set=True)
 
 
-def _rigify_dance(sk, generate, rig_binding):
+def test_a_rig_that_rigify_generates_dances_through_its_fk_controls(rigify_rig, installed):
+    """The dance is keyed on a Rigify rig's FK controls with the limbs switched to FK; what deforms
+    (its DEF- bones) points as the canonical bones do."""
+    sk, generate, rig_binding = _core(installed)
+    _rigify_dance(sk, generate, rig_binding, rigify_rig)
+
+
+RIGIFY_SWITCHES = ("thigh_parent.L", "thigh_parent.R", "upper_arm_parent.L", "upper_arm_parent.R")
+# Bones whose heads are the feet, toes, hands, knees and elbows Rigify deforms the mesh with.
+RIGIFY_LIMB_ENDS = ("DEF-foot.L", "DEF-toe.R", "DEF-hand.L", "DEF-hand.R", "DEF-shin.L", "DEF-forearm.R")
+
+
+def _played(rig, names, frames, fk: float):
+    for name in RIGIFY_SWITCHES:
+        rig.pose.bones[name]["IK_FK"] = fk
+    rig.update_tag()
+    heads = _world_heads(rig, frames)
+    index = {pb.name: k for k, pb in enumerate(rig.pose.bones)}
+    return heads[:, [index[n] for n in names]]
+
+
+def test_rigify_ik_controls_play_the_fk_dance_with_the_feet_where_the_lock_planted_them(rigify_rig, installed):
+    """Rig Controls IK: the IK feet, hands and poles are keyed from the FK dance, the limbs switched to
+    IK; the IK limbs then land where the FK ones (which carry the foot lock's planted feet) do."""
     scene = bpy.context.scene
     scene.render.fps = 30
-    assert bpy.ops.object.armature_human_metarig_add() == {"FINISHED"}
-    metarig = bpy.context.active_object
-    assert bpy.ops.pose.rigify_generate() == {"FINISHED"}
-    rig = next(o for o in bpy.data.objects if o.type == "ARMATURE" and o is not metarig)
-    bpy.context.view_layer.objects.active = rig
+    rig = rigify_rig
+    scene.pcdance.song = str(SONG)
+    scene.pcdance.rig_controls = "IK"
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    report = scene.pcdance.last_report
+    assert "keyed on their IK controls (poles on) and switched to IK" in report, report
+    assert all(rig.pose.bones[n]["IK_FK"] == 0.0 and rig.pose.bones[n]["pole_vector"] for n in RIGIFY_SWITCHES)
+    paths = {fc.data_path for fc in action_fcurves(rig.animation_data.action)}
+    for bone in ("foot_ik.L", "hand_ik.R", "thigh_ik_target.L", "upper_arm_ik_target.R", "toe_ik.L"):
+        assert f'pose.bones["{bone}"].location' in paths
+    assert 'pose.bones["foot_ik.L"].rotation_quaternion' in paths
+    frames = np.arange(1, scene.frame_end, 11)
+    ik = _played(rig, RIGIFY_LIMB_ENDS, frames, 0.0)
+    fk = _played(rig, RIGIFY_LIMB_ENDS, frames, 1.0)
+    gap_mm = 1000 * np.linalg.norm(ik - fk, axis=-1).max(axis=0)
+    gaps = ", ".join(f"{n} {g:.2g}" for n, g in zip(RIGIFY_LIMB_ENDS, gap_mm, strict=True))
+    print(f"\nrigify IK against FK, largest gap (mm): {gaps}")
+    # The issue's bound: the feet (the lock's planted feet), toes and hands within 1 mm (0.24 mm at
+    # most measured on Blender 5.0). Rigify's IK solver shortens the leg by under 1 % rather than bend
+    # it as FK does, so the knees sit up to 2.6 cm off the FK knees and the elbows 1 cm (measured).
+    assert gap_mm[:4].max() < 1.0, gap_mm
+    assert gap_mm[4:].max() < 40.0, gap_mm
+    # With the IK keys taken out, the IK limbs stand at rest while the FK ones dance: the switch is seen.
+    curves = action_fcurves(rig.animation_data.action)
+    for fc in [fc for fc in curves if "_ik" in fc.data_path]:
+        curves.remove(fc)
+    unkeyed = _played(rig, RIGIFY_LIMB_ENDS, frames, 0.0)
+    assert 1000 * np.linalg.norm(unkeyed - fk, axis=-1).max() > 10
+
+
+def test_rigify_fk_and_ik_leaves_the_switches_and_ik_is_refused_on_a_rig_without_ik_controls(rigify_rig, installed):
+    sk, _generate, _rb = _core(installed)
+    scene = bpy.context.scene
+    scene.render.fps = 30
+    rig = rigify_rig
+    for name in RIGIFY_SWITCHES:
+        rig.pose.bones[name]["IK_FK"] = 1.0
+    rig.pose.bones["thigh_parent.R"]["IK_FK"] = 0.0  # the user's own mix
+    scene.pcdance.song = str(SONG)
+    scene.pcdance.rig_controls = "BOTH"
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    assert "keyed on FK and IK controls (poles on), switches left at FK and IK" in scene.pcdance.last_report
+    assert [rig.pose.bones[n]["IK_FK"] for n in RIGIFY_SWITCHES] == [1.0, 0.0, 1.0, 1.0]
+    paths = {fc.data_path for fc in action_fcurves(rig.animation_data.action)}
+    assert 'pose.bones["thigh_fk.L"].rotation_quaternion' in paths and 'pose.bones["foot_ik.R"].location' in paths
+    other = rigs.smpl_like(bpy.context, sk)
+    scene.pcdance.rig_controls = "IK"
+    with pytest.raises(RuntimeError, match="IK: armature 'SMPL Body' has no Rigify IK controls"):
+        bpy.ops.pcdance.generate()
+    assert other.animation_data is None
+
+
+def _rigify_dance(sk, generate, rig_binding, rig):
+    scene = bpy.context.scene
+    scene.render.fps = 30
     scene.pcdance.song = str(SONG)
     assert bpy.ops.pcdance.generate() == {"FINISHED"}
     report = scene.pcdance.last_report

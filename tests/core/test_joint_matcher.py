@@ -102,7 +102,8 @@ def family(kind):
 def test_each_family_is_mapped_by_spelling_and_shape_and_says_so(kind):
     (names, parents), want = family(kind)
     rig, mapping = detect_mapping(names, f"{kind}.bvh", parents)
-    assert rig == MATCHED and mapping == want
+    # The UE5 mannequin has a name table now: it maps the same joints as the matcher did.
+    assert rig == ("ue5_mannequin" if kind == "unreal" else MATCHED) and mapping == want
 
 
 @pytest.mark.parametrize("prefix", ["mixamorig7:", "mixamorig:", ""])
