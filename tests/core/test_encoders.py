@@ -8,7 +8,7 @@ import pytest
 
 from pcdance_addon import MODELS_DIR
 from pcdance_addon.errors import InputFileError
-from pcdance_addon.synthesis.encoders import embed_dance, embed_music, encoder_hash
+from pcdance_addon.synthesis.encoders import INPUT_SHAPES, embed_dance, embed_music, encoder_hash
 from tools.shared_data import ENCODER_ARTIFACTS
 
 
@@ -56,8 +56,23 @@ def test_bad_inputs_and_files(tmp_path, reference):
         embed_music(reference["music_logmel"], reference["music_rhythm"], models_dir=swapped)
 
 
-def test_encoder_hash_is_stable():
-    assert encoder_hash() == encoder_hash() and len(encoder_hash()) == 64
+def test_the_encoder_hash_is_the_files_sha256_and_changes_with_either_file(tmp_path):
+    import hashlib
+    import shutil
+
+    names = sorted(INPUT_SHAPES)
+    assert names == ["dance_encoder.onnx", "music_encoder.onnx"]
+    want = hashlib.sha256(b"".join((MODELS_DIR / n).read_bytes() for n in names)).hexdigest()
+    assert encoder_hash() == want
+    for changed in names:
+        copy = tmp_path / changed.replace(".", "_")
+        copy.mkdir()
+        for name in names:
+            shutil.copy(MODELS_DIR / name, copy / name)
+        data = bytearray((copy / changed).read_bytes())
+        data[-1] ^= 1  # one bit of one file
+        (copy / changed).write_bytes(bytes(data))
+        assert encoder_hash(copy) != want
 
 
 def test_shipped_database_carries_embeddings_of_the_shipped_encoders(tmp_path):

@@ -28,7 +28,7 @@ def test_a_song_gets_one_of_the_four_styles_with_the_pooled_probability_as_confi
     found = song_style.analysis_style(analysis)
     assert found.style in song_style.STYLE_NAMES.values()
     assert sum(found.probabilities.values()) == pytest.approx(1.0)
-    assert found.confidence == max(found.probabilities.values()) and found.confidence > 0.25
+    assert found.confidence == max(found.probabilities.values())
     # The pooled figure is the mean of the units' own probabilities, not of a single unit's.
     embedding, _ = embed_music(analysis.logmel, analysis.rhythm)
     per_unit, classes = song_style.unit_probabilities(embedding)

@@ -44,7 +44,8 @@ def test_seeds_give_visibly_different_dances_near_the_best_cost(dances):
     assert any(_mean_joint_distance_cm(dances[a], dances[b]) > 10.0 for a in far for b in far if a < b)
     for seed in range(1, 11):
         v = dances[seed].variation
-        assert abs(v["percent_above_best"]) < WITHIN_PERCENT
+        # Never below the best: a cheaper dance than the search's best would be a search failure.
+        assert 0.0 <= v["percent_above_best"] < WITHIN_PERCENT
         assert v["percent_above_best"] == pytest.approx(100 * (v["cost"] - v["best_cost"]) / v["best_cost"])
     assert dances[0].variation == {}  # seed 0 is the best dance itself
 
