@@ -328,7 +328,12 @@ def _best_cost(
         return search().cost
     digest = hashlib.blake2b(digest_size=16)
     for part in (node_cost, sub.src, sub.dst, sub.gap, sub.natural, travel, turn, twin, music_repeats):
-        digest.update(np.ascontiguousarray(part if part is not None else np.zeros(0)).tobytes())
+        part = np.asarray(part if part is not None else np.zeros(0))
+        # Floats keyed at float32: the same costs computed twice can differ in their last bits (BLAS
+        # sums in an order that depends on memory alignment), which made a crowd search the best twice.
+        if part.dtype.kind == "f":
+            part = part.astype(np.float32)
+        digest.update(np.ascontiguousarray(part).tobytes())
     key = (digest.hexdigest(), repr(weights))
     if key not in cache:
         cache[key] = search().cost
