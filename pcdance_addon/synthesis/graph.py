@@ -11,6 +11,8 @@ no N x N matrix is ever held: rows are processed in blocks and only edges under 
 (at most ``max_out_degree`` per node, the closest).
 """
 
+import functools
+import hashlib
 import logging
 import os
 import zipfile
@@ -159,13 +161,24 @@ GRAPH_CACHE_BYTES = 64 * 1024 * 1024  # the default database's graph is about 1 
 GRAPH_FORMAT = 2
 
 
+@functools.cache
+def graph_code_version(source: Path = Path(__file__)) -> str:
+    """A hash of the add-on's version and the graph builder's own code (this module's source): part of
+    every cached graph's name and checked inside it, so a graph built by other code, an update's or a
+    hand edit's, is built again even where ``GRAPH_FORMAT`` was not raised."""
+    from .. import __version__
+
+    return hashlib.sha256(__version__.encode() + b"\0" + Path(source).read_bytes()).hexdigest()[:12]
+
+
 def cached_graph(db: MotionDatabase, delta: float = 20.0, max_out_degree: int = 64, cache_dir=None):
     """The motion graph of ``db``, built once and kept on disk.
 
     The cache key is the database's content hash (stored in it at build time, see
-    ``database.content_hash``), the two settings and ``GRAPH_FORMAT``, so a rebuilt database,
-    another delta or a changed graph builder gets its own graph, and nothing hashes the file on each
-    use. ``cache_dir`` defaults to ``files.user_cache_dir("graphs")``; in Blender it is the
+    ``database.content_hash``), the two settings, ``GRAPH_FORMAT`` and ``graph_code_version`` (the
+    add-on's version and this module's code), so a rebuilt database, another delta or a changed graph
+    builder gets its own graph, and nothing hashes the database file on each use. ``cache_dir``
+    defaults to ``files.user_cache_dir("graphs")``; in Blender it is the
     extension's user folder. The folder is kept under ``GRAPH_CACHE_BYTES``, the least recently
     used graphs dropped first. A cached file that cannot be read or does not fit the database
     (damaged, truncated, another format) is built anew and written over, with one logged line.
@@ -174,10 +187,11 @@ def cached_graph(db: MotionDatabase, delta: float = 20.0, max_out_degree: int = 
 
     folder = Path(cache_dir) if cache_dir else user_cache_dir("graphs")
     key = db.content_sha256 or content_hash(db)  # a database built in memory and never saved has none
-    path = folder / f"{key[:16]}_d{delta:g}_k{max_out_degree}_v{GRAPH_FORMAT}.npz"
+    code = graph_code_version()
+    path = folder / f"{key[:16]}_d{delta:g}_k{max_out_degree}_v{GRAPH_FORMAT}_{code}.npz"
     if path.exists():
         try:
-            graph = _read_graph(path, db.n_units)
+            graph = _read_graph(path, db.n_units, code)
             os.utime(path)  # its last use, for the size bound
             return graph
         except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
@@ -187,6 +201,7 @@ def cached_graph(db: MotionDatabase, delta: float = 20.0, max_out_degree: int = 
         np.savez(
             handle,
             format=GRAPH_FORMAT,
+            code=code,
             n_nodes=graph.n_nodes,
             src=graph.src,
             dst=graph.dst,
@@ -197,11 +212,14 @@ def cached_graph(db: MotionDatabase, delta: float = 20.0, max_out_degree: int = 
     return graph
 
 
-def _read_graph(path: Path, n_units: int) -> MotionGraph:
-    """A cached graph, or ValueError saying why it does not fit a database of ``n_units`` units."""
+def _read_graph(path: Path, n_units: int, code: str) -> MotionGraph:
+    """A cached graph, or ValueError saying why it does not fit a database of ``n_units`` units and
+    this code (``graph_code_version``)."""
     with np.load(path, allow_pickle=False) as data:
         if int(data["format"]) != GRAPH_FORMAT:
             raise ValueError(f"format {int(data['format'])}, not {GRAPH_FORMAT}")
+        if "code" not in data or str(data["code"]) != code:
+            raise ValueError(f"built by graph code {str(data['code']) if 'code' in data else 'of before'}, not {code}")
         n_nodes = int(data["n_nodes"])
         src, dst, gap, natural = (data[name] for name in ("src", "dst", "gap", "natural"))
     if n_nodes != n_units:

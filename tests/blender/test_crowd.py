@@ -95,9 +95,9 @@ def _every_dancer_follows_the_beat(heads, first_frame):
     """tools.check_musicality's figures on what Blender plays: its motion beats from the bones'
     evaluated world heads, BAS against librosa's beats and against them shifted by half a beat.
 
-    Every dancer scores above its shifted score and the crowd on average at least 1.4 times it, as
-    in the core tier (tests/core/test_crowd.py). The check's floor of 0.30 is all but out of reach
-    on this clip for a dance timed by the add-on's tracker: librosa hears it at 187 bpm, BeatNet at
+    Every dancer scores at least twice its shifted score (the beat rule's ratio), as in the core
+    tier (tests/core/test_crowd.py). The check's floor of 0.30 is hard on this clip for a
+    dance timed by the add-on's tracker (four of the five dancers meet it): librosa hears it at 187 bpm, BeatNet at
     94, and librosa's beats come 47 ms later, so a dance exactly on every one of BeatNet's beats
     scores 0.303 (printed by ``python -m tools.check_musicality --crowd 5 --songs`` this clip)."""
     from tools.check_musicality import bas, speed_minima
@@ -112,7 +112,8 @@ def _every_dancer_follows_the_beat(heads, first_frame):
         motion = speed_minima(dancer, fps) + (first_frame - 1) / fps  # the song starts at frame 1
         scores.append((bas(music, motion), bas(music + half, motion)))
         assert scores[-1][0] > scores[-1][1], (k, scores[-1])
-    assert np.mean([on / shifted for on, shifted in scores]) >= 1.4, scores
+    # The beat rule's ratio, every dancer (measured 2026-12-21 on 5.0: 2.11, 3.57, 6.85, 3.33, 3.91).
+    assert min(on / shifted for on, shifted in scores) >= 2.0, scores
 
 
 def _fcurves(obj):

@@ -46,19 +46,15 @@ def test_five_dancers_differ_pairwise_by_more_than_the_stated_distance(crowd):
 
 def test_every_dancer_follows_the_beat_by_the_independent_check(crowd):
     """check_musicality's beats (librosa), motion beats and BAS. A dance that ignores the beat scores
-    the same against the song's beats and against them shifted by half a beat: every dancer scores
-    above its shifted score, and the crowd on average at least 1.4 times it.
-
-    The check's own ratio is 2. It held with madmom's beats (187 bpm, as librosa hears this clip);
-    BeatNet, the default tracker, hears the clip at half that tempo (94 bpm), so the dancers step on
-    every other beat of the check's: the crowd's mean ratio was 1.87 with the encoders before, 1.50
-    with the retrained ones, 1.75 with the avoidance of earlier dancers' units (all measured
-    2026-12-15). Its absolute floor (0.30 for every dancer) is
-    not met on this 12-s clip either; see the README."""
+    the same against the song's beats and against them shifted by half a beat: every dancer scores at
+    least the beat rule's twice its shifted score. (librosa's beats are the rule's own here: of the
+    three trackers the rule takes the medoid of, librosa's agree best with the other two on this clip,
+    madmom's at F 0.99.) Measured 2026-12-21: 2.1 to 6.8 times, BAS 0.25 to 0.39; four of the five
+    also meet the rule's 0.30 floor, which this 12-s clip makes hard (see the README)."""
     rows = [measure_dance(SONG, d) for d in crowd.dances]
-    for k, row in enumerate(rows):
-        assert row["bas"] > row["bas_shifted"], (k, row["bas"], row["bas_shifted"])
-    assert np.mean([r["bas"] / r["bas_shifted"] for r in rows]) >= 1.4
+    ratios = [r["bas"] / r["bas_shifted"] for r in rows]
+    assert min(ratios) >= 2.0, ratios
+    assert sum(r["bas"] >= 0.30 for r in rows) >= 3, [r["bas"] for r in rows]
 
 
 def test_no_variation_gives_the_same_dance_and_says_so():

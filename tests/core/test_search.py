@@ -2,6 +2,7 @@
 """The Viterbi search against exhaustive search on graphs small enough to enumerate."""
 
 import itertools
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -80,6 +81,14 @@ def test_gap_at_the_shipped_weights_meets_the_same_thresholds():
     gaps = gaps_at_the_paper_weights(STATES_PER_NODE)
     print(f"{STATES_PER_NODE} states: exact {np.mean(gaps == 0):.0%}, mean {gaps.mean():.3%}, max {gaps.max():.3%}")
     assert np.mean(gaps == 0) >= 0.5 and gaps.mean() < 0.05 and gaps.max() < 0.25
+
+
+def test_the_shipped_states_per_node_are_the_fewest_exact_on_every_test_graph():
+    """What search.py says of STATES_PER_NODE: exact on all 30 enumerable graphs at the paper's weights,
+    and one fewer is not (measured 2026-12-21: 3 states 93 % exact, worst 13.0 %). Planted defect this
+    catches: STATES_PER_NODE = 3, which the thresholds above let through."""
+    assert gaps_at_the_paper_weights(STATES_PER_NODE).max() < 1e-12
+    assert gaps_at_the_paper_weights(STATES_PER_NODE - 1).max() > 1e-3
 
 
 def test_more_states_per_node_close_the_gap():
@@ -186,7 +195,9 @@ def test_the_graph_cache_stays_in_its_bound_dropping_the_least_recently_used(tmp
     assert again.n_nodes == db.n_units and (tmp_path / first.name).stat().st_size > 100
 
 
-@pytest.mark.parametrize("fault", ["damaged", "truncated", "older format", "edge out of range", "other database"])
+@pytest.mark.parametrize(
+    "fault", ["damaged", "truncated", "older format", "other code", "edge out of range", "other database"]
+)
 def test_an_unusable_cached_graph_is_built_again_with_one_line_saying_so(tmp_path, caplog, fault):
     from pcdance_addon import DEFAULT_DATABASE
     from pcdance_addon.formats.database import load_database
@@ -204,6 +215,8 @@ def test_an_unusable_cached_graph_is_built_again_with_one_line_saying_so(tmp_pat
     else:
         if fault == "older format":
             arrays["format"] = graph_module.GRAPH_FORMAT - 1
+        elif fault == "other code":  # a file named for this code but built by another (renamed by hand)
+            arrays["code"] = np.array("0123456789ab")
         elif fault == "edge out of range":
             arrays["dst"] = arrays["dst"].copy()
             arrays["dst"][0] = db.n_units
@@ -221,6 +234,36 @@ def test_an_unusable_cached_graph_is_built_again_with_one_line_saying_so(tmp_pat
     with caplog.at_level("WARNING"):
         graph_module.cached_graph(db, cache_dir=tmp_path)  # the file written over it is used as it is
     assert not caplog.records
+
+
+def test_a_graph_cached_by_older_code_is_built_again(tmp_path, monkeypatch):
+    """The graph's code version is the add-on's version and graph.py's source: one changed byte of
+    either gives another version, and a graph cached under another version is not used."""
+    from pcdance_addon import DEFAULT_DATABASE
+    from pcdance_addon.formats.database import load_database
+    from pcdance_addon.synthesis import graph as graph_module
+
+    source = Path(graph_module.__file__)
+    edited = tmp_path / "graph.py"
+    edited.write_text(source.read_text().replace("GRAPH_FORMAT = 2", "GRAPH_FORMAT = 2  # edited"))
+    assert graph_module.graph_code_version(edited) != graph_module.graph_code_version()
+    monkeypatch.setattr("pcdance_addon.__version__", "0.0.9")
+    graph_module.graph_code_version.cache_clear()
+    older = graph_module.graph_code_version()
+    monkeypatch.undo()
+    graph_module.graph_code_version.cache_clear()
+    assert older != graph_module.graph_code_version()
+    db = load_database(DEFAULT_DATABASE)
+    monkeypatch.setattr(graph_module, "graph_code_version", lambda: older)
+    graph_module.cached_graph(db, cache_dir=tmp_path / "cache")
+    monkeypatch.undo()
+    built = []
+    real_build = graph_module.build_graph
+    monkeypatch.setattr(graph_module, "build_graph", lambda *a: built.append(1) or real_build(*a))
+    graph_module.cached_graph(db, cache_dir=tmp_path / "cache")
+    assert built == [1] and len(list((tmp_path / "cache").glob("*.npz"))) == 2
+    graph_module.cached_graph(db, cache_dir=tmp_path / "cache")
+    assert built == [1]  # this code's graph, once cached, is used
 
 
 @pytest.mark.parametrize("states", [1, STATES_PER_NODE])
