@@ -17,7 +17,9 @@ and outputs on storage they all see.
 
 Each row runs the same code as batch mode, ``python -m batch``, in a fresh process with bpy (the
 interpreter the Dask worker runs), and writes its outputs atomically. A row whose outputs all exist
-and are newer than its song and scene is skipped, so an interrupted farm resumes where it stopped.
+and were made with the same settings and inputs is skipped, so an interrupted farm resumes where it
+stopped: each made row leaves ``.<first output>.farm-key`` beside it, a hash of its arguments, the content of
+its song and scene, the add-on's version and the shipped models (``row_key``).
 A failed row does not stop the others; each row's output goes to its own log file (``--logs``,
 default ``farm-logs`` beside the manifest), and the end report lists every failure with its error.
 
@@ -116,13 +118,58 @@ def output_files(row: dict) -> list[str]:
 
 
 def up_to_date(row: dict) -> bool:
-    """True when every output exists and is newer than the row's song and scene."""
+    """True when every output exists and the row's key (``row_key``) is the one stamped when they were
+    made: a changed seed, crowd, unison range, output list, song, scene, add-on version or shipped
+    model makes the row again, a song merely touched does not."""
     try:
-        inputs = [Path(p).stat().st_mtime_ns for p in (row["song"], row["scene"]) if p]
-        oldest_output = min(Path(o).stat().st_mtime_ns for o in output_files(row))
+        if not all(Path(o).is_file() for o in output_files(row)):
+            return False
+        return stamp_path(row).read_text(encoding="utf-8").strip() == row_key(row)
     except OSError:
         return False
-    return oldest_output >= max(inputs)
+
+
+def stamp_path(row: dict) -> Path:
+    """Where a row's key is kept once its outputs are made: a hidden file beside its first output."""
+    first = Path(row["outputs"][0])
+    return first.with_name(f".{first.name}.farm-key")
+
+
+def row_key(row: dict) -> str:
+    """A hash of everything that changes a row's outputs: its batch-mode arguments (seed, crowd, unison
+    ranges, outputs), the content of its song and scene, the add-on's version and the shipped models
+    (encoders, beat tracker, motion database)."""
+    import hashlib
+    import json
+
+    from pcdance_addon import MODELS_DIR, __version__
+
+    digest = hashlib.sha256()
+    digest.update(json.dumps([__version__, batch_command(row)[1:]]).encode())
+    for path in (row["song"], row["scene"]):
+        digest.update(_content_hash(path) if path else b"-")
+    for path in sorted(Path(MODELS_DIR).iterdir()):
+        digest.update(path.name.encode() + _content_hash(str(path)))
+    return digest.hexdigest()
+
+
+_hashes: dict = {}
+
+
+def _content_hash(path: str) -> bytes:
+    """SHA-256 of a file's bytes, kept per process by path, size and modification time (the 29 MB
+    database is read once, not once per row)."""
+    import hashlib
+
+    stat = Path(path).stat()
+    key = (path, stat.st_size, stat.st_mtime_ns)
+    if key not in _hashes:
+        digest = hashlib.sha256()
+        with open(path, "rb") as handle:
+            for block in iter(lambda: handle.read(1 << 20), b""):
+                digest.update(block)
+        _hashes[key] = digest.digest()
+    return _hashes[key]
 
 
 def batch_command(row: dict) -> list[str]:
@@ -157,6 +204,10 @@ def run_row(row: dict, log_dir: str) -> dict:
     except (OSError, subprocess.TimeoutExpired) as exc:
         return {"line": row["line"], "status": "failed", "log": str(log), "error": str(exc)}
     if code == 0:
+        from pcdance_addon.files import atomic_write
+
+        with atomic_write(stamp_path(row), "w") as handle:
+            handle.write(row_key(row) + "\n")
         return {"line": row["line"], "status": "done", "log": str(log), "seconds": time.perf_counter() - started}
     errors = [line for line in log.read_text(encoding="utf-8", errors="replace").splitlines() if "error:" in line]
     return {"line": row["line"], "status": "failed", "log": str(log), "error": errors[-1] if errors else f"exit {code}"}

@@ -35,16 +35,24 @@ def test_a_farm_makes_the_good_rows_reports_the_broken_one_and_resumes(tmp_path)
     broken = results[2]
     assert "missing.ogg: file not found" in broken["error"] and (logs / "line-4.log").exists()
     made = ["best.bvh", "seed3.bvh", "seed3.blend", "seed7.bvh"]
-    assert sorted(p.name for p in (tmp_path / "out").glob("*.b*")) == sorted(made)
+    assert sorted(p.name for p in (tmp_path / "out").glob("*.b*") if not p.name.startswith(".")) == sorted(made)
     assert (tmp_path / "out" / "best.bvh").read_bytes() != (tmp_path / "out" / "seed7.bvh").read_bytes()
     assert "0 left" in printed.getvalue()
     times = {name: (tmp_path / "out" / name).stat().st_mtime_ns for name in made}
     again = farm.run_farm(rows, logs, workers=2, out=io.StringIO())
     assert [r["status"] for r in again] == ["skipped", "skipped", "failed", "skipped"]
     assert {name: (tmp_path / "out" / name).stat().st_mtime_ns for name in made} == times  # nothing rewritten
-    (tmp_path / "song.ogg").touch()  # a newer song: its rows are made again
-    newer = farm.run_farm(rows[:1], logs, workers=1, out=io.StringIO())
-    assert newer[0]["status"] == "done"
+    # Rows are keyed by what makes them: a song touched but unchanged is skipped; a changed song, or
+    # a changed seed, is made again. (Planted defect each catches: the old modification-time rule
+    # made the touched row again; a key without the seed skipped the row whose seed changed.)
+    (tmp_path / "song.ogg").touch()
+    assert farm.run_farm(rows[:1], logs, workers=1, out=io.StringIO())[0]["status"] == "skipped"
+    reseeded = [dict(rows[3], seed=8)]
+    assert farm.run_farm(reseeded, logs, workers=1, out=io.StringIO())[0]["status"] == "done"
+    assert (tmp_path / "out" / "seed7.bvh").read_bytes() != (tmp_path / "out" / "best.bvh").read_bytes()
+    with open(tmp_path / "song.ogg", "ab") as handle:
+        handle.write(b"\0")  # other bytes (Ogg readers skip trailing junk)
+    assert farm.run_farm(rows[:1], logs, workers=1, out=io.StringIO())[0]["status"] == "done"
 
 
 @pytest.mark.parametrize(
