@@ -31,8 +31,8 @@ from pathlib import Path
 import numpy as np
 
 from pcdance_addon.errors import PCDanceError
-from pcdance_addon.motion.foot_lock import LEGS, contacts
-from pcdance_addon.motion.skeleton import JOINT_INDEX, OFFSETS, PARENTS
+from pcdance_addon.motion.foot_lock import LEGS, contacts, knee_bend
+from pcdance_addon.motion.skeleton import JOINT_INDEX
 from pcdance_addon.motion.skeleton import world_rotations as canonical_world_rotations
 from pcdance_addon.synthesis.generate import generate
 from pcdance_addon.synthesis.synthesize import SynthesisSettings
@@ -41,7 +41,9 @@ from tools.reference_beats import librosa_beats, medoid_beats
 from tools.shared_data import needs_data
 
 SLIDING_CM_S = 15.0  # a planted foot moving faster than this over the floor slides visibly
-LIMITS = {"contact_speed": 2.0, "knee_past_rest": 0.0, "bas_change": 0.01}
+# The knee limit allows 0.01 degrees, the figure's printed precision: the lock bends a knee past its
+# rest to within 1e-6 rad of it.
+LIMITS = {"contact_speed": 2.0, "knee_past_rest": -0.01, "bas_change": 0.01}
 
 
 def ankle_speeds(positions: np.ndarray, fps: float) -> np.ndarray:
@@ -52,24 +54,10 @@ def ankle_speeds(positions: np.ndarray, fps: float) -> np.ndarray:
 
 
 def knee_bends(local_rot: np.ndarray, positions: np.ndarray) -> np.ndarray:
-    """Each knee's signed bend (degrees) from its rest pose, [T, 2]: the angle from the thigh's
-    direction to the shin's about the knee's own x axis (its hinge), less that angle in the rest pose
-    (whose legs are 1.4 degrees short of straight), so 0 is the rest pose's leg."""
+    """Each knee's signed bend (degrees) from its rest pose, [T, 2] (``foot_lock.knee_bend``): 0 is the
+    rest pose's leg (1.4 degrees short of straight), below 0 a knee straighter or bent backwards."""
     world = canonical_world_rotations(local_rot)
-    out = np.empty((len(positions), len(LEGS)))
-    for leg, (_hip, knee, ankle, _toe) in enumerate(LEGS):
-        k, a = JOINT_INDEX[knee], JOINT_INDEX[ankle]
-        thigh = positions[:, k] - positions[:, PARENTS[k]]
-        shin = positions[:, a] - positions[:, k]
-        rest = _signed_angle(OFFSETS[k], OFFSETS[a], np.eye(3)[0])
-        out[:, leg] = _signed_angle(thigh, shin, world[:, k, :, 0]) - rest
-    return out
-
-
-def _signed_angle(a: np.ndarray, b: np.ndarray, axis: np.ndarray) -> np.ndarray:
-    """The angle (degrees) from a to b, signed by ``axis``, for rows of vectors or one vector."""
-    sine = np.sum(np.cross(a, b) * axis, axis=-1)
-    return np.degrees(np.arctan2(sine, np.sum(a * b, axis=-1)))
+    return np.degrees(np.stack([knee_bend(world, positions, leg) for leg in LEGS], axis=1))
 
 
 def contact_edges(planted: np.ndarray) -> np.ndarray:
@@ -100,8 +88,10 @@ def measure(song: Path, seed: int) -> dict:
         row[f"bas_{key}"] = scores["bas_medoid"]
         row[f"shifted_{key}"] = scores["bas_medoid_shifted"]
         row[f"rule_{key}"] = judged_pass(scores)
+        # Jerk around the contacts' edges with the lock off too: feet landing and lifting are jerky
+        # moments of the material's own, apart from what the lock adds.
+        row[f"jerk_contacts_{key}"] = jerk_near_and_away(pos, fps, contact_edges(planted))[0]
         if lock:
-            row["jerk_contacts"] = jerk_near_and_away(pos, fps, contact_edges(planted))[0]
             row["jerk_cuts"] = jerk_near_and_away(pos, fps, result.cuts)[0]
     return row
 
@@ -113,13 +103,13 @@ def verdicts(row: dict) -> dict:
         "contact speed < 2 cm/s": row["contact_speed_on"] < LIMITS["contact_speed"],
         "no knee past rest": row["knee_min_on"] >= LIMITS["knee_past_rest"],
         "BAS within 0.01": bas_change,
-        "jerk at contacts <= at cuts": row["jerk_contacts"] <= row["jerk_cuts"],
+        "jerk at contacts <= at cuts": row["jerk_contacts_on"] <= row["jerk_cuts"],
     }
 
 
 HEADER = (
     "song          seed | contact cm/s on  off | sliding >15 on   off | knee min deg on  off"
-    " | BAS on  off   | jerk contacts  cuts"
+    " | BAS on  off   | jerk contacts on  off  cuts"
 )
 
 
@@ -129,7 +119,7 @@ def print_row(row: dict) -> None:
         f"{row['song']:13s} {row['seed']:4d} | {row['contact_speed_on']:15.2f} {row['contact_speed_off']:5.2f}"
         f" | {row['sliding_on']:14.1%} {row['sliding_off']:5.1%}"
         f" | {row['knee_min_on']:15.1f} {row['knee_min_off']:5.1f}"
-        f" | {bas} | {row['jerk_contacts']:13.0f} {row['jerk_cuts']:5.0f}"
+        f" | {bas} | {row['jerk_contacts_on']:16.0f} {row['jerk_contacts_off']:4.0f} {row['jerk_cuts']:5.0f}"
     )
 
 

@@ -48,15 +48,16 @@ def test_the_limits_are_the_issues():
         "knee_min_on": 0.0,
         "bas_on": 0.40,
         "bas_off": 0.41,
-        "jerk_contacts": 300,
+        "jerk_contacts_on": 300,
         "jerk_cuts": 300,
     }
     assert all(verdicts(row).values())
     assert not verdicts(row | {"contact_speed_on": 2.0})["contact speed < 2 cm/s"]
-    assert not verdicts(row | {"knee_min_on": -0.1})["no knee past rest"]
+    assert not verdicts(row | {"knee_min_on": -0.011})["no knee past rest"]
+    assert verdicts(row | {"knee_min_on": -0.009})["no knee past rest"]  # within the printed 0.01 degrees
     assert not verdicts(row | {"bas_on": 0.42})["BAS within 0.01"]
     assert verdicts(row | {"bas_on": None})["BAS within 0.01"] is None
-    assert not verdicts(row | {"jerk_contacts": 301})["jerk at contacts <= at cuts"]
+    assert not verdicts(row | {"jerk_contacts_on": 301})["jerk at contacts <= at cuts"]
 
 
 @pytest.mark.parametrize(

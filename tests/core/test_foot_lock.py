@@ -9,7 +9,15 @@ from pcdance_addon import DEFAULT_DATABASE
 from pcdance_addon.formats.database import load_database
 from pcdance_addon.motion.canonical import CanonicalMotion
 from pcdance_addon.motion.features import foot_skating
-from pcdance_addon.motion.foot_lock import LEGS, REACH, contacts, lock_feet, lock_offsets, two_bone_ik
+from pcdance_addon.motion.foot_lock import (
+    LEGS,
+    REACH,
+    contacts,
+    knee_bend,
+    lock_feet,
+    lock_offsets,
+    two_bone_ik,
+)
 from pcdance_addon.motion.skeleton import JOINT_INDEX, OFFSETS, joint_positions, world_rotations
 from pcdance_addon.synthesis.compose import compose
 from pcdance_addon.synthesis.graph import build_graph
@@ -103,7 +111,12 @@ def test_a_hold_fades_in_and_out_around_its_contact_and_two_fades_in_one_gap_add
     planted[8:12] = True
     offsets = lock_offsets(ankle, planted, blend=3)[:, 0]
     assert np.allclose(offsets[8:12] + ankle[8:12, 0], 0.095)  # held at the run's mean
-    assert offsets[4] == 0 and offsets[15] == 0 and 0 < offsets[5] < offsets[6] < offsets[7] < offsets[8]
+    assert offsets[4] == 0 and offsets[15] == 0 and (offsets[5:8] > 0).all()
+    # The foot slows into the hold and speeds out of it: its step next to the hold is under a third of
+    # the free ankle's 1 cm (a fade of the edge's offset started it at the ankle's full step).
+    foot = ankle[:, 0] + offsets
+    steps = np.diff(foot)
+    assert (steps[4:7] > 0).all() and steps[7] < 0.0034 and steps[11] < 0.0034
     # Two runs 2 frames apart, held 14 cm apart: the foot goes from one hold to the next without a jump.
     planted[14:20] = True
     offsets = lock_offsets(ankle, planted, blend=3)[:, 0]
@@ -160,3 +173,54 @@ def test_a_knee_bent_past_its_rest_comes_out_of_the_ik_bent_the_normal_way():
     thigh, shin = pos[:, knee] - pos[:, hip], pos[:, ankle] - pos[:, knee]
     bend = np.sum(np.cross(thigh, shin) * world[:, knee, :, 0], axis=-1)  # > 0: bent the normal way
     assert (bend > 0).all(), bend
+
+
+def _signed_knee_bend(motion: CanonicalMotion) -> np.ndarray:
+    """The left knee's bend (rad) from the rest pose's (``knee_bend``): below 0 straighter, or backwards."""
+    world = world_rotations(motion.local_rot)
+    return knee_bend(world, joint_positions(world, motion.root_pos), LEGS[0])
+
+
+# Straighter than the rest pose; bent backwards; straighter about the hinge but bent sideways (about
+# z), so the leg is shorter than at rest, as DANCE_R_4's dance had one (-1.1 degrees by the hinge).
+@pytest.mark.parametrize("turn", [[-0.01, 0, 0], [-0.1, 0, 0], [-0.03, 0, 0.15]])
+def test_no_knee_is_left_straighter_than_the_rest_pose_or_bent_backwards(turn):
+    frames = 6
+    rot = np.tile(np.eye(3), (frames, 22, 1, 1))
+    rot[:, JOINT_INDEX["l_knee"]] = Rotation.from_rotvec(turn).as_matrix()
+    motion = CanonicalMotion(rot, np.tile([0.0, 1.3, 0.0], (frames, 1)), FPS, {})  # in the air: no contact
+    assert not contacts(motion.positions(), FPS).any() and (_signed_knee_bend(motion) < -1e-3).all()
+    limited, _summary = lock_feet(motion)
+    assert (_signed_knee_bend(limited) > -1e-6).all()
+    ankle = JOINT_INDEX["l_ankle"]
+    assert np.linalg.norm(limited.positions()[:, ankle] - motion.positions()[:, ankle], axis=-1).max() < 1e-4
+    # The right leg, at its rest pose, is not touched.
+    right = [JOINT_INDEX[n] for n in LEGS[1][:3]]
+    assert np.array_equal(limited.local_rot[:, right], motion.local_rot[:, right])
+
+
+def test_a_hold_out_of_reach_lowers_the_pelvis_so_the_foot_stays(monkeypatch):
+    """Straight legs gliding 40 cm over a 2-s contact: the hold (its middle) is out of the legs' reach
+    at both ends. The pelvis eases down there, the feet stay held, and without the drop they slide."""
+    from pcdance_addon.motion import foot_lock
+
+    motion = sliding_stance(slide_m_s=0.2)
+    straight = motion.local_rot.copy()
+    straight[:, [1, 2, 4, 5, 7, 8]] = np.eye(3)  # the rest pose's legs: 1.4 degrees short of straight
+    lowest = CanonicalMotion(straight, motion.root_pos, FPS, {}).positions()[:, [10, 11], 1].min()
+    motion = CanonicalMotion(straight, motion.root_pos - [0.0, lowest, 0.0], FPS, {})
+    assert contacts(motion.positions(), FPS).all()
+    locked, summary = lock_feet(motion)
+    drop = motion.root_pos[:, 1] - locked.root_pos[:, 1]
+    assert summary["largest_drop_cm"] / 100 == pytest.approx(drop.max())
+    assert 0.005 < drop.max() <= foot_lock.MAX_DROP
+    # Most at the ends; in the middle only what keeps the knees off straight (REACH of the leg).
+    middle = drop[len(drop) // 2]
+    assert drop[0] > 2 * middle and drop[-1] > 2 * middle and middle < 0.01
+    assert np.abs(np.diff(drop, 2)).max() < 0.2 * drop.max()  # eased, not stepped
+    ankle = JOINT_INDEX["l_ankle"]
+    held = np.linalg.norm(np.diff(locked.positions()[:, ankle], axis=0), axis=-1) * FPS
+    monkeypatch.setattr(foot_lock, "MAX_DROP", 0.0)
+    slid, _ = lock_feet(motion)
+    sliding = np.linalg.norm(np.diff(slid.positions()[:, ankle], axis=0), axis=-1) * FPS
+    assert held.max() < 1e-6 and sliding.max() > 0.05
