@@ -23,9 +23,15 @@ def ballet_amc() -> tuple[Path, Path]:
 
 
 def shared_data_set(name: str) -> Path:
-    """The unpacked real data set, or skip when ../shared is not beside the repository."""
+    """The unpacked real data set, or skip when ../shared is not beside the repository. In CI
+    (``CI=true``), where ``.ci/run`` puts it there, a missing ../shared fails instead: a real-data
+    tier that skipped would let ``make test`` pass without testing anything real."""
+    import os
+
     from tools.shared_data import data_set, shared_dir
 
     if shared_dir() is None:
+        if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
+            pytest.fail("../shared/data is not beside the repository, and CI must run the real-data tier")
         pytest.skip("../shared/data is not beside the repository")
     return data_set(name)
