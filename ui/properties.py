@@ -133,7 +133,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         name="Variation",
         description=(
             "How far a seed's dance may stray from the best: the noise on the search's costs, in their spread "
-            "over the units (PC-Dance's own; 0.25 kept ten seeds within 4 % of the best cost on the demo song)"
+            "over the units (PC-Dance's own; 0.25 kept ten seeds 0.9 to 10.1 % above the best cost on the demo song)"
         ),
         default=0.25,
         min=0.0,
