@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""Does the music drive the dance? BAS on songs the project never tuned on, against its chance level.
+"""Does the music drive the dance? BAS on songs no weight was chosen on, against its chance level.
 
 The beat rule: BAS at least 0.30 and at least twice the score against the same beats shifted by half
 a beat, against the medoid of three trackers independent of the add-on's (librosa, essentia and

@@ -29,9 +29,10 @@ PRESETS = {
         "about": (
             "Tempo Fit 100: the weight python -m tools.choose_tempo_weight picked on the validation split over "
             "seeds 0-2 (BAS 0.472 against 0.424 for 10, FID_g 13.7 against 21.4, FID_k 32.3 against 29.5, "
-            "skating 1.39 cm/s against its bound 1.41). More steps on the beat, more foot sliding: on 7 songs "
-            "never tuned on, 18 of 35 dances pass the musicality check against 10 at the default, and the feet "
-            "slide 2 to 4 cm/s more than with Beat Sync off (README, On the beat)"
+            "skating 1.39 cm/s against its bound 1.41). More steps on the beat, more foot sliding: on the 7 "
+            "check songs (no weight was chosen on them; README, What was tuned on what), 18 of 35 dances pass "
+            "the musicality check against 10 at the default, and the feet slide 2 to 4 cm/s more than with "
+            "Beat Sync off (README, On the beat)"
         ),
         "cost": {"tempo": 100.0},
         "search": {},
