@@ -24,10 +24,37 @@ def register():
 
     operators.register()
     ui.register()
+    # `blender -c pc_dance --audio SONG ...` runs batch mode (Blender 4.2+ command-line commands).
+    # Command ids must be Python identifiers. A failure here (a command of that id already there)
+    # costs the command line only, never the add-on.
+    if hasattr(bpy.utils, "register_cli_command"):
+        try:
+            _cli["handle"] = bpy.utils.register_cli_command("pc_dance", cli_command)
+        except (RuntimeError, ValueError) as exc:
+            print(f"PC-Dance: the command line 'blender -c pc_dance' is not available ({exc})")
+
+
+def cli_command(argv: list[str]) -> int:
+    """``blender -b -c pc_dance ARGS``: batch mode (batch.py) with ARGS, its exit code returned."""
+    from . import batch
+
+    try:
+        return batch.run(list(argv))
+    except SystemExit as stop:  # argparse's refusal of an option: its message is on stderr already
+        return stop.code if isinstance(stop.code, int) else batch.EXIT_ERROR
+
+
+_cli = {"handle": None}
 
 
 def unregister():
     from . import operators, ui
+
+    if _cli["handle"] is not None:
+        import bpy
+
+        bpy.utils.unregister_cli_command(_cli["handle"])
+        _cli["handle"] = None
 
     ui.unregister()
     operators.unregister()

@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """PC-Dance headless: a dance for a song onto an armature, saved, exported and rendered in one command.
 
+    blender -b -c pc_dance --audio SONG [--blend scene.blend] [options]   (Blender 4.2+, installed)
     blender -b scene.blend -P <extension folder>/batch.py -- --audio SONG [options]
     python -m batch --audio SONG [--blend scene.blend] [options]     (bpy module, from the add-on folder)
     python -m batch --build-db OUT.npz FILE... [--mirror]            (a database from motion files)
@@ -295,6 +296,7 @@ def run(argv) -> int:
             settings.key_reduction = True
             settings.key_angle_tolerance, settings.key_distance_tolerance = args.key_reduction
         settings.song_to_sequencer = False  # placed below in any case, replacing an earlier song's strip
+        settings.scene_timing = "ALWAYS"  # a render covers the whole dance, whatever range the file had
         if args.unison:
             _set_unison(pkg, context.scene, args.unison)
         if args.crowd:

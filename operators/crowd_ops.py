@@ -131,7 +131,9 @@ class PCDANCE_OT_generate_crowd(WorkerOperator, bpy.types.Operator):
 
     bl_idname = "pcdance.generate_crowd"
     bl_label = "Generate for Selected Armatures"
-    bl_options = {"REGISTER", "UNDO"}
+    # One undo step, but not REGISTER: Repeat Last and Adjust Last Operation would rerun it
+    # synchronously, freezing the UI for the whole generation.
+    bl_options = {"UNDO"}
 
     gather_request = staticmethod(gather_crowd)
     work = staticmethod(run_crowd)

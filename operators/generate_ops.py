@@ -7,6 +7,7 @@ script or batch mode ``execute`` runs the same steps synchronously. Either way t
 changed at the end, in one step on the main thread, so a failure or cancel leaves nothing behind.
 """
 
+import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -136,8 +137,10 @@ def delivered_motion(settings, motion):
 def apply_result(context, request: Request, dance, seconds: float) -> str:
     """Write the dance into a new action on the armature, set the frame range; returns the report.
 
-    With the scene's playback settings on (the default), the song goes in the sequencer when the
-    scene has no PC-Dance strip yet, so Play is heard. Beat Markers and Push to NLA are opt-in.
+    With Song in Sequencer on (the default), the PC-Dance strip plays the song danced (a strip
+    holding another file is replaced), so Play is heard. Scene Timing decides whether the frame
+    range and sync mode follow the dance (``timeline.fit_timing``). Beat Markers and Push to NLA are
+    opt-in.
     """
     from ..pcdance_addon.motion.foot_lock import describe_feet
     from ..pcdance_addon.rig.root_bone import root_bone
@@ -145,7 +148,8 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     from ..scene.action_writer import push_to_nla, write_action
     from ..scene.rig_binding import constrained_bones
     from ..scene.rigify_ik import bake_ik_controls, set_switches
-    from .song_ops import NO_AUDIO, add_song_strip, has_song_strip, set_beat_markers
+    from ..scene.timeline import fit_timing
+    from .song_ops import NO_AUDIO, add_song_strip, set_beat_markers, song_strip_file
 
     scene = context.scene
     settings = scene.pcdance
@@ -170,8 +174,7 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     if settings.rig_controls != "FK":
         frames = SONG_START_FRAME + np.arange(moved.quats.shape[0], dtype=np.float64)
         keys += bake_ik_controls(obj, action, frames, request.key_tolerance, keep)
-    scene.frame_start = SONG_START_FRAME
-    scene.frame_end = song_end_frame(request.fps, motion.duration)
+    timed = fit_timing(scene, settings.scene_timing, song_end_frame(request.fps, motion.duration))
     r = dance.result
     text = f"'{action.name}': {len(r.path)} units, {len(r.cuts)} cuts"
     if request.key_tolerance is not None:
@@ -202,9 +205,18 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     if settings.push_to_nla:
         track = push_to_nla(obj, action, f"PC-Dance {Path(request.song).stem}", SONG_START_FRAME)
         text += f"; in NLA track '{track.name}'"
-    wants_song = settings.song_to_sequencer and not has_song_strip(scene)
-    if wants_song and add_song_strip(scene, request.song) is None:
-        text += f"; {NO_AUDIO}"
+    # The strip always holds the song that was danced: one holding another file is replaced.
+    playing = song_strip_file(scene)
+    if settings.song_to_sequencer and playing != os.path.normpath(request.song):
+        if add_song_strip(scene, request.song, sync=timed) is None:
+            text += f"; {NO_AUDIO}"
+        elif playing is not None:
+            text += f"; the song strip now plays {Path(request.song).name} (it played {Path(playing).name})"
+    if not timed:
+        text += (
+            f"; the scene's frame range {scene.frame_start}-{scene.frame_end} and sync mode were kept "
+            "(Scene Timing: Always to fit them to the dance)"
+        )
     if settings.beat_markers:
         text += f"; {set_beat_markers(scene, dance.analysis.beats, request.fps)} beat markers"
     constrained = constrained_bones(obj, request.binding)
@@ -373,7 +385,9 @@ class PCDANCE_OT_generate(WorkerOperator, bpy.types.Operator):
 
     bl_idname = "pcdance.generate"
     bl_label = "Generate Dance"
-    bl_options = {"REGISTER", "UNDO"}
+    # One undo step, but not REGISTER: Repeat Last and Adjust Last Operation would rerun it
+    # synchronously, freezing the UI for the whole generation.
+    bl_options = {"UNDO"}
 
     gather_request = staticmethod(gather)
     work = staticmethod(run_core)
@@ -381,7 +395,9 @@ class PCDANCE_OT_generate(WorkerOperator, bpy.types.Operator):
 
     @staticmethod
     def not_ready(context):
-        """Why the button is greyed out, or None."""
+        """Why the button is greyed out, or None: no song yet, or no armature."""
+        if not context.scene.pcdance.song:
+            return "Choose a song first (PC-Dance panel, Song)"
         return "Select an armature to dance (or use Create Dancer)" if active_armature(context) is None else None
 
 

@@ -7,10 +7,12 @@ the panel when the worker is done. In background mode (batch, scripts) there is 
 run the poll, so the song is analysed at once, as before.
 """
 
+import os
+
 import bpy
 
 from ..pcdance_addon.timing import SONG_START_FRAME
-from ..scene.timeline import scene_fps, song_end_frame
+from ..scene.timeline import fit_timing, scene_fps, song_end_frame
 from ..ui.preferences import beat_tracker
 
 STRIP_NAME = "PC-Dance Song"
@@ -211,8 +213,8 @@ class PCDANCE_OT_add_song_to_scene(bpy.types.Operator):
         if settings.song_duration <= 0 and not refresh_song_info(settings):
             self.report({"ERROR"}, settings.song_error)
             return {"CANCELLED"}
-        scene.frame_start = SONG_START_FRAME
-        scene.frame_end = song_end_frame(scene_fps(scene), settings.song_duration)
+        # Asked for: the range and sync follow the song (and count as PC-Dance's for Scene Timing's Auto).
+        fit_timing(scene, "ALWAYS", song_end_frame(scene_fps(scene), settings.song_duration))
         if add_song_strip(scene, bpy.path.abspath(settings.song)) is None:
             self.report({"WARNING"}, f"Frames {scene.frame_start}-{scene.frame_end} set, but {NO_AUDIO}")
             return {"FINISHED"}
@@ -225,14 +227,18 @@ def _strips(editor):
     return editor.strips if hasattr(editor, "strips") else editor.sequences
 
 
-def has_song_strip(scene) -> bool:
-    """True when the scene's sequencer already has the PC-Dance song strip."""
+def song_strip_file(scene) -> str | None:
+    """The file the PC-Dance song strip plays (absolute), or None without one."""
     editor = scene.sequence_editor
-    return editor is not None and _strips(editor).get(STRIP_NAME) is not None
+    strip = _strips(editor).get(STRIP_NAME) if editor is not None else None
+    if strip is None or strip.sound is None:
+        return None
+    return os.path.normpath(bpy.path.abspath(strip.sound.filepath))
 
 
-def add_song_strip(scene, path: str):
-    """The song as the scene's one PC-Dance sound strip (an earlier one is replaced), audio-synced playback.
+def add_song_strip(scene, path: str, sync: bool = True):
+    """The song as the scene's one PC-Dance sound strip (an earlier one is replaced), with audio-synced
+    playback unless ``sync`` is False (the scene's own sync mode kept).
 
     Returns the strip, or None when this Blender has no audio support (the bpy module of 4.2 has
     none): the caller says so, and nothing else changes.
@@ -247,7 +253,8 @@ def add_song_strip(scene, path: str):
     # Its own channel above the user's strips, so nothing of theirs is overlapped or moved.
     channel = max((s.channel for s in strips), default=0) + 1
     strip = strips.new_sound(STRIP_NAME, path, channel, SONG_START_FRAME)
-    scene.sync_mode = "AUDIO_SYNC"
+    if sync:
+        scene.sync_mode = "AUDIO_SYNC"
     return strip
 
 

@@ -32,12 +32,15 @@ class PCDANCE_PT_main(_PCDancePanel, bpy.types.Panel):
             row.prop(settings, "foot_lock")
             if settings.song_analysing:
                 layout.label(text="Generate waits for the song's analysis", icon="SORTTIME")
+            elif not settings.song:
+                layout.label(text="Choose a song (Song, below) to generate", icon="INFO")
             layout.operator("pcdance.generate", icon="PLAY")
             row = layout.row(align=True)
             row.operator("pcdance.generate_crowd", icon="COMMUNITY")
             row.prop(settings, "crowd_anchors", text="")
             col = layout.column(heading="After Generate", align=True)
             col.prop(settings, "song_to_sequencer")
+            col.prop(settings, "scene_timing")
             col.prop(settings, "beat_markers")
             col.prop(settings, "push_to_nla")
             col.prop(settings, "root_motion")
@@ -48,7 +51,10 @@ class PCDANCE_PT_main(_PCDancePanel, bpy.types.Panel):
                 row.prop(settings, "key_angle_tolerance", text="Angle")
                 row.prop(settings, "key_distance_tolerance", text="cm")
         if settings.last_report:
-            layout.label(text=settings.last_report, icon="INFO")
+            # One short line per clause: the sidebar cuts a long label off at its edge.
+            col = layout.column(align=True)
+            for k, part in enumerate(settings.last_report.split("; ")):
+                col.label(text=part, icon="INFO" if k == 0 else "BLANK1")
 
 
 class PCDANCE_PT_crowd(_PCDancePanel, bpy.types.Panel):

@@ -356,6 +356,20 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         description="Generate puts the song's beats on the timeline as markers 'PC-Dance beat N' (anchor markers stay)",
         default=False,
     )
+    scene_timing: bpy.props.EnumProperty(
+        name="Scene Timing",
+        description="Whether Generate sets the scene's frame range to the dance and its sync mode to audio sync",
+        items=(
+            (
+                "AUTO",
+                "Auto",
+                "Set them on a new scene, or where PC-Dance set them before; keep a frame range the user set",
+            ),
+            ("ALWAYS", "Always", "Fit the frame range to the dance and sync to the audio on every Generate"),
+            ("NEVER", "Never", "Leave the frame range and sync mode as they are"),
+        ),
+        default="AUTO",
+    )
     root_motion: bpy.props.EnumProperty(
         name="Root Motion",
         description="Where the dance's travel goes in the action (and the BVH in batch mode)",

@@ -182,3 +182,16 @@ def test_batch_py_run_as_blenders_python_script_reads_its_arguments_after_the_do
     )
     run = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert run.returncode == 2 and "error: --audio missing.ogg: file not found" in run.stderr, run.stderr[-2000:]
+
+
+def test_blenders_command_line_runs_batch_mode_as_pc_dance(fresh_scene, installed, tmp_path, capfd):
+    """``blender -b -c pc_dance ARGS`` (Blender 4.2+'s registered command-line commands) runs what
+    batch.py runs. The bpy module has no ``-c``, so the registered function is called as Blender would
+    call it: with the arguments, returning the exit code."""
+    package = importlib.import_module(installed)
+    assert hasattr(bpy.utils, "register_cli_command") and package._cli["handle"] is not None
+    out = tmp_path / "cli.bvh"
+    assert package.cli_command(["--audio", str(SONG), "--bvh", str(out)]) == 0
+    assert out.read_text().startswith("HIERARCHY")
+    assert package.cli_command(["--audio", str(SONG), "--beat-tracker", "aubio"]) == 2
+    assert "invalid choice: 'aubio'" in capfd.readouterr().err

@@ -3,6 +3,7 @@
 
 import importlib
 import math
+import os
 
 import bpy
 import numpy as np
@@ -105,6 +106,62 @@ def test_generate_puts_the_song_in_the_sequencer_once_and_the_setting_turns_it_o
     scene.pcdance.song, scene.pcdance.song_to_sequencer = str(SONG), False
     assert bpy.ops.pcdance.generate() == {"FINISHED"}
     assert scene.sequence_editor is None or len(_strips(scene)) == 0
+
+
+def test_the_song_strip_always_holds_the_song_that_was_danced(fresh_scene, tmp_path):
+    """Generate with one song, then another: the strip plays the second (it kept the first before)."""
+    import shutil
+
+    scene = bpy.context.scene
+    _dancer()
+    other = tmp_path / "other song.ogg"
+    shutil.copy(SONG, other)
+    scene.pcdance.song = str(SONG)
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    scene.pcdance.song = str(other)
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    if not AUDIO:
+        pytest.skip("this Blender has no audio: no strip to hold a song")
+    (strip,) = [s for s in _strips(scene) if s.name == "PC-Dance Song"]
+    assert os.path.samefile(bpy.path.abspath(strip.sound.filepath), other)
+    assert "the song strip now plays other song.ogg (it played xmoto_madeirastew_trim.ogg)" in scene.pcdance.last_report
+
+
+def test_scene_timing_keeps_a_frame_range_the_user_set(fresh_scene):
+    """Auto (the default) fits a new scene's range to the dance and keeps one the user set; Always fits
+    it anyway, Never leaves even a new scene's."""
+    scene = bpy.context.scene
+    scene.render.fps = 24
+    _dancer()
+    scene.pcdance.song = str(SONG)
+    end = 12 * 24
+    assert (scene.frame_start, scene.frame_end) == (1, 250) and scene.pcdance.scene_timing == "AUTO"
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    assert (scene.frame_start, scene.frame_end) == (1, end) and scene.sync_mode == "AUDIO_SYNC"
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}  # PC-Dance's own range: still its to change
+    assert (scene.frame_start, scene.frame_end) == (1, end)
+    scene.frame_start, scene.frame_end, scene.sync_mode = 10, 500, "NONE"  # the user's
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    assert (scene.frame_start, scene.frame_end, scene.sync_mode) == (10, 500, "NONE")
+    assert "frame range 10-500 and sync mode were kept" in scene.pcdance.last_report
+    scene.pcdance.scene_timing = "ALWAYS"
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    assert (scene.frame_start, scene.frame_end) == (1, end) and scene.sync_mode == "AUDIO_SYNC"
+    bpy.ops.wm.read_homefile(use_empty=True)
+    scene = bpy.context.scene
+    _dancer()
+    scene.pcdance.song, scene.pcdance.scene_timing = str(SONG), "NEVER"
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    assert (scene.frame_start, scene.frame_end) == (1, 250)
+
+
+def test_generate_is_greyed_out_with_the_reason_until_there_is_a_song(fresh_scene):
+    _dancer()
+    assert not bpy.ops.pcdance.generate.poll()
+    with pytest.raises(RuntimeError, match="Choose a song first"):
+        bpy.ops.pcdance.generate()
+    bpy.context.scene.pcdance.song = str(SONG)
+    assert bpy.ops.pcdance.generate.poll()
 
 
 def test_beat_markers_mark_the_songs_beats_and_leave_the_anchor_markers(fresh_scene, installed):
