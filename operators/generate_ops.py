@@ -273,6 +273,7 @@ class GenerationRun:
         self.job = BackgroundJob(self.work, self.request).start()
         _running["job"] = self.job
         context.scene.pcdance.running = True
+        context.scene.pcdance.running_progress = 0.0
         wm = context.window_manager
         wm.progress_begin(0, 100)
         if context.window is not None:
@@ -282,6 +283,9 @@ class GenerationRun:
         """A timer event: progress while the worker runs; (level, message) once it has ended and been written."""
         if not self.job.done:
             context.window_manager.progress_update(int(100 * self.job.fraction))
+            if context.scene is not None:  # the panel's progress bar
+                context.scene.pcdance.running_progress = self.job.fraction
+                context.scene.pcdance.running_stage = self.job.stage or ""
             if context.area:
                 context.area.header_text_set(f"PC-Dance: {self.job.stage} {100 * self.job.fraction:.0f}% (Esc)")
             return None

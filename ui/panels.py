@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The PC-Dance sidebar panels (3D View, tab "PC-Dance"): song, database, dancer, anchors, generate."""
+"""The PC-Dance sidebar panels (3D View, tab "PC-Dance"), in workflow order: dancer, bone map, song,
+anchors, generate, crowd, database, advanced."""
 
 import bpy
 
@@ -13,6 +14,9 @@ class _PCDancePanel:
 
 
 class PCDANCE_PT_main(_PCDancePanel, bpy.types.Panel):
+    """The PC-Dance tab: its sub-panels in workflow order (Dancer, Bone Map, Song, Anchor Poses,
+    Generate, Crowd, Motion Database, Advanced), and a running generation's progress on top."""
+
     bl_label = "PC-Dance"
     bl_idname = "PCDANCE_PT_main"
 
@@ -24,20 +28,30 @@ class PCDANCE_PT_main(_PCDancePanel, bpy.types.Panel):
         layout.label(text=f"Dancer: {target}", icon="OUTLINER_OB_ARMATURE")
         if settings.running:
             row = layout.row()
-            row.label(text="Generating...", icon="SORTTIME")
-            row.operator("pcdance.cancel_generation", icon="CANCEL")
-        else:
+            text = f"{settings.running_stage or 'Generating'} {100 * settings.running_progress:.0f}%"
+            if hasattr(row, "progress"):  # UILayout.progress: Blender 4.0 and later
+                row.progress(factor=settings.running_progress, type="BAR", text=text)
+            else:
+                row.label(text=text, icon="SORTTIME")
+            row.operator("pcdance.cancel_generation", icon="CANCEL", text="")
+
+
+class PCDANCE_PT_generate(_PCDancePanel, bpy.types.Panel):
+    bl_label = "Generate"
+    bl_parent_id = "PCDANCE_PT_main"
+
+    def draw(self, context):
+        layout = self.layout
+        settings = context.scene.pcdance
+        if not settings.running:
             row = layout.row()
             row.prop(settings, "beat_sync")
             row.prop(settings, "foot_lock")
             if settings.song_analysing:
                 layout.label(text="Generate waits for the song's analysis", icon="SORTTIME")
             elif not settings.song:
-                layout.label(text="Choose a song (Song, below) to generate", icon="INFO")
+                layout.label(text="Choose a song (Song, above) to generate", icon="INFO")
             layout.operator("pcdance.generate", icon="PLAY")
-            row = layout.row(align=True)
-            row.operator("pcdance.generate_crowd", icon="COMMUNITY")
-            row.prop(settings, "crowd_anchors", text="")
             col = layout.column(heading="After Generate", align=True)
             col.prop(settings, "song_to_sequencer")
             col.prop(settings, "scene_timing")
@@ -65,7 +79,10 @@ class PCDANCE_PT_crowd(_PCDancePanel, bpy.types.Panel):
     def draw(self, context):
         layout = self.layout
         settings = context.scene.pcdance
-        layout.label(text="Generate for Selected Armatures: unison ranges (frames)")
+        row = layout.row(align=True)
+        row.operator("pcdance.generate_crowd", icon="COMMUNITY")
+        row.prop(settings, "crowd_anchors", text="")
+        layout.label(text="Unison ranges (frames): every dancer dances the first dancer's dance")
         for k, item in enumerate(settings.unison_ranges):
             row = layout.row(align=True)
             row.prop(item, "enabled", text="")
@@ -124,7 +141,6 @@ class PCDANCE_PT_database(_PCDancePanel, bpy.types.Panel):
 class PCDANCE_PT_dancer(_PCDancePanel, bpy.types.Panel):
     bl_label = "Dancer"
     bl_parent_id = "PCDANCE_PT_main"
-    bl_options = {"DEFAULT_CLOSED"}
 
     def draw(self, context):
         self.layout.operator("pcdance.create_dancer", icon="ADD")
@@ -197,12 +213,12 @@ class PCDANCE_PT_advanced(_PCDancePanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         settings = context.scene.pcdance
+        layout.prop(settings, "preset")  # first: it sets the weights below
         for name in ("seed", "variation", "alternative", "theta", "general_fraction", "delta", "blend_frames"):
             layout.prop(settings, name)
         row = layout.row()
         row.active = settings.beat_sync  # it shapes the warp only
         row.prop(settings, "speed_range")
-        layout.prop(settings, "preset")
         col = layout.column(heading="Cost Weights", align=True)
         for name in (
             "lambda_style",
@@ -225,15 +241,17 @@ class PCDANCE_PT_advanced(_PCDancePanel, bpy.types.Panel):
             col.prop(settings, name)
 
 
+# Registered in the order the sub-panels show: the workflow's.
 classes = (
     PCDANCE_PT_main,
-    PCDANCE_PT_song,
-    PCDANCE_PT_anchors,
-    PCDANCE_PT_crowd,
-    PCDANCE_PT_advanced,
-    PCDANCE_PT_database,
     PCDANCE_PT_dancer,
     PCDANCE_PT_bone_map,
+    PCDANCE_PT_song,
+    PCDANCE_PT_anchors,
+    PCDANCE_PT_generate,
+    PCDANCE_PT_crowd,
+    PCDANCE_PT_database,
+    PCDANCE_PT_advanced,
     PCDANCE_UL_anchors,
     PCDANCE_UL_bone_map,
 )

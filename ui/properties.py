@@ -452,6 +452,10 @@ class PCDanceSettings(bpy.types.PropertyGroup):
     )
     # State for the panel: a generation running, what the last one did.
     running: bpy.props.BoolProperty(default=False, options={"SKIP_SAVE"})
+    running_progress: bpy.props.FloatProperty(
+        name="Generating", subtype="FACTOR", min=0.0, max=1.0, default=0.0, options={"SKIP_SAVE"}
+    )
+    running_stage: bpy.props.StringProperty(default="", options={"SKIP_SAVE"})
     last_report: bpy.props.StringProperty(name="Last Result", default="")
 
     def apply_preset(self):

@@ -32,6 +32,16 @@ def test_installed_add_on_registers(fresh_scene, installed):
     assert "database_summary" in dir(bpy.ops.pcdance)
 
 
+def test_the_panels_come_in_workflow_order(fresh_scene, installed):
+    """Sub-panels show in the order they are registered: the workflow's, the Dancer open."""
+    panels = importlib.import_module(f"{installed}.ui.panels")
+    subpanels = [c for c in panels.classes if getattr(c, "bl_parent_id", "") == "PCDANCE_PT_main"]
+    labels = [c.bl_label for c in subpanels]
+    assert labels == ["Dancer", "Bone Map", "Song", "Anchor Poses", "Generate", "Crowd", "Motion Database", "Advanced"]
+    assert all(hasattr(bpy.types, c.__name__) for c in subpanels)
+    assert "DEFAULT_CLOSED" not in getattr(panels.PCDANCE_PT_dancer, "bl_options", set())
+
+
 @pytest.mark.parametrize("module", ["scipy", "onnxruntime", "librosa", "madmom_infer", "soundfile", "numba"])
 def test_bundled_packages_import_inside_blender(installed, module):
     mod = importlib.import_module(module)
