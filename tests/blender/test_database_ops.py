@@ -96,3 +96,38 @@ def test_bad_inputs_build_nothing(fresh_scene, tmp_path):
     with pytest.raises(RuntimeError, match="relative to the blend file, which is not saved yet"):
         bpy.ops.pcdance.build_database_from_bvh(directory=str(FIXTURES), files=[{"name": BVH.name}])
     assert not out.exists() and not list(tmp_path.glob("*.npz"))
+
+
+def test_a_build_from_the_ui_runs_on_the_worker_and_esc_leaves_nothing(fresh_scene, installed, tmp_path):
+    """The modal path (GenerationRun, as the button's invoke starts it): the core's build on a worker
+    while Blender stays live, the file saved at the end; cancelled, nothing is written."""
+    import time
+
+    ops = importlib.import_module(f"{installed}.operators.generate_ops")
+    db_ops = importlib.import_module(f"{installed}.operators.database_ops")
+    scene = bpy.context.scene
+    scene.render.fps = 30
+    assert bpy.ops.pcdance.create_dancer() == {"FINISHED"}
+    scene.pcdance.song = str(SONG)
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    sources = db_ops.PCDANCE_OT_build_database_from_actions.collect(None, bpy.context)
+    out = tmp_path / "worker.npz"
+    run = ops.GenerationRun(
+        db_ops.BuildRequest(sources, str(out), False), work=db_ops.build_core, finish=db_ops.finish_build
+    )
+    run.start(bpy.context)
+    assert scene.pcdance.running and not bpy.ops.pcdance.generate.poll()  # one job at a time
+    while (ended := run.tick(bpy.context)) is None:
+        time.sleep(0.05)
+    assert ended[0] == "INFO" and "Built worker.npz" in ended[1], ended
+    assert out.is_file() and scene.pcdance.database == str(out) and not scene.pcdance.running
+    cancelled = tmp_path / "cancelled.npz"
+    run = ops.GenerationRun(
+        db_ops.BuildRequest(sources, str(cancelled), False), work=db_ops.build_core, finish=db_ops.finish_build
+    )
+    run.start(bpy.context)
+    run.job.cancel()
+    while (ended := run.tick(bpy.context)) is None:
+        time.sleep(0.05)
+    assert ended == ("WARNING", "Database build cancelled: nothing was written")
+    assert not cancelled.exists() and scene.pcdance.database == str(out)

@@ -200,11 +200,14 @@ def rigify_rig(fresh_scene):
         addon_utils.disable("rigify", default_set=True)
 
 
-def test_a_rig_that_rigify_generates_dances_through_its_fk_controls(rigify_rig, installed):
-    """The dance is keyed on a Rigify rig's FK controls with the limbs switched to FK; what deforms
-    (its DEF- bones) points as the canonical bones do."""
+def test_a_rig_that_rigify_generates_dances_on_its_fk_controls_its_ik_controls_or_both(rigify_rig, installed):
+    """One generated rig for all three Rig Controls (Rigify's UI script, once registered, breaks a
+    second enable of Rigify in the bpy module of 5.3): FK, then IK, then FK and IK, then IK refused on
+    a rig without IK controls."""
     sk, generate, rig_binding = _core(installed)
     _rigify_dance(sk, generate, rig_binding, rigify_rig)
+    _rigify_ik_controls_play_the_fk_dance_with_the_feet_where_the_lock_planted_them(rigify_rig)
+    _rigify_fk_and_ik_leaves_the_switches_and_ik_is_refused_on_a_rig_without_ik_controls(rigify_rig, sk)
 
 
 RIGIFY_SWITCHES = ("thigh_parent.L", "thigh_parent.R", "upper_arm_parent.L", "upper_arm_parent.R")
@@ -221,7 +224,7 @@ def _played(rig, names, frames, fk: float):
     return heads[:, [index[n] for n in names]]
 
 
-def test_rigify_ik_controls_play_the_fk_dance_with_the_feet_where_the_lock_planted_them(rigify_rig, installed):
+def _rigify_ik_controls_play_the_fk_dance_with_the_feet_where_the_lock_planted_them(rigify_rig):
     """Rig Controls IK: the IK feet, hands and poles are keyed from the FK dance, the limbs switched to
     IK; the IK limbs then land where the FK ones (which carry the foot lock's planted feet) do."""
     scene = bpy.context.scene
@@ -256,8 +259,7 @@ def test_rigify_ik_controls_play_the_fk_dance_with_the_feet_where_the_lock_plant
     assert 1000 * np.linalg.norm(unkeyed - fk, axis=-1).max() > 10
 
 
-def test_rigify_fk_and_ik_leaves_the_switches_and_ik_is_refused_on_a_rig_without_ik_controls(rigify_rig, installed):
-    sk, _generate, _rb = _core(installed)
+def _rigify_fk_and_ik_leaves_the_switches_and_ik_is_refused_on_a_rig_without_ik_controls(rigify_rig, sk):
     scene = bpy.context.scene
     scene.render.fps = 30
     rig = rigify_rig
