@@ -171,16 +171,60 @@ def _redraw() -> None:
                 area.tag_redraw()
 
 
+def analysis_step(settings, event_type: str):
+    """Analyse Song's modal step on one event: None while the worker runs (``poll_song_analysis``
+    fills the panel), else (report level, message). Esc stops the worker and says so in the panel."""
+    if event_type == "ESC":
+        stop_song_analysis()
+        settings.song_analysing, settings.song_error = False, "Song analysis cancelled: choose Analyse Song again"
+        return "WARNING", "Song analysis cancelled"
+    if event_type != "TIMER" or song_analysis_running():
+        return None
+    if settings.song_error:
+        return "ERROR", settings.song_error
+    return "INFO", f"{settings.song_duration:.1f} s, {settings.song_tempo:.0f} bpm, {settings.song_beats} beats"
+
+
 class PCDANCE_OT_analyse_song(bpy.types.Operator):
-    """Analyse the chosen song again: duration, tempo and beat count"""
+    """Analyse the chosen song again: duration, tempo and beat count. Esc cancels"""
 
     bl_idname = "pcdance.analyse_song"
     bl_label = "Analyse Song"
     bl_options = {"REGISTER"}
 
+    _timer = None
+
     @classmethod
     def poll(cls, context):
-        return not song_analysis_running()
+        if song_analysis_running():
+            cls.poll_message_set("The song is being analysed")
+            return False
+        return True
+
+    def invoke(self, context, event):
+        """From the UI: the analysis on the worker (the panel shows its progress), Esc stops it."""
+        if not analyse_on_worker():
+            return self.execute(context)
+        settings = context.scene.pcdance
+        if not settings.song:
+            self.report({"ERROR"}, "Choose a song first (PC-Dance panel, Song)")
+            return {"CANCELLED"}
+        start_song_analysis(context.scene)
+        if context.window is not None:
+            self._timer = context.window_manager.event_timer_add(POLL_SECONDS, window=context.window)
+        context.window_manager.modal_handler_add(self)
+        return {"RUNNING_MODAL"}
+
+    def modal(self, context, event):
+        ended = analysis_step(context.scene.pcdance, event.type)
+        return {"PASS_THROUGH"} if ended is None else self._end(context, *ended)
+
+    def _end(self, context, level: str, message: str):
+        if self._timer is not None:
+            context.window_manager.event_timer_remove(self._timer)
+            self._timer = None
+        self.report({level}, message)
+        return {"FINISHED"} if level == "INFO" else {"CANCELLED"}
 
     def execute(self, context):
         settings = context.scene.pcdance

@@ -106,6 +106,26 @@ def test_a_new_song_chosen_mid_analysis_cancels_the_old_one(fresh_scene, on_work
     assert abs(settings.song_duration - 12.0) < 0.05  # the newest choice is what the panel shows
 
 
+def test_analyse_song_from_the_ui_runs_on_the_worker_and_esc_stops_it(fresh_scene, on_worker, tmp_path):
+    """Analyse Song's modal steps (``analysis_step``, as its modal() takes Blender's events): timer
+    events pass while the worker runs and end with the figures; Esc stops a long one at once, says so
+    in the panel, and frees the button."""
+    scene, settings = bpy.context.scene, bpy.context.scene.pcdance
+    settings.song = str(SONG)
+    _poll_until_done(on_worker)
+    on_worker.start_song_analysis(scene)  # what invoke does
+    assert on_worker.analysis_step(settings, "TIMER") is None and not bpy.ops.pcdance.analyse_song.poll()
+    _poll_until_done(on_worker)
+    level, message = on_worker.analysis_step(settings, "TIMER")
+    assert level == "INFO" and "bpm" in message and bpy.ops.pcdance.analyse_song.poll()
+    settings.song = str(_drum_track(tmp_path / "long.wav", seconds=150.0))
+    job = on_worker._analysis["job"]
+    assert on_worker.analysis_step(settings, "TIMER") is None
+    assert on_worker.analysis_step(settings, "ESC") == ("WARNING", "Song analysis cancelled")
+    assert job.cancelled and job.wait(5.0) and not settings.song_analysing
+    assert "cancelled" in settings.song_error and bpy.ops.pcdance.analyse_song.poll()
+
+
 def _modal(ops, run, event, reports):
     op = types.SimpleNamespace(_run=run, report=lambda level, message: reports.append((level, message)))
     return ops.PCDANCE_OT_generate.modal(op, bpy.context, event)
