@@ -25,6 +25,8 @@ Options:
                       name, see pcdance_addon/formats/anchor_file.py); they replace the armature's anchors
   --db FILE           motion database (default: the one that ships)
   --seed N            0 (default): the best dance; another seed: a variation near it
+  --song-start FRAME  the scene frame the song and the dance start at (default 1); anchors given by
+                      song time and unison ranges count from it
   --variation V       how far a seed's dance may stray from the best, 0 to 2 (default 0.25)
   --preset NAME       weight preset: default (the paper's weights), on-the-beat or varied (see README)
   --leave-out TAGS    sources the dance may not use, by tag or name, comma-separated (the default
@@ -84,6 +86,7 @@ def _arguments(argv):
     parser.add_argument("--anchors")
     parser.add_argument("--db")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--song-start", type=int, default=None, metavar="FRAME")
     parser.add_argument("--variation", type=float, default=0.25)
     parser.add_argument("--preset", default="default")
     parser.add_argument("--leave-out", default="novelty")
@@ -236,6 +239,10 @@ def run(argv) -> int:
         if args.unison and not args.crowd:
             raise ValueError("--unison is for a crowd: give --crowd N too")
         created = False
+        if args.song_start is not None:
+            if args.song_start < 0:
+                raise ValueError(f"--song-start {args.song_start}: must be a frame, 0 or later")
+            context.scene.pcdance.song_start_frame = args.song_start  # before anchors and unison count from it
         if args.crowd:
             rigs, created = _crowd_armatures(bpy, args.armature, args.crowd)
         else:
@@ -252,7 +259,8 @@ def run(argv) -> int:
             if args.anchors:
                 anchor_file = importlib.import_module(f"{pkg}.pcdance_addon.formats.anchor_file")
                 timeline = importlib.import_module(f"{pkg}.scene.timeline")
-                _load_anchors(anchor_file, args.anchors, rig, timeline.scene_fps(context.scene))
+                start = timeline.song_start(context.scene)
+                _load_anchors(anchor_file, args.anchors, rig, timeline.scene_fps(context.scene), start)
         if args.beat_tracker:
             beats = importlib.import_module(f"{pkg}.pcdance_addon.music.beats")
             beats.check_tracker(args.beat_tracker)
@@ -426,14 +434,15 @@ def _crowd(bpy, pkg, rigs, created: bool, shape: str, progress, started):
 def _set_unison(pkg, scene, ranges):
     """Replace the scene's unison ranges with ``ranges`` (song seconds), as scene frames."""
     timing = importlib.import_module(f"{pkg}.pcdance_addon.timing")
-    fps = importlib.import_module(f"{pkg}.scene.timeline").scene_fps(scene)
+    timeline = importlib.import_module(f"{pkg}.scene.timeline")
+    fps, first = timeline.scene_fps(scene), timeline.song_start(scene)
     scene.pcdance.unison_ranges.clear()
     for start, end in ranges:
         item = scene.pcdance.unison_ranges.add()
-        item.start, item.end = timing.song_frame(start, fps), timing.song_frame(end, fps)
+        item.start, item.end = timing.song_frame(start, fps, first), timing.song_frame(end, fps, first)
 
 
-def _load_anchors(anchor_file, path, obj, fps):
+def _load_anchors(anchor_file, path, obj, fps, start):
     """Replace the armature's anchors with those of the file (checked against its bones first).
 
     An anchor given by time goes onto the scene frame nearest to it, since the armature keeps frames.
@@ -442,7 +451,7 @@ def _load_anchors(anchor_file, path, obj, fps):
     obj.pcdance_anchors.clear()
     for anchor in anchors:
         item = obj.pcdance_anchors.add()
-        item.frame, item.enabled = anchor.scene_frame(fps), anchor.enabled
+        item.frame, item.enabled = anchor.scene_frame(fps, start), anchor.enabled
         for pose_bone in obj.pose.bones:
             bone = item.bones.add()
             bone.name = pose_bone.name

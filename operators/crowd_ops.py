@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import bpy
 
-from ..pcdance_addon.timing import SONG_START_FRAME, song_seconds
-from ..scene.timeline import scene_fps
+from ..pcdance_addon.timing import song_seconds
+from ..scene.timeline import scene_fps, song_start
 from .generate_ops import UserError, WorkerOperator, apply_result, gather, job_failure
 
 UNISON_DEFAULT_SECONDS = 4.0  # a new unison range's length: two bars at 120 bpm
@@ -58,18 +58,16 @@ def gather_crowd(context) -> CrowdRequest:
 def unison_of(scene) -> tuple:
     """The scene's enabled unison ranges in song seconds; raises UserError naming a range that is
     not a range of the song's frames (the core checks them against the song's length)."""
-    fps = scene_fps(scene)
+    fps, start = scene_fps(scene), song_start(scene)
     out = []
     for k, item in enumerate(scene.pcdance.unison_ranges, start=1):
         if not item.enabled:
             continue
-        if item.start < SONG_START_FRAME:
-            raise UserError(
-                f"Unison range {k} starts at frame {item.start}, before the song (frame {SONG_START_FRAME})"
-            )
+        if item.start < start:
+            raise UserError(f"Unison range {k} starts at frame {item.start}, before the song (frame {start})")
         if item.end <= item.start:
             raise UserError(f"Unison range {k} (frames {item.start} to {item.end}) ends before it starts")
-        out.append((song_seconds(item.start, fps), song_seconds(item.end, fps)))
+        out.append((song_seconds(item.start, fps, start), song_seconds(item.end, fps, start)))
     return tuple(out)
 
 
@@ -156,7 +154,7 @@ class PCDANCE_OT_add_unison_range(bpy.types.Operator):
     def execute(self, context):
         scene = context.scene
         item = scene.pcdance.unison_ranges.add()
-        item.start = max(scene.frame_current, SONG_START_FRAME)
+        item.start = max(scene.frame_current, song_start(scene))
         item.end = item.start + int(round(UNISON_DEFAULT_SECONDS * scene_fps(scene)))
         return {"FINISHED"}
 

@@ -16,7 +16,7 @@ import bpy
 import numpy as np
 
 from ..pcdance_addon.timing import SONG_START_FRAME, TARGET_FPS, song_seconds
-from ..scene.timeline import scene_fps, song_end_frame
+from ..scene.timeline import scene_fps, song_end_frame, song_start
 from ..ui.preferences import beat_tracker
 from .active_armature import active_armature
 
@@ -36,6 +36,7 @@ class Request:
     fps: float = TARGET_FPS
     cache_dir: str | None = None  # the motion-graph cache: the extension's user folder
     key_tolerance: object = None  # Key Reduction's rig.key_reduction.KeyTolerance, None: every frame keyed
+    start_frame: int = SONG_START_FRAME  # the scene frame the song starts at (Song Start)
 
 
 def extension_cache_dir(kind: str) -> str | None:
@@ -88,16 +89,17 @@ def gather(context, obj=None, anchors_from=None) -> Request:
     except SettingError as exc:
         raise UserError(str(exc)) from exc
     fps = scene_fps(scene)
+    start = song_start(scene)
     anchors = []
     source = anchors_from or obj
     source_binding = binding if source is obj else binding_for(source)
     for anchor in source.pcdance_anchors:
         if not anchor.enabled:
             continue
-        if anchor.frame < SONG_START_FRAME:
-            raise UserError(f"Anchor at frame {anchor.frame} is before the song starts (frame {SONG_START_FRAME})")
+        if anchor.frame < start:
+            raise UserError(f"Anchor at frame {anchor.frame} is before the song starts (frame {start}, Song Start)")
         pose = anchor_to_canonical(source_binding, anchor)
-        anchors.append(Anchor(song_seconds(anchor.frame, fps), pose, f"at frame {anchor.frame}"))
+        anchors.append(Anchor(song_seconds(anchor.frame, fps, start), pose, f"at frame {anchor.frame}"))
     return Request(
         armature=obj.name,
         binding=binding,
@@ -108,6 +110,7 @@ def gather(context, obj=None, anchors_from=None) -> Request:
         fps=fps,
         cache_dir=extension_cache_dir("graphs"),
         key_tolerance=key_tolerance,
+        start_frame=start,
     )
 
 
@@ -166,15 +169,16 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
         request.fps,
         name,
         request.binding,
-        SONG_START_FRAME,
+        request.start_frame,
         request.key_tolerance,
         keep,
         settings.root_motion,
     )
     if settings.rig_controls != "FK":
-        frames = SONG_START_FRAME + np.arange(moved.quats.shape[0], dtype=np.float64)
+        frames = request.start_frame + np.arange(moved.quats.shape[0], dtype=np.float64)
         keys += bake_ik_controls(obj, action, frames, request.key_tolerance, keep)
-    timed = fit_timing(scene, settings.scene_timing, song_end_frame(request.fps, motion.duration))
+    start = request.start_frame
+    timed = fit_timing(scene, settings.scene_timing, song_end_frame(request.fps, motion.duration, start), start)
     r = dance.result
     text = f"'{action.name}': {len(r.path)} units, {len(r.cuts)} cuts"
     if request.key_tolerance is not None:
@@ -203,22 +207,22 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     if switches:
         text += f"; {switches}"
     if settings.push_to_nla:
-        track = push_to_nla(obj, action, f"PC-Dance {Path(request.song).stem}", SONG_START_FRAME)
+        track = push_to_nla(obj, action, f"PC-Dance {Path(request.song).stem}", start)
         text += f"; in NLA track '{track.name}'"
     # The strip always holds the song that was danced: one holding another file is replaced.
     playing = song_strip_file(scene)
-    if settings.song_to_sequencer and playing != os.path.normpath(request.song):
-        if add_song_strip(scene, request.song, sync=timed) is None:
+    if settings.song_to_sequencer and playing != (os.path.normpath(request.song), start):
+        if add_song_strip(scene, request.song, sync=timed, start=start) is None:
             text += f"; {NO_AUDIO}"
-        elif playing is not None:
-            text += f"; the song strip now plays {Path(request.song).name} (it played {Path(playing).name})"
+        elif playing is not None and playing[0] != os.path.normpath(request.song):
+            text += f"; the song strip now plays {Path(request.song).name} (it played {Path(playing[0]).name})"
     if not timed:
         text += (
             f"; the scene's frame range {scene.frame_start}-{scene.frame_end} and sync mode were kept "
             "(Scene Timing: Always to fit them to the dance)"
         )
     if settings.beat_markers:
-        text += f"; {set_beat_markers(scene, dance.analysis.beats, request.fps)} beat markers"
+        text += f"; {set_beat_markers(scene, dance.analysis.beats, request.fps, start)} beat markers"
     constrained = constrained_bones(obj, request.binding)
     if constrained:
         text += f"; warning: constraints on {', '.join(constrained[:3])} override the keys: mute them to see the dance"

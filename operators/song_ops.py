@@ -12,7 +12,7 @@ import os
 import bpy
 
 from ..pcdance_addon.timing import SONG_START_FRAME
-from ..scene.timeline import fit_timing, scene_fps, song_end_frame
+from ..scene.timeline import fit_timing, scene_fps, song_end_frame, song_start
 from ..ui.preferences import beat_tracker
 
 STRIP_NAME = "PC-Dance Song"
@@ -258,8 +258,9 @@ class PCDANCE_OT_add_song_to_scene(bpy.types.Operator):
             self.report({"ERROR"}, settings.song_error)
             return {"CANCELLED"}
         # Asked for: the range and sync follow the song (and count as PC-Dance's for Scene Timing's Auto).
-        fit_timing(scene, "ALWAYS", song_end_frame(scene_fps(scene), settings.song_duration))
-        if add_song_strip(scene, bpy.path.abspath(settings.song)) is None:
+        start = song_start(scene)
+        fit_timing(scene, "ALWAYS", song_end_frame(scene_fps(scene), settings.song_duration, start), start)
+        if add_song_strip(scene, bpy.path.abspath(settings.song), start=start) is None:
             self.report({"WARNING"}, f"Frames {scene.frame_start}-{scene.frame_end} set, but {NO_AUDIO}")
             return {"FINISHED"}
         self.report({"INFO"}, f"Song on the timeline, frames {scene.frame_start}-{scene.frame_end}")
@@ -271,18 +272,18 @@ def _strips(editor):
     return editor.strips if hasattr(editor, "strips") else editor.sequences
 
 
-def song_strip_file(scene) -> str | None:
-    """The file the PC-Dance song strip plays (absolute), or None without one."""
+def song_strip_file(scene) -> tuple[str, int] | None:
+    """The file the PC-Dance song strip plays (absolute) and the frame it starts at, or None without one."""
     editor = scene.sequence_editor
     strip = _strips(editor).get(STRIP_NAME) if editor is not None else None
     if strip is None or strip.sound is None:
         return None
-    return os.path.normpath(bpy.path.abspath(strip.sound.filepath))
+    return os.path.normpath(bpy.path.abspath(strip.sound.filepath)), int(strip.frame_start)
 
 
-def add_song_strip(scene, path: str, sync: bool = True):
-    """The song as the scene's one PC-Dance sound strip (an earlier one is replaced), with audio-synced
-    playback unless ``sync`` is False (the scene's own sync mode kept).
+def add_song_strip(scene, path: str, sync: bool = True, start: int = SONG_START_FRAME):
+    """The song as the scene's one PC-Dance sound strip from frame ``start`` (an earlier one is
+    replaced), with audio-synced playback unless ``sync`` is False (the scene's own sync mode kept).
 
     Returns the strip, or None when this Blender has no audio support (the bpy module of 4.2 has
     none): the caller says so, and nothing else changes.
@@ -296,13 +297,13 @@ def add_song_strip(scene, path: str, sync: bool = True):
         strips.remove(old)
     # Its own channel above the user's strips, so nothing of theirs is overlapped or moved.
     channel = max((s.channel for s in strips), default=0) + 1
-    strip = strips.new_sound(STRIP_NAME, path, channel, SONG_START_FRAME)
+    strip = strips.new_sound(STRIP_NAME, path, channel, start)
     if sync:
         scene.sync_mode = "AUDIO_SYNC"
     return strip
 
 
-def set_beat_markers(scene, beats, fps: float) -> int:
+def set_beat_markers(scene, beats, fps: float, start: int = SONG_START_FRAME) -> int:
     """The song's beats (seconds) as timeline markers named ``PC-Dance beat N``; earlier beat markers replaced.
 
     Only markers with that prefix are removed, so the anchor markers and the user's own stay. A beat
@@ -314,7 +315,7 @@ def set_beat_markers(scene, beats, fps: float) -> int:
     for marker in [m for m in markers if m.name.startswith(BEAT_MARKER_PREFIX)]:
         markers.remove(marker)
     for k, seconds in enumerate(beats):
-        markers.new(f"{BEAT_MARKER_PREFIX} {k + 1}", frame=song_frame(float(seconds), fps))
+        markers.new(f"{BEAT_MARKER_PREFIX} {k + 1}", frame=song_frame(float(seconds), fps, start))
     return len(beats)
 
 

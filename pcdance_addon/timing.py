@@ -3,7 +3,7 @@
 
 Music and dance are cut into units of ``UNIT_SECONDS`` (paper section 3.1); a dance unit is
 ``UNIT_FRAMES`` frames at ``TARGET_FPS``. In Blender the song, and so the dance, starts at scene
-frame ``SONG_START_FRAME``.
+frame ``SONG_START_FRAME`` unless the scene's Song Start says otherwise (``start``).
 """
 
 UNIT_SECONDS = 2.0
@@ -13,14 +13,15 @@ FRAME_SECONDS = 1.0 / TARGET_FPS
 SONG_START_FRAME = 1
 
 
-def song_seconds(scene_frame: float, fps: float) -> float:
-    """Song time (s) at a scene frame of a scene at ``fps``: the song starts at ``SONG_START_FRAME``."""
-    return (scene_frame - SONG_START_FRAME) / fps
+def song_seconds(scene_frame: float, fps: float, start: int = SONG_START_FRAME) -> float:
+    """Song time (s) at a scene frame of a scene at ``fps`` whose song starts at frame ``start``."""
+    return (scene_frame - start) / fps
 
 
-def song_frame(seconds: float, fps: float) -> int:
-    """The scene frame nearest to song time ``seconds`` in a scene at ``fps`` (inverse of :func:`song_seconds`)."""
-    return SONG_START_FRAME + int(round(seconds * fps))
+def song_frame(seconds: float, fps: float, start: int = SONG_START_FRAME) -> int:
+    """The scene frame nearest to song time ``seconds`` in a scene at ``fps`` whose song starts at
+    frame ``start`` (inverse of :func:`song_seconds`)."""
+    return start + int(round(seconds * fps))
 
 
 def dance_frame(seconds: float, n_frames: int | None = None) -> int:

@@ -10,9 +10,14 @@ def scene_fps(scene) -> float:
     return scene.render.fps / scene.render.fps_base
 
 
-def song_end_frame(fps: float, duration: float) -> int:
-    """The last scene frame at ``fps`` that ``duration`` seconds from the song's start reach."""
-    return SONG_START_FRAME + max(int(round(duration * fps)) - 1, 0)
+def song_start(scene) -> int:
+    """The scene frame the song, and so the dance, starts at (the Song panel's Song Start)."""
+    return int(scene.pcdance.song_start_frame)
+
+
+def song_end_frame(fps: float, duration: float, start: int = SONG_START_FRAME) -> int:
+    """The last scene frame at ``fps`` that ``duration`` seconds from the song's start (``start``) reach."""
+    return start + max(int(round(duration * fps)) - 1, 0)
 
 
 # Where a scene keeps the frame range PC-Dance last set on it: a range still equal to it, or to a new
@@ -21,8 +26,8 @@ RANGE_PROPERTY = "pcdance_frame_range"
 NEW_SCENE_RANGE = (1, 250)
 
 
-def fit_timing(scene, mode: str, end_frame: int) -> bool:
-    """Set the scene's frame range to the dance (``SONG_START_FRAME`` to ``end_frame``) and its sync
+def fit_timing(scene, mode: str, end_frame: int, start: int = SONG_START_FRAME) -> bool:
+    """Set the scene's frame range to the dance (``start`` to ``end_frame``) and its sync
     mode to audio sync, as Scene Timing (``mode``) says: ALWAYS, NEVER, or AUTO, where a range the user
     set (neither a new scene's 1 to 250 nor the one PC-Dance set last) is kept. Returns whether it was
     set."""
@@ -30,7 +35,7 @@ def fit_timing(scene, mode: str, end_frame: int) -> bool:
     ours = tuple(scene.get(RANGE_PROPERTY, ())) or None
     if mode == "NEVER" or (mode == "AUTO" and current not in (NEW_SCENE_RANGE, ours)):
         return False
-    scene.frame_start, scene.frame_end = SONG_START_FRAME, end_frame
-    scene[RANGE_PROPERTY] = (SONG_START_FRAME, end_frame)
+    scene.frame_start, scene.frame_end = start, end_frame
+    scene[RANGE_PROPERTY] = (start, end_frame)
     scene.sync_mode = "AUDIO_SYNC"
     return True

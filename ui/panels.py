@@ -100,6 +100,7 @@ class PCDANCE_PT_song(_PCDancePanel, bpy.types.Panel):
         layout = self.layout
         settings = context.scene.pcdance
         layout.prop(settings, "song", text="")
+        layout.prop(settings, "song_start_frame")
         if settings.song_analysing:
             row = layout.row()
             row.label(text="Analysing...", icon="SORTTIME")

@@ -356,6 +356,13 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         description="Generate puts the song's beats on the timeline as markers 'PC-Dance beat N' (anchor markers stay)",
         default=False,
     )
+    song_start_frame: bpy.props.IntProperty(
+        name="Song Start",
+        description="The scene frame the song, and so the dance, starts at: the dance, its song strip, beat "
+        "markers and NLA strip all start here, and anchors count from it",
+        default=1,
+        min=0,
+    )
     scene_timing: bpy.props.EnumProperty(
         name="Scene Timing",
         description="Whether Generate sets the scene's frame range to the dance and its sync mode to audio sync",

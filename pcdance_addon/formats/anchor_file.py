@@ -26,7 +26,7 @@ from pathlib import Path
 
 from ..errors import InputFileError
 from ..files import atomic_write, read_json
-from ..timing import song_frame, song_seconds
+from ..timing import SONG_START_FRAME, song_frame, song_seconds
 
 VERSION = 2
 READABLE_VERSIONS = (1, 2)
@@ -41,13 +41,14 @@ class PoseAnchor:
     enabled: bool = True
     time: float | None = None
 
-    def seconds(self, fps: float) -> float:
-        """Song time (s) of the anchor in a scene of ``fps`` frames per second."""
-        return self.time if self.time is not None else song_seconds(self.frame, fps)
+    def seconds(self, fps: float, start: int = SONG_START_FRAME) -> float:
+        """Song time (s) of the anchor in a scene of ``fps`` frames per second, its song from ``start``."""
+        return self.time if self.time is not None else song_seconds(self.frame, fps, start)
 
-    def scene_frame(self, fps: float) -> int:
-        """The scene frame of the anchor at ``fps`` (a time is rounded to the nearest frame)."""
-        return self.frame if self.frame is not None else song_frame(self.time, fps)
+    def scene_frame(self, fps: float, start: int = SONG_START_FRAME) -> int:
+        """The scene frame of the anchor at ``fps``, the song from ``start`` (a time is rounded to the
+        nearest frame)."""
+        return self.frame if self.frame is not None else song_frame(self.time, fps, start)
 
     def label(self) -> str:
         """How the user knows the anchor, for messages."""

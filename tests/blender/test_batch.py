@@ -92,6 +92,7 @@ def test_batch_renders_a_video_with_the_song(installed, tmp_path):
         (["--audio", SONG, "--key-reduction", "1"], "'1' is not DEG,CM"),
         # The batch's own dancer is no Rigify rig: IK keys have no controls to go on.
         (["--audio", SONG, "--rig-controls", "ik"], "has no Rigify IK controls"),
+        (["--audio", SONG, "--song-start", "-5"], "--song-start -5: must be a frame, 0 or later"),
     ],
 )
 def test_batch_failures_exit_non_zero_with_the_error_on_stderr(installed, tmp_path, args, message):

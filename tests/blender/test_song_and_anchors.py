@@ -155,6 +155,37 @@ def test_scene_timing_keeps_a_frame_range_the_user_set(fresh_scene):
     assert (scene.frame_start, scene.frame_end) == (1, 250)
 
 
+def test_the_song_start_shifts_the_dance_strip_markers_and_range_together(fresh_scene):
+    scene = bpy.context.scene
+    scene.render.fps = 24
+    obj = _dancer()
+    scene.pcdance.song, scene.pcdance.beat_markers = str(SONG), True
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    frames = [1, 40, 200]
+
+    def pose_at(frame):
+        scene.frame_set(frame)
+        return np.array([np.array(b.matrix) for b in obj.pose.bones])
+
+    before = [pose_at(f) for f in frames]
+    beats = sorted(m.frame for m in scene.timeline_markers if m.name.startswith("PC-Dance beat"))
+    scene.pcdance.song_start_frame = 101
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    for f, pose in zip(frames, before, strict=True):
+        assert np.abs(pose_at(f + 100) - pose).max() < 1e-5  # the same dance, 100 frames later
+    assert (scene.frame_start, scene.frame_end) == (101, 100 + 12 * 24)
+    shifted = sorted(m.frame for m in scene.timeline_markers if m.name.startswith("PC-Dance beat"))
+    assert shifted == [b + 100 for b in beats]
+    if AUDIO:
+        (strip,) = [s for s in _strips(scene) if s.name == "PC-Dance Song"]
+        assert strip.frame_start == 101
+    # Anchors count from the song's start: one before it is refused, by name.
+    scene.frame_set(60)
+    assert bpy.ops.pcdance.add_anchor() == {"FINISHED"}
+    with pytest.raises(RuntimeError, match="Anchor at frame 60 is before the song starts \\(frame 101, Song Start\\)"):
+        bpy.ops.pcdance.generate()
+
+
 def test_generate_is_greyed_out_with_the_reason_until_there_is_a_song(fresh_scene):
     _dancer()
     assert not bpy.ops.pcdance.generate.poll()
