@@ -153,11 +153,13 @@ class _BuildDatabase(WorkerOperator):
         return None
 
     def gather_request(self, context) -> BuildRequest:
+        """The sources' own checks (``inputs``), then the output path's, then the sampling (``collect``)."""
         from ..pcdance_addon.errors import PCDanceError
 
+        chosen = self.inputs(context)
         out = _out_path(context)
         try:
-            sources = self.collect(context)
+            sources = self.collect(context, chosen)
         except (PCDanceError, ValueError, RuntimeError, OSError) as exc:
             raise UserError(str(exc)) from None
         return BuildRequest(sources, out, context.scene.pcdance.database_mirror)
@@ -170,15 +172,19 @@ class PCDANCE_OT_build_database_from_actions(_BuildDatabase, bpy.types.Operator)
     bl_idname = "pcdance.build_database_from_actions"
     bl_label = "Build from Selected Armatures"
 
-    def collect(self, context):
-        from ..scene.armature_sampling import sample_action
-
+    def inputs(self, context):
+        """The selected armatures, each with an action; UserError naming what is missing."""
         rigs = [o for o in context.selected_objects if o.type == "ARMATURE"]
         if not rigs:
             raise UserError("Select one or more armatures with actions to build a database from")
         empty = [o.name for o in rigs if not (o.animation_data and o.animation_data.action)]
         if empty:
             raise UserError(f"Armature(s) {', '.join(empty)} have no action to build from")
+        return rigs
+
+    def collect(self, context, rigs):
+        from ..scene.armature_sampling import sample_action
+
         return [sample_action(context.scene, obj, obj.animation_data.action) for obj in rigs]
 
 
@@ -202,15 +208,19 @@ class PCDANCE_OT_build_database_from_bvh(_BuildDatabase, bpy.types.Operator):
             return WorkerOperator.invoke(self, context, None)
         return WorkerOperator.execute(self, context)
 
-    def collect(self, context):
-        from ..scene.armature_sampling import imported_motion, sample_action
-
+    def inputs(self, context):
+        """The chosen BVH files, each there; UserError naming the first that is not."""
         paths = [str(Path(self.directory) / f.name) for f in self.files if f.name]
         if not paths:
             raise UserError("Choose one or more BVH files")
         for path in paths:
             if not Path(path).is_file():
                 raise UserError(f"{path}: file not found")
+        return paths
+
+    def collect(self, context, paths):
+        from ..scene.armature_sampling import imported_motion, sample_action
+
         view_layer = context.view_layer
         active, selected = view_layer.objects.active, list(context.selected_objects)
         try:

@@ -403,10 +403,10 @@ class PCDANCE_OT_generate(WorkerOperator, bpy.types.Operator):
 
     @staticmethod
     def not_ready(context):
-        """Why the button is greyed out, or None: no song yet, or no armature."""
-        if not context.scene.pcdance.song:
-            return "Choose a song first (PC-Dance panel, Song)"
-        return "Select an armature to dance (or use Create Dancer)" if active_armature(context) is None else None
+        """Why the button is greyed out, or None: no armature (the workflow's first step), or no song yet."""
+        if active_armature(context) is None:
+            return "Select an armature to dance (or use Create Dancer)"
+        return "Choose a song first (PC-Dance panel, Song)" if not context.scene.pcdance.song else None
 
 
 def stop_running_jobs() -> None:

@@ -110,7 +110,8 @@ def test_a_build_from_the_ui_runs_on_the_worker_and_esc_leaves_nothing(fresh_sce
     assert bpy.ops.pcdance.create_dancer() == {"FINISHED"}
     scene.pcdance.song = str(SONG)
     assert bpy.ops.pcdance.generate() == {"FINISHED"}
-    sources = db_ops.PCDANCE_OT_build_database_from_actions.collect(None, bpy.context)
+    rigs = db_ops.PCDANCE_OT_build_database_from_actions.inputs(None, bpy.context)
+    sources = db_ops.PCDANCE_OT_build_database_from_actions.collect(None, bpy.context, rigs)
     out = tmp_path / "worker.npz"
     run = ops.GenerationRun(
         db_ops.BuildRequest(sources, str(out), False), work=db_ops.build_core, finish=db_ops.finish_build
