@@ -110,11 +110,13 @@ def bake_ik_controls(obj, action, frames: np.ndarray, tolerance=None, keep_frame
 
 def _groups(obj, controls, location, rotation):
     """The (group, data path, values) of ``controls``' keys, and {group index: rotations [T, 4]}."""
+    from ..pcdance_addon.rig.rig_pose import sign_continuous
+
     groups, quats = [], {}
     for bone in controls:
         groups.append((bone, f'pose.bones["{bone}"].location', location[bone]))
         if bone in rotation:
-            q = _continuous(rotation[bone])
+            q = sign_continuous(rotation[bone])
             quats[len(groups)] = q
             groups.append(rotation_group(obj, bone, q))
     return groups, quats
@@ -136,15 +138,6 @@ def _local(obj, bone: str, pose_matrix: np.ndarray) -> Matrix:
     return obj.convert_space(
         pose_bone=obj.pose.bones[bone], matrix=Matrix(pose_matrix.tolist()), from_space="POSE", to_space="LOCAL"
     )
-
-
-def _continuous(quats: np.ndarray) -> np.ndarray:
-    """Quaternions [T, 4] with each one's sign nearest the one before, so no curve flips."""
-    out = quats.copy()
-    for t in range(1, len(out)):
-        if np.dot(out[t], out[t - 1]) < 0:
-            out[t] = -out[t]
-    return out
 
 
 def set_switches(obj, controls: str) -> str:

@@ -23,10 +23,15 @@ def quat_wxyz(rot: np.ndarray) -> np.ndarray:
     shape = rot.shape[:-2]
     xyzw = Rotation.from_matrix(rot.reshape(-1, 3, 3)).as_quat().reshape(*shape, 4)
     q = np.concatenate([xyzw[..., 3:], xyzw[..., :3]], axis=-1)
-    if q.ndim == 3:
-        flips = np.sign(np.sum(q[1:] * q[:-1], axis=-1))
-        flips[flips == 0] = 1
-        q[1:] *= np.cumprod(flips, axis=0)[..., None]
+    return sign_continuous(q) if q.ndim == 3 else q
+
+
+def sign_continuous(q: np.ndarray) -> np.ndarray:
+    """Quaternions [T, ..., 4] with each frame's sign the one nearest the frame before (q and -q are
+    the same rotation), so interpolated F-curves do not flip; in place, and returned."""
+    flips = np.sign(np.sum(q[1:] * q[:-1], axis=-1))
+    flips[flips == 0] = 1
+    q[1:] *= np.cumprod(flips, axis=0)[..., None]
     return q
 
 
