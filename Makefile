@@ -108,14 +108,17 @@ models: $(VENV)/.installed
 # Encoders: pairs from Dance with Melody (corrected clock, augmented copies, three splits), every
 # variant (full, without triplet, without rhythm alignment, untrained floor) with 3 seeds into
 # build/train, seed 0's full model shipped into models/, the model card with intervals over the test
-# dances, the default database re-embedded, then the song-style classifier (its card reads the database).
+# dances, the default database re-embedded, then the song-style classifier (with its cross-validation)
+# and the style prototypes, from every song as the add-on analyses it.
 train: $(VENV)/.installed
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-train.txt
 	$(PY) -m tools.paired_dataset
 	$(PY) -m tools.train_seeds --ship
 	$(PY) -m tools.write_model_card
 	$(PY) -m tools.build_default_db
-	$(PY) -m tools.fit_style_head
+	$(PY) -m tools.style_song_features
+	$(PY) -m tools.fit_song_style
+	$(PY) -m tools.fit_style_prototypes
 
 # The evaluation (issue: the paper's tables): every row runs on the held-out Dance with Melody
 # dances; the encoder rows use build/train's 3 seeds (trained here when missing); writes

@@ -28,6 +28,8 @@ Options:
   --song-start FRAME  the scene frame the song and the dance start at (default 1); anchors given by
                       song time and unison ranges count from it
   --variation V       how far a seed's dance may stray from the best, 0 to 2 (default 0.25)
+  --style STYLE       the style the dance is searched for: music (default: as the music sounds),
+                      cha-cha, rumba, tango or waltz
   --preset NAME       weight preset: default (the paper's weights), on-the-beat or varied (see README)
   --leave-out TAGS    sources the dance may not use, by tag or name, comma-separated (the default
                       database's tags: salsa, ballet, modern, folk, animal, novelty); default: novelty,
@@ -89,6 +91,7 @@ def _arguments(argv):
     parser.add_argument("--song-start", type=int, default=None, metavar="FRAME")
     parser.add_argument("--variation", type=float, default=0.25)
     parser.add_argument("--preset", default="default")
+    parser.add_argument("--style", default="music")
     parser.add_argument("--leave-out", default="novelty")
     parser.add_argument(
         "--no-beat-sync", action="store_true", help="the paper's plain 2-s units, not warped onto the beat"
@@ -283,6 +286,9 @@ def run(argv) -> int:
         if args.preset not in presets:
             raise ValueError(f"--preset {args.preset}: not a preset (choose from {', '.join(presets)})")
         settings.preset = args.preset
+        # The scene's enum would raise a bare TypeError on an unknown name: the core's rule names it first.
+        importlib.import_module(f"{pkg}.pcdance_addon.synthesis.song_style").check_style_choice(args.style)
+        settings.dance_style = args.style
         settings.leave_out = args.leave_out
         settings.beat_sync = not args.no_beat_sync
         settings.foot_lock = not args.no_foot_lock

@@ -189,6 +189,8 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     if r.variation:
         text += f", variation {r.variation['percent_above_best']:+.1f} % cost against the best"
     text += f", {seconds:.1f} s"
+    if request.settings.style != "music":
+        text += f"; danced as {request.settings.style} (chosen, not the music's style)"
     if r.beat_sync:
         text += f"; beat sync: {describe_sync(r.beat_sync)}"
     if r.feet:

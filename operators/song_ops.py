@@ -35,7 +35,7 @@ def analyse_on_worker() -> bool:
 
 
 def _clear_song_info(settings) -> None:
-    settings.song_duration, settings.song_tempo, settings.song_beats = 0.0, 0.0, 0
+    settings.song_duration, settings.song_tempo, settings.song_beats, settings.song_beats_per_bar = 0.0, 0.0, 0, 0
     settings.song_tracker, settings.song_error, settings.song_style = "", "", ""
 
 
@@ -51,13 +51,14 @@ def _song_style(analysis) -> str:
         return f"Style not available: {exc}"
     if found.style == UNKNOWN:
         return f"Style unknown: {found.reason}"
-    return f"Style: {found.style} ({100 * found.confidence:.0f} % confidence)"
+    return f"Style: {found.short()}"
 
 
 def _fill_song_info(settings, analysis, style: str) -> None:
     settings.song_duration = analysis.duration
     settings.song_tempo = analysis.tempo_bpm
     settings.song_beats = len(analysis.beats)
+    settings.song_beats_per_bar = analysis.beats_per_bar
     settings.song_tracker = analysis.tracker
     settings.song_style = style
 

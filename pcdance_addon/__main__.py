@@ -5,7 +5,8 @@ Commands:
   analyze SONG [--json] [--beat-tracker NAME]
                                  duration, units, tempo, beat count and the beat tracker used
   generate --audio SONG [--db DB] [--anchors FILE] [--seed N] [--variation V] [--preset NAME]
-           [--no-beat-sync] [--no-foot-lock] [--speed-range R] [--beat-tracker NAME] --out OUT.bvh
+           [--no-beat-sync] [--no-foot-lock] [--speed-range R] [--beat-tracker NAME] [--style STYLE]
+           --out OUT.bvh
                                  the whole pipeline: a dance for the song, as BVH, and its path
   db-summary [DB] [--json]       unit count, minutes and sources of a motion database
   build-db OUT FILE... [--hop N] [--mapping MAP.json] [--mirror]
@@ -117,6 +118,12 @@ def _parser() -> argparse.ArgumentParser:
         "own timing and puts fewer steps on the beat)",
     )
     _tracker_argument(p_gen)
+    p_gen.add_argument(
+        "--style",
+        default="music",
+        help="the style the dance is searched for: music (default: the style the music sounds like), "
+        "cha-cha, rumba, tango or waltz",
+    )
     p_gen.add_argument("--out", required=True, help="output BVH; the path summary goes beside it as .txt")
     p_sum = sub.add_parser("db-summary", help="print a motion database's summary")
     p_sum.add_argument("db", nargs="?", default=str(DEFAULT_DATABASE))
@@ -144,6 +151,8 @@ def _analyze(args) -> None:
         "style": style.style,
         "confidence": round(style.confidence, 3),
         "probabilities": {k: round(v, 3) for k, v in style.probabilities.items()},
+        "unsure": style.unsure,
+        "basis": style.basis,
         "classes": "the training data's four ballroom styles",
     }
     if style.reason:
@@ -156,7 +165,8 @@ def _analyze(args) -> None:
         partial = " (last one padded)" if summary["last_unit_partial"] else ""
         print(f"  units:    {summary['units']} of 2 s{partial}")
         print(f"  tempo:    {summary['tempo_bpm']:.1f} bpm")
-        print(f"  beats:    {summary['beats']}")
+        bars = f", {summary['beats_per_bar']} a bar" if summary["beats_per_bar"] else ""
+        print(f"  beats:    {summary['beats']}{bars}")
         print(f"  tracker:  {summary['tracker']}")
         print(f"  {style.describe()}")
         for warning in summary["warnings"]:
@@ -182,6 +192,7 @@ def _generate(args) -> None:
         foot_lock=not args.no_foot_lock,
         beat_tracker=args.beat_tracker,
         leave_out=tuple(w.strip() for w in args.leave_out.split(",") if w.strip()),
+        style=args.style,
     )
     if args.speed_range is not None:
         settings.rate_limit = args.speed_range
@@ -192,6 +203,8 @@ def _generate(args) -> None:
     print(f"Dance for {args.audio}: {len(r.path)} units, {len(r.cuts)} cuts, {r.motion.n_frames} frames -> {out}")
     print(f"  graph: {r.kept_nodes} of {db.n_units} units kept, {r.kept_edges} edges")
     print(f"  song: {analysis_style(dance.analysis).describe()}")
+    if settings.style != "music":
+        print(f"  dance style: {settings.style} (chosen, instead of the music's)")
     for k, (before, after) in enumerate(r.anchor_error_cm):
         print(f"  anchor {k}: {before:.1f} cm before the blend, {after:.2g} cm after")
     sk = r.skating

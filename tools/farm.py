@@ -12,6 +12,8 @@ The manifest is CSV with a header row and the columns
 - optional, ``crowd``: a number of dancers (2 or more) for a crowd, as batch mode's ``--crowd`` (a
   ``.bvh`` output ``x.bvh`` is then one file per dancer, ``x_1.bvh``, ``x_2.bvh``, ...); empty for one;
 - optional, ``unison``: with ``crowd``, unison ranges in song seconds, ``START-END`` separated by ``;``.
+- optional, ``style``: the dance style to search for, as batch mode's ``--style`` (cha-cha, rumba,
+  tango or waltz); empty or ``music`` for the style the music sounds like.
 Relative paths are relative to the manifest's folder: on several machines, put the manifest, songs
 and outputs on storage they all see.
 
@@ -37,6 +39,7 @@ import time
 from pathlib import Path
 
 from batch import dancer_bvh_path, parse_unison_range
+from pcdance_addon.synthesis.song_style import FROM_MUSIC, STYLE_CHOICES
 
 REPO = Path(__file__).resolve().parents[1]
 COLUMNS = ("song", "scene", "seed", "outputs")
@@ -75,6 +78,9 @@ def read_manifest(path) -> list[dict]:
         if seed and not (seed.isdigit()):
             raise ManifestError(f"{where}: 'seed' {seed!r} is not a whole number, 0 or more")
         crowd, unison = _crowd_columns(raw, where)
+        style = (raw.get("style") or "").strip() or FROM_MUSIC
+        if style not in STYLE_CHOICES:
+            raise ManifestError(f"{where}: 'style' {style!r} is not one of {', '.join(STYLE_CHOICES)} (empty: music)")
         rows.append(
             {
                 "line": k,
@@ -84,6 +90,7 @@ def read_manifest(path) -> list[dict]:
                 "outputs": [str(base / o) for o in outputs],
                 "crowd": crowd,
                 "unison": unison,
+                "style": style,
             }
         )
     return rows
@@ -137,7 +144,7 @@ def stamp_path(row: dict) -> Path:
 
 def row_key(row: dict) -> str:
     """A hash of everything that changes a row's outputs: its batch-mode arguments (seed, crowd, unison
-    ranges, outputs), the content of its song and scene, the add-on's version and the shipped models
+    ranges, style, outputs), the content of its song and scene, the add-on's version and the shipped models
     (encoders, beat tracker, motion database)."""
     import hashlib
     import json
@@ -181,6 +188,8 @@ def batch_command(row: dict) -> list[str]:
         cmd += ["--crowd", str(row["crowd"])]
         for text in row.get("unison", []):
             cmd += ["--unison", text]
+    if row.get("style", FROM_MUSIC) != FROM_MUSIC:
+        cmd += ["--style", row["style"]]
     for out in row["outputs"]:
         cmd += [OUTPUT_FLAGS[Path(out).suffix.lower()], out]
     return cmd

@@ -110,11 +110,13 @@ class PCDANCE_PT_song(_PCDancePanel, bpy.types.Panel):
         elif settings.song_duration > 0:
             col = layout.column(align=True)
             col.label(text=f"Duration: {settings.song_duration:.1f} s")
-            col.label(text=f"Tempo: {settings.song_tempo:.0f} bpm, {settings.song_beats} beats")
+            bars = f", {settings.song_beats_per_bar} a bar" if settings.song_beats_per_bar else ""
+            col.label(text=f"Tempo: {settings.song_tempo:.0f} bpm, {settings.song_beats} beats{bars}")
             col.label(text=f"Beats by {tracker_label(settings.song_tracker)}")
             if settings.song_style:
                 col.label(text=settings.song_style)
                 col.label(text="(of the training data's 4 ballroom styles)")
+        layout.prop(settings, "dance_style")
         row = layout.row(align=True)
         row.operator("pcdance.analyse_song", icon="FILE_REFRESH")
         row.operator("pcdance.add_song_to_scene", icon="SEQUENCE")

@@ -92,12 +92,30 @@ class PCDanceSettings(bpy.types.PropertyGroup):
     song_duration: bpy.props.FloatProperty(name="Duration", unit="TIME_ABSOLUTE", default=0.0)
     song_tempo: bpy.props.FloatProperty(name="Tempo", default=0.0)
     song_beats: bpy.props.IntProperty(name="Beats", default=0)
+    song_beats_per_bar: bpy.props.IntProperty(
+        name="Beats a Bar",
+        description="3 or 4, as the beat tracker's bar decoder hears the song; 0: unknown",
+        default=0,
+    )
     song_tracker: bpy.props.StringProperty(name="Beat tracker", default="")
     song_style: bpy.props.StringProperty(
         name="Style",
         description="The song's style among the training data's four ballroom styles (cha-cha, rumba, tango, "
         "waltz), or unknown; with the classifier's confidence",
         default="",
+    )
+    dance_style: bpy.props.EnumProperty(
+        name="Dance Style",
+        description="The style the dance is searched for: the style the music sounds like, or one you choose "
+        "(for a song the classifier names wrongly, or a waltz to a song in 4/4)",
+        items=[
+            ("music", "From the Music", "The style the music sounds like (the paper's method)"),
+            ("cha-cha", "Cha-cha", "Search for cha-cha material, whatever the music sounds like"),
+            ("rumba", "Rumba", "Search for rumba material, whatever the music sounds like"),
+            ("tango", "Tango", "Search for tango material, whatever the music sounds like"),
+            ("waltz", "Waltz", "Search for waltz material, whatever the music sounds like"),
+        ],
+        default="music",
     )
     song_error: bpy.props.StringProperty(name="Song problem", default="")
     song_analysing: bpy.props.BoolProperty(default=False, options={"SKIP_SAVE"})
@@ -529,6 +547,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             foot_lock=self.foot_lock,
             rate_limit=self.speed_range,
             leave_out=tuple(w.strip() for w in self.leave_out.split(",") if w.strip()),
+            style=self.dance_style,
         )
 
 

@@ -34,6 +34,7 @@ class MusicAnalysis:
     beat_activation: np.ndarray  # [N * 200] at 100 fps
     timings: dict = field(default_factory=dict)  # seconds per stage: decode, features, beats
     warnings: list = field(default_factory=list)
+    beats_per_bar: int = 0  # 3 or 4 as the downbeat decoder heard it (BeatNet's); 0: unknown
 
     @property
     def n_units(self) -> int:
@@ -48,6 +49,7 @@ class MusicAnalysis:
             "tempo_bpm": round(self.tempo_bpm, 2),
             "beats": int(len(self.beats)),
             "tracker": self.tracker,
+            "beats_per_bar": self.beats_per_bar,
             "timings": {k: round(v, 3) for k, v in self.timings.items()},
             "warnings": self.warnings,
         }
@@ -107,6 +109,7 @@ def analyze(path, tracker: str = DEFAULT_TRACKER, progress=None) -> MusicAnalysi
         beat_activation=bt.activation,
         timings={"decode": t1 - t0, "features": t2 - t1, "beats": t3 - t2},
         warnings=warnings,
+        beats_per_bar=bt.beats_per_bar if len(beats) >= 2 else 0,
     )
 
 

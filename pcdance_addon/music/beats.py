@@ -69,6 +69,9 @@ class BeatTrack:
     beats: np.ndarray  # seconds
     tempo_bpm: float
     tracker: str
+    # Beats in a bar (3 or 4) as the downbeat decoder heard the song; 0: unknown (a tracker that does
+    # not decode bars, or no beats).
+    beats_per_bar: int = 0
 
 
 # What to do when madmom is chosen but absent: no PC-Dance zip carries it, for its models' licence.
@@ -108,13 +111,16 @@ def track(
         # The DBN's observation model takes logs of beat, downbeat and 1 - both: keep them off 0.
         two = np.clip(probs[:, :2].astype(np.float64), 1e-6, None)
         two /= np.maximum(two.sum(axis=1, keepdims=True) / (1 - 1e-6), 1.0)
-        beats = _track_in_windows(BarDBN(beatnet.FPS), two, beatnet.FPS, _part(progress, NETWORK_SHARE, 1.0))
+        decoder = BarDBN(beatnet.FPS)
+        beats = _track_in_windows(decoder, two, beatnet.FPS, _part(progress, NETWORK_SHARE, 1.0))
+        bars = decoder.beats_per_bar()
         if pulse_contrast(act50, beats, beatnet.FPS) < MIN_PULSE_CONTRAST:
-            beats = np.zeros(0)
+            beats, bars = np.zeros(0), 0
         beats = beats + BEATNET_DELAY_SECONDS
         # Frame k of either rate is centred on k / fps seconds.
         act = np.interp(np.arange(n_frames) / FPS, np.arange(len(act50)) / beatnet.FPS, act50, right=0.0)
     elif tracker == "madmom":
+        bars = 0
         from madmom.features.beats import DBNBeatTrackingProcessor
 
         act = _madmom_activation(beat_audio, progress)
@@ -127,11 +133,12 @@ def track(
     else:
         import librosa
 
+        bars = 0
         act = _fit_length(onset / max(float(onset.max()), 1e-9), n_frames)
         _, frames = librosa.beat.beat_track(onset_envelope=onset, sr=FPS * 160, hop_length=160, units="frames")
         beats = np.asarray(frames, dtype=np.float64) / FPS
     beats = np.asarray(beats, dtype=np.float64)
-    return BeatTrack(act.astype(np.float32), beats, tempo_from_beats(beats), TRACKERS[tracker])
+    return BeatTrack(act.astype(np.float32), beats, tempo_from_beats(beats), TRACKERS[tracker], bars)
 
 
 def pulse_contrast(activation: np.ndarray, beats: np.ndarray, fps: int) -> float:
@@ -163,6 +170,8 @@ class BarDBN:
         )
         for hmm in self.processor.hmms:
             hmm.viterbi = FastViterbi(hmm)
+        # Beats decoded in bars of each length, over every call (one per DBN window).
+        self.bar_beats = dict.fromkeys(BEATS_PER_BAR, 0)
 
     def set_tick(self, tick) -> None:
         """Call ``tick(fraction)`` every few frames of the decoding (it may raise, to cancel)."""
@@ -174,7 +183,19 @@ class BarDBN:
         if not len(activations):
             return np.zeros(0)
         found = np.asarray(self.processor(activations))
-        return found[:, 0].astype(np.float64) if len(found) else np.zeros(0)
+        if not len(found):
+            return np.zeros(0)
+        # madmom decodes a window in one bar length: the beats' positions in the bar run 1 to it (a
+        # window with too few beats to fill a bar says nothing of its length).
+        length = int(found[:, 1].max())
+        if length in self.bar_beats:
+            self.bar_beats[length] += len(found)
+        return found[:, 0].astype(np.float64)
+
+    def beats_per_bar(self) -> int:
+        """The bar length most of the decoded beats were in (3 or 4), or 0 when none was decoded."""
+        length, count = max(self.bar_beats.items(), key=lambda kv: (kv[1], -kv[0]))
+        return length if count else 0
 
 
 def _part(progress, lo: float, hi: float):

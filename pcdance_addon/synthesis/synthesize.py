@@ -46,6 +46,7 @@ from .costs import (
 )
 from .graph import MotionGraph, adaptive_nodes, general_set, subgraph
 from .search import SearchResult, SearchWeights, alternatives, path_cost, viterbi
+from .song_style import FROM_MUSIC, check_style_choice, styled_music
 
 
 @dataclass
@@ -90,6 +91,10 @@ class SynthesisSettings:
     # Beyond the paper (PC-Dance's own, on by default): hold planted feet where they landed
     # (motion/foot_lock.py), after beat sync and before the anchors, on the canonical skeleton.
     foot_lock: bool = True
+    # Beyond the paper: the style the dance is searched for. "music" (the default) is the paper's:
+    # the song's own style embeddings. A style name moves them onto that style's centre
+    # (song_style.styled_music), for a song the classifier gets wrong or a dance in another style.
+    style: str = FROM_MUSIC
 
     def check(self) -> None:
         """Raise SettingError naming the first setting that cannot work."""
@@ -100,6 +105,7 @@ class SynthesisSettings:
         if not _within(self.variation, 0.0, 2.0):
             raise SettingError("variation", f"{self.variation} is not between 0 and 2")
         check_tracker(self.beat_tracker)
+        check_style_choice(self.style)
         if not _within(self.rate_limit, 1.05, 2.0):
             raise SettingError(
                 "speed range (rate_limit)",
@@ -218,6 +224,7 @@ def synthesize(
             where = f"{a.label} ({a.time:.2f} s)" if a.label else f"at {a.time:.2f} s"
             raise SettingError("anchor", f"{where} is outside the song (0 to {song_seconds:.2f} s)")
 
+    music_style = styled_music(music_style, s.style)
     nodes, sub, terms = _node_costs(db, graph, music_style, music_rhythm, dance_style, dance_rhythm, anchors, s)
     beats = usable_beats(music_beats, song_seconds) if s.beat_sync else None
     if beats is not None:

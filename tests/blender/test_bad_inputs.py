@@ -56,6 +56,7 @@ BATCH_ROWS = [
     (["--audio", "{song}", "--speed-range", "nan"], "speed range (rate_limit)': nan"),
     (["--audio", "{song}", "--preset", "louder"], "--preset louder"),
     (["--audio", "{song}", "--leave-out", "hiphop"], "'hiphop' matches no source"),
+    (["--audio", "{song}", "--style", "foxtrot"], "'style': 'foxtrot' is not one of music, cha-cha"),
     (["--audio", "{song}", "--seed", "-1"], "seed"),
     (["--audio", "{song}", "--resolution", "5x5"], "--resolution"),
     (["--audio", "{song}", "--blend", "{d}/missing.blend"], "missing.blend: file not found"),

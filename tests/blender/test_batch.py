@@ -113,6 +113,11 @@ def test_batch_names_the_beat_tracker_and_takes_another(installed, tmp_path):
     assert other.returncode == 0, other.stderr[-2000:]
     assert "beats by librosa" in other.stderr
     assert (tmp_path / "beatnet.bvh").read_bytes() != (tmp_path / "librosa.bvh").read_bytes()
+    # --style: the dance searched for a chosen style, not the music's, and the log says so.
+    waltz = _batch(installed, "--audio", SONG, "--style", "waltz", "--bvh", tmp_path / "waltz.bvh")
+    assert waltz.returncode == 0, waltz.stderr[-2000:]
+    assert "danced as waltz (chosen" in waltz.stderr
+    assert (tmp_path / "beatnet.bvh").read_bytes() != (tmp_path / "waltz.bvh").read_bytes()
 
 
 def test_batch_speed_range_bounds_the_warps_clock_and_the_log_says_so(installed, tmp_path):

@@ -304,6 +304,17 @@ def test_blender_cancelling_the_modal_generate_frees_the_button_and_stops_the_wo
     assert bpy.ops.pcdance.generate.poll() and obj.animation_data is None
 
 
+def test_the_panels_dance_styles_are_the_cores_and_reach_the_search(fresh_scene, installed):
+    song_style = importlib.import_module(f"{installed}.pcdance_addon.synthesis.song_style")
+    props = bpy.context.scene.pcdance
+    items = [item.identifier for item in props.bl_rna.properties["dance_style"].enum_items]
+    assert tuple(items) == song_style.STYLE_CHOICES
+    for name in items:
+        props.dance_style = name
+        assert props.synthesis_settings().style == name
+    props.dance_style = "music"
+
+
 def test_the_panels_defaults_and_bounds_are_the_cores(fresh_scene, installed):
     """A fresh scene's settings are SynthesisSettings' defaults, field by field (a default restated in
     ui/properties.py that drifts from the core fails here), and each bounded setting's limits in the

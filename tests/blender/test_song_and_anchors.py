@@ -4,6 +4,7 @@
 import importlib
 import math
 import os
+import re
 
 import bpy
 import numpy as np
@@ -30,10 +31,11 @@ def test_choosing_a_song_shows_its_duration_tempo_and_beats(fresh_scene):
     settings.song = str(SONG)
     assert abs(settings.song_duration - 12.0) < 0.05
     assert 60 < settings.song_tempo < 200 and settings.song_beats >= 12 and settings.song_error == ""
-    # The style line: one of the training data's four styles, with the classifier's confidence.
+    # The style line: one of the training data's four styles, with the classifier's confidence (or
+    # "unsure:" and the two likeliest), and the bar length it was told from.
     style = settings.song_style
-    assert style.startswith("Style: ") and style.split()[1] in ("cha-cha", "rumba", "tango", "waltz"), style
-    assert "% confidence" in style
+    assert re.fullmatch(r"Style: (unsure: )?(cha-cha|rumba|tango|waltz) \(?\d+ %.*", style), style
+    assert settings.song_beats_per_bar in (3, 4)
     assert bpy.ops.pcdance.analyse_song() == {"FINISHED"}
 
 

@@ -67,6 +67,7 @@ def test_a_farm_makes_the_good_rows_reports_the_broken_one_and_resumes(tmp_path)
         ("song,scene,seed,outputs,crowd,unison\nsong.ogg,,0,a.bvh,,4-8\n", "'unison' needs a crowd"),
         ("song,scene,seed,outputs,crowd,unison\nsong.ogg,,0,a.bvh,3,4-x\n", "'4-x' is not START-END"),
         ("song,scene,seed,outputs,crowd,unison\nsong.ogg,,0,a.bvh,3,8-4\n", "ends before it starts"),
+        ("song,scene,seed,outputs,style\nsong.ogg,,0,a.bvh,foxtrot\n", "'style' 'foxtrot' is not one of music"),
     ],
 )
 def test_a_bad_manifest_is_named_with_its_line(tmp_path, text, message, capsys):
@@ -96,3 +97,16 @@ def test_a_crowd_row_makes_a_file_per_dancer_in_unison_and_resumes(tmp_path):
     assert "in unison over 4.0 to 8.0 s" in (tmp_path / "logs" / "line-2.log").read_text()
     again = farm.run_farm(rows, tmp_path / "logs", workers=1, out=io.StringIO())
     assert again[0]["status"] == "skipped"
+
+
+def test_the_style_column_reaches_batch_mode_and_the_rows_key(tmp_path):
+    """A row's style goes to batch mode's --style and into its key, so a row whose style changed is
+    made again (planted defect this catches: a key without the style would skip it)."""
+    shutil.copy(SONG, tmp_path / "song.ogg")
+    path = tmp_path / "manifest.csv"
+    path.write_text("song,scene,seed,outputs,style\nsong.ogg,,0,a.bvh,waltz\nsong.ogg,,0,a.bvh,\n")
+    waltz, heard = farm.read_manifest(path)
+    assert waltz["style"] == "waltz" and heard["style"] == "music"
+    command = farm.batch_command(waltz)
+    assert command[command.index("--style") + 1] == "waltz" and "--style" not in farm.batch_command(heard)
+    assert farm.row_key(waltz) != farm.row_key(heard)

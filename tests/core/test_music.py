@@ -60,6 +60,37 @@ def test_fixture_analysis_shapes_and_ranges():
     assert set(a.timings) == {"decode", "features", "beats"}
 
 
+def bar_track(bpm: float, beats_per_bar: int, seconds: float = 30.0, sr: int = 44100) -> np.ndarray:
+    """Oom-pah-pah: a loud high click with a bass note on each bar's first beat, softer clicks on the rest."""
+    y = np.zeros(int(seconds * sr), dtype=np.float32)
+    t = np.arange(int(0.08 * sr)) / sr
+    beat, k = 60.0 / bpm, 0
+    while k * beat < seconds - 0.2:
+        down = k % beats_per_bar == 0
+        note = (1.0 if down else 0.4) * np.sin(2 * np.pi * (880 if down else 440) * t) * np.exp(-t / 0.02)
+        if down:
+            note += 0.8 * np.sin(2 * np.pi * 110 * t) * np.exp(-t / 0.05)
+        i = int(k * beat * sr)
+        y[i : i + len(t)] += note[: len(y) - i].astype(np.float32)
+        k += 1
+    return 0.5 * y
+
+
+def test_the_bar_decoder_hears_three_beats_a_bar_from_four(tmp_path):
+    """The meter the song-style classifier reads: BeatNet's downbeat decoder, bars of 3 against 4."""
+    found = {}
+    for per_bar in (3, 4):
+        path = tmp_path / f"bars{per_bar}.wav"
+        sf.write(path, bar_track(120, per_bar), 44100)
+        a = analyze(path)
+        found[per_bar] = a.beats_per_bar
+        assert a.summary()["beats_per_bar"] == a.beats_per_bar
+        assert a.tempo_bpm == pytest.approx(120, rel=0.02)
+    assert found == {3: 3, 4: 4}
+    # A tracker that decodes no bars says it does not know.
+    assert analyze(tmp_path / "bars3.wav", "librosa").beats_per_bar == 0
+
+
 @pytest.mark.parametrize("tracker", ["beatnet", "madmom"])
 @pytest.mark.parametrize("bpm", [60, 90, 120, 150, 180])
 def test_click_tracks_at_known_tempi(tmp_path, bpm, tracker):
