@@ -3,7 +3,7 @@
 
 import bpy
 
-from . import anchor_ops, bone_map_ops, crowd_ops, dancer_ops, database_ops, generate_ops, song_ops
+from . import anchor_ops, bone_map_ops, crowd_ops, dancer_ops, database_ops, generate_ops, song_ops, take_ops
 
 classes = (
     *song_ops.classes,
@@ -12,6 +12,7 @@ classes = (
     *anchor_ops.classes,
     *bone_map_ops.classes,
     *generate_ops.classes,
+    *take_ops.classes,
     *crowd_ops.classes,
 )
 

@@ -151,6 +151,7 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     from ..scene.action_writer import push_to_nla, write_action
     from ..scene.rig_binding import constrained_bones
     from ..scene.rigify_ik import bake_ik_controls, set_switches
+    from ..scene.takes import add_take
     from ..scene.timeline import fit_timing
     from .song_ops import NO_AUDIO, add_song_strip, set_beat_markers, song_strip_file
 
@@ -174,13 +175,14 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
         keep,
         settings.root_motion,
     )
+    add_take(obj, action, request.song, request.settings.seed, settings.preset, request.settings.style)
     if settings.rig_controls != "FK":
         frames = request.start_frame + np.arange(moved.quats.shape[0], dtype=np.float64)
         keys += bake_ik_controls(obj, action, frames, request.key_tolerance, keep)
     start = request.start_frame
     timed = fit_timing(scene, settings.scene_timing, song_end_frame(request.fps, motion.duration, start), start)
     r = dance.result
-    text = f"'{action.name}': {len(r.path)} units, {len(r.cuts)} cuts"
+    text = f"'{action.name}' (take {len(obj.pcdance_takes)}): {len(r.path)} units, {len(r.cuts)} cuts"
     if request.key_tolerance is not None:
         every = moved.quats.shape[0] * (4 * moved.quats.shape[1] + 3)
         text += f", {keys:,} keys ({every / max(keys, 1):.1f} times fewer than a key on every frame)"
@@ -390,8 +392,8 @@ class WorkerOperator:
 
 
 class PCDANCE_OT_generate(WorkerOperator, bpy.types.Operator):
-    """Analyse the song, search the motion database and write the dance into a new action on the active armature.
-    The previous action is kept. Esc cancels"""
+    """Analyse the song, search the motion database and write the dance into a new action on the active armature,
+    listed as a take. The previous action is kept. Esc cancels"""
 
     bl_idname = "pcdance.generate"
     bl_label = "Generate Dance"

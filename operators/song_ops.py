@@ -268,18 +268,84 @@ class PCDANCE_OT_add_song_to_scene(bpy.types.Operator):
         return {"FINISHED"}
 
 
+class PCDANCE_OT_use_sound_strip(bpy.types.Operator):
+    """Dance to the sequencer's active sound strip: its file becomes the song, and its start frame the
+    song start. Generate then leaves the strip as it is instead of adding the PC-Dance strip"""
+
+    bl_idname = "pcdance.use_sound_strip"
+    bl_label = "Use Active Sound Strip"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        editor = context.scene.sequence_editor
+        if editor is None or not any(s.type == "SOUND" for s in _all_strips(editor)):
+            cls.poll_message_set("The sequencer has no sound strip")
+            return False
+        return True
+
+    def execute(self, context):
+        scene = context.scene
+        strip = scene.sequence_editor.active_strip if scene.sequence_editor else None
+        if strip is None or strip.type != "SOUND":
+            self.report({"ERROR"}, "Select a sound strip in the sequencer (the active strip is the song)")
+            return {"CANCELLED"}
+        problem = sound_strip_problem(strip)
+        if problem:
+            self.report({"ERROR"}, problem)
+            return {"CANCELLED"}
+        settings = scene.pcdance
+        settings.song = os.path.normpath(bpy.path.abspath(strip.sound.filepath, library=strip.sound.library))
+        settings.song_start_frame = round(strip.frame_start)
+        settings.song_strip = strip.name  # after the song: choosing a song by hand forgets the strip
+        if settings.song_error:
+            self.report({"ERROR"}, f"Sound strip '{strip.name}': {settings.song_error}")
+            return {"CANCELLED"}
+        name = os.path.basename(settings.song)
+        self.report({"INFO"}, f"Dancing to strip '{strip.name}' ({name}) from frame {settings.song_start_frame}")
+        return {"FINISHED"}
+
+
+def sound_strip_problem(strip) -> str:
+    """Why a sound strip cannot be the song (its file is packed into the .blend, or missing), or ""."""
+    sound = strip.sound
+    if sound is None:
+        return f"Sound strip '{strip.name}' has no sound"
+    if sound.packed_file is not None:
+        return (
+            f"Sound strip '{strip.name}': its sound is packed into the .blend; unpack it (File > External Data > "
+            "Unpack Resources) so the song can be analysed"
+        )
+    path = bpy.path.abspath(sound.filepath, library=sound.library)
+    if not os.path.isfile(path):
+        return f"Sound strip '{strip.name}': its file {path} is missing"
+    return ""
+
+
 def _strips(editor):
     # Blender 4.4 added `strips`, 5.0 removed `sequences`.
     return editor.strips if hasattr(editor, "strips") else editor.sequences
 
 
+def _all_strips(editor):
+    """Every strip, inside meta strips too."""
+    return editor.strips_all if hasattr(editor, "strips_all") else editor.sequences_all
+
+
 def song_strip_file(scene) -> tuple[str, int] | None:
-    """The file the PC-Dance song strip plays (absolute) and the frame it starts at, or None without one."""
+    """The file the song strip plays (absolute) and the frame it starts at, or None without one: the
+    user's strip chosen with Use Active Sound Strip where it still exists, else the PC-Dance strip."""
     editor = scene.sequence_editor
-    strip = _strips(editor).get(STRIP_NAME) if editor is not None else None
+    if editor is None:
+        return None
+    own = scene.pcdance.song_strip
+    strip = _all_strips(editor).get(own) if own else None
+    if strip is None or strip.type != "SOUND":
+        strip = _strips(editor).get(STRIP_NAME)
     if strip is None or strip.sound is None:
         return None
-    return os.path.normpath(bpy.path.abspath(strip.sound.filepath)), int(strip.frame_start)
+    path = bpy.path.abspath(strip.sound.filepath, library=strip.sound.library)
+    return os.path.normpath(path), round(strip.frame_start)
 
 
 def add_song_strip(scene, path: str, sync: bool = True, start: int = SONG_START_FRAME):
@@ -320,4 +386,4 @@ def set_beat_markers(scene, beats, fps: float, start: int = SONG_START_FRAME) ->
     return len(beats)
 
 
-classes = (PCDANCE_OT_analyse_song, PCDANCE_OT_add_song_to_scene)
+classes = (PCDANCE_OT_analyse_song, PCDANCE_OT_add_song_to_scene, PCDANCE_OT_use_sound_strip)

@@ -11,6 +11,7 @@ import bpy
 import numpy as np
 
 from ..pcdance_addon.rig.rig_pose import BLENDER_AXES
+from .takes import keep_previous_action
 
 BONE_TIP = 0.08  # m: length of the leaf bones (head, wrists, toes), which have no child joint
 
@@ -88,7 +89,8 @@ def write_action(
     frame in ``keep_frames`` (0 = the first frame written: the beats, the anchors) on every curve.
     ``root_motion``: TRAVEL as danced, IN_PLACE without ground travel or turning, ROOT_BONE with them
     on the rig's top bone above the pelvis (rig/root_bone.py; SettingError where there is none).
-    The previous action stays in ``bpy.data`` (kept with a fake user) so nothing the user had is lost.
+    The previous action stays in ``bpy.data`` (a take by its take, the user's own with a fake user,
+    scene/takes.py), so nothing the user had is lost.
     Returns (action, the core's RetargetedMotion, keys written, bones switched to quaternions).
     """
     from ..pcdance_addon.motion.root_motion import in_place
@@ -229,8 +231,7 @@ LINEAR, BEZIER = 1, 2  # Keyframe.interpolation as foreach_set takes it
 def keyed_action(obj, name: str, frames: np.ndarray, groups):
     """A new action on ``obj`` with F-curves keyed on every frame (LINEAR), one group per (group name,
     data path, values [T, C]) with one F-curve per column. Returns (action, each group's F-curves)."""
-    if obj.animation_data and obj.animation_data.action:
-        obj.animation_data.action.use_fake_user = True
+    keep_previous_action(obj)
     action = bpy.data.actions.new(name)
     slot = None
     if hasattr(action, "slots"):

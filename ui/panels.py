@@ -71,6 +71,43 @@ class PCDANCE_PT_generate(_PCDancePanel, bpy.types.Panel):
                 col.label(text=part, icon="INFO" if k == 0 else "BLANK1")
 
 
+class PCDANCE_UL_takes(bpy.types.UIList):
+    """Takes: the action, and what it was made with."""
+
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index):
+        ad = data.animation_data
+        playing = ad is not None and item.action is not None and ad.action == item.action
+        row = layout.row(align=True)
+        row.label(text=item.name, icon="PLAY" if playing else ("ERROR" if item.action is None else "ACTION"))
+        style = "" if item.style in ("", "music") else f", {item.style}"
+        row.label(text=f"seed {item.seed}, {item.preset}{style}")
+
+
+class PCDANCE_PT_takes(_PCDancePanel, bpy.types.Panel):
+    bl_label = "Takes"
+    bl_parent_id = "PCDANCE_PT_main"
+
+    def draw(self, context):
+        layout = self.layout
+        obj = context.active_object
+        if obj is None or obj.type != "ARMATURE":
+            layout.label(text="Select an armature")
+            return
+        if not len(obj.pcdance_takes):
+            layout.label(text="Each Generate makes a take here")
+            return
+        row = layout.row()
+        row.template_list("PCDANCE_UL_takes", "", obj, "pcdance_takes", obj, "pcdance_take_index", rows=3)
+        col = row.column(align=True)
+        col.operator("pcdance.take_play", text="", icon="PLAY")
+        col.operator("pcdance.take_delete", text="", icon="REMOVE")
+        take = obj.pcdance_takes[min(obj.pcdance_take_index, len(obj.pcdance_takes) - 1)]
+        layout.label(text=f"{take.song}, {take.made}")
+        row = layout.row(align=True)
+        row.operator("pcdance.take_keep", icon="CHECKMARK")
+        row.operator("pcdance.take_next_seed", icon="FILE_REFRESH")
+
+
 class PCDANCE_PT_crowd(_PCDancePanel, bpy.types.Panel):
     bl_label = "Crowd"
     bl_parent_id = "PCDANCE_PT_main"
@@ -100,6 +137,9 @@ class PCDANCE_PT_song(_PCDancePanel, bpy.types.Panel):
         layout = self.layout
         settings = context.scene.pcdance
         layout.prop(settings, "song", text="")
+        if settings.song_strip:
+            layout.label(text=f"From sound strip '{settings.song_strip}'", icon="SEQUENCE")
+        layout.operator("pcdance.use_sound_strip", icon="SOUND")
         layout.prop(settings, "song_start_frame")
         if settings.song_analysing:
             row = layout.row()
@@ -252,9 +292,11 @@ classes = (
     PCDANCE_PT_song,
     PCDANCE_PT_anchors,
     PCDANCE_PT_generate,
+    PCDANCE_PT_takes,
     PCDANCE_PT_crowd,
     PCDANCE_PT_database,
     PCDANCE_PT_advanced,
     PCDANCE_UL_anchors,
     PCDANCE_UL_bone_map,
+    PCDANCE_UL_takes,
 )

@@ -22,6 +22,7 @@ def _song_changed(self, context):
     """
     from ..operators import song_ops
 
+    self.song_strip = ""  # a song chosen by hand is no longer the strip's (Use Active Sound Strip sets it after)
     if song_ops.analyse_on_worker():
         song_ops.start_song_analysis(context.scene)
     else:
@@ -58,6 +59,17 @@ class PCDanceAnchor(bpy.types.PropertyGroup):
         name="Enabled", description="Use this anchor when generating", default=True, update=_anchors_changed
     )
     bones: bpy.props.CollectionProperty(type=PCDanceAnchorBone)
+
+
+class PCDanceTake(bpy.types.PropertyGroup):
+    """One Generate's dance on this armature: its action and what it was made with (scene/takes.py)."""
+
+    action: bpy.props.PointerProperty(type=bpy.types.Action, name="Action", description="The take's dance")
+    song: bpy.props.StringProperty(name="Song", description="The song it was danced to")
+    seed: bpy.props.IntProperty(name="Seed", description="0: the best dance; another seed: a variation near it")
+    preset: bpy.props.StringProperty(name="Preset", description="The weight preset it was made with")
+    style: bpy.props.StringProperty(name="Dance Style", description="The dance style it was searched for")
+    made: bpy.props.StringProperty(name="Made", description="When it was generated")
 
 
 class PCDanceUnisonRange(bpy.types.PropertyGroup):
@@ -374,6 +386,12 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         description="Generate puts the song's beats on the timeline as markers 'PC-Dance beat N' (anchor markers stay)",
         default=False,
     )
+    song_strip: bpy.props.StringProperty(
+        name="Song Strip",
+        description="The sequencer's sound strip the song was taken from (Use Active Sound Strip); Generate "
+        "leaves it as it is rather than adding the PC-Dance strip",
+        default="",
+    )
     song_start_frame: bpy.props.IntProperty(
         name="Song Start",
         description="The scene frame the song, and so the dance, starts at: the dance, its song strip, beat "
@@ -551,7 +569,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         )
 
 
-classes = (PCDanceBoneMapItem, PCDanceAnchorBone, PCDanceAnchor, PCDanceUnisonRange, PCDanceSettings)
+classes = (PCDanceBoneMapItem, PCDanceAnchorBone, PCDanceAnchor, PCDanceTake, PCDanceUnisonRange, PCDanceSettings)
 
 
 def register():
@@ -562,9 +580,13 @@ def register():
     bpy.types.Object.pcdance_anchor_index = bpy.props.IntProperty(name="Active Anchor", default=0)
     bpy.types.Object.pcdance_bone_map = bpy.props.CollectionProperty(type=PCDanceBoneMapItem)
     bpy.types.Object.pcdance_bone_map_index = bpy.props.IntProperty(name="Active Joint", default=0)
+    bpy.types.Object.pcdance_takes = bpy.props.CollectionProperty(type=PCDanceTake)
+    bpy.types.Object.pcdance_take_index = bpy.props.IntProperty(name="Active Take", default=0)
 
 
 def unregister():
+    del bpy.types.Object.pcdance_take_index
+    del bpy.types.Object.pcdance_takes
     del bpy.types.Object.pcdance_bone_map_index
     del bpy.types.Object.pcdance_bone_map
     del bpy.types.Object.pcdance_anchor_index

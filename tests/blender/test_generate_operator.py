@@ -102,7 +102,9 @@ def test_undo_restores_the_previous_action(fresh_scene):
     assert bpy.ops.pcdance.generate() == {"FINISHED"}
     second = bpy.data.objects["PC-Dance Dancer"].animation_data.action.name
     bpy.ops.ed.undo_push(message="Generate Dance")
-    assert second != first and bpy.data.actions[first].use_fake_user  # kept, reachable
+    # Kept and reachable: its take holds it (a user Blender counts), with no fake user piling up.
+    takes = [t.action.name for t in bpy.data.objects["PC-Dance Dancer"].pcdance_takes]
+    assert second != first and takes == [first, second] and not bpy.data.actions[first].use_fake_user
     bpy.ops.ed.undo()
     obj = bpy.data.objects["PC-Dance Dancer"]
     assert obj.animation_data.action.name == first

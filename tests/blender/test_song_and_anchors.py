@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from mathutils import Quaternion, Vector
 
+from tests.blender.keys import fcurves
 from tests.conftest import FIXTURES
 
 SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
@@ -345,3 +346,38 @@ def test_an_anchor_on_an_ik_leg_stores_the_pose_as_it_is_seen(fresh_scene):
         obj.pose.bones[name].rotation_quaternion = stored[name].rotation
     bpy.context.view_layer.update()
     assert np.linalg.norm(np.array(obj.matrix_world @ obj.pose.bones["l_ankle"].head) - seen_ankle) < 1e-4
+
+
+def test_a_sound_strip_already_in_the_sequencer_can_be_the_song(fresh_scene, tmp_path):
+    """Use Active Sound Strip: the strip's file is the song and its start the song start; Generate then
+    dances there and adds no second strip. A strip whose file is missing is refused by name."""
+    import shutil
+
+    scene = bpy.context.scene
+    obj = _dancer()
+    assert not bpy.ops.pcdance.use_sound_strip.poll()  # no sequencer, no sound strip
+    if not AUDIO:
+        pytest.skip("this Blender has no audio: it cannot make a sound strip")
+    editor = scene.sequence_editor_create()
+    mine = _strips(scene).new_sound("My Song", str(SONG), 2, 25)
+    editor.active_strip = mine
+    assert bpy.ops.pcdance.use_sound_strip() == {"FINISHED"}
+    settings = scene.pcdance
+    assert os.path.samefile(settings.song, SONG) and settings.song_start_frame == 25
+    assert settings.song_strip == "My Song" and settings.song_duration > 11
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    assert [s.name for s in _strips(scene)] == ["My Song"]  # the user's strip plays it: none added
+    curve = fcurves(obj.animation_data.action).find('pose.bones["pelvis"].location', index=0)
+    assert curve.keyframe_points[0].co[0] == 25  # the dance starts where the strip does
+    # A song chosen by hand is no longer the strip's.
+    settings.song = str(SONG)
+    assert settings.song_strip == ""
+    # A strip whose file has gone: refused by name, and the song chosen stays.
+    gone = tmp_path / "gone.ogg"
+    shutil.copy(SONG, gone)
+    lost = _strips(scene).new_sound("Lost", str(gone), 3, 1)
+    gone.unlink()
+    editor.active_strip = lost
+    with pytest.raises(RuntimeError, match="Sound strip 'Lost': its file .*gone.ogg is missing"):
+        bpy.ops.pcdance.use_sound_strip()
+    assert os.path.samefile(settings.song, SONG) and settings.song_strip == ""
