@@ -3,7 +3,17 @@
 
 import bpy
 
-from . import anchor_ops, bone_map_ops, crowd_ops, dancer_ops, database_ops, generate_ops, song_ops, take_ops
+from . import (
+    anchor_ops,
+    bone_map_ops,
+    crowd_ops,
+    dancer_ops,
+    database_ops,
+    generate_ops,
+    preset_ops,
+    song_ops,
+    take_ops,
+)
 
 classes = (
     *song_ops.classes,
@@ -13,6 +23,7 @@ classes = (
     *bone_map_ops.classes,
     *generate_ops.classes,
     *take_ops.classes,
+    *preset_ops.classes,
     *crowd_ops.classes,
 )
 

@@ -5,6 +5,7 @@ anchors, generate, crowd, database, advanced."""
 import bpy
 
 from .preferences import tracker_label
+from .properties import ADVANCED_WEIGHTS, PRESET_SUBDIR
 
 
 class _PCDancePanel:
@@ -247,6 +248,15 @@ class PCDANCE_PT_anchors(_PCDancePanel, bpy.types.Panel):
         col.operator("pcdance.update_anchor", text="", icon="FILE_REFRESH")
 
 
+class PCDANCE_MT_presets(bpy.types.Menu):
+    """The user's own presets of the Advanced settings (Blender's preset files, scripts/presets/pc_dance)."""
+
+    bl_label = "My Presets"
+    preset_subdir = PRESET_SUBDIR
+    preset_operator = "script.execute_preset"
+    draw = bpy.types.Menu.draw_preset
+
+
 class PCDANCE_PT_advanced(_PCDancePanel, bpy.types.Panel):
     bl_label = "Advanced"
     bl_parent_id = "PCDANCE_PT_main"
@@ -256,31 +266,23 @@ class PCDANCE_PT_advanced(_PCDancePanel, bpy.types.Panel):
         layout = self.layout
         layout.use_property_split = True
         settings = context.scene.pcdance
-        layout.prop(settings, "preset")  # first: it sets the weights below
-        for name in ("seed", "variation", "alternative", "theta", "general_fraction", "delta", "blend_frames"):
-            layout.prop(settings, name)
-        row = layout.row()
+        # First: the presets set everything below. The built-in weight presets, then the user's own.
+        layout.prop(settings, "preset")
+        row = layout.row(align=True)
+        row.menu("PCDANCE_MT_presets", text=PCDANCE_MT_presets.bl_label)
+        row.operator("pcdance.add_preset", text="", icon="ADD")
+        row.operator("pcdance.add_preset", text="", icon="REMOVE").remove_active = True
+        col = layout.column(heading="Variations", align=True)
+        for name in ("seed", "variation", "alternative"):
+            col.prop(settings, name)
+        col = layout.column(heading="Material", align=True)
+        for name in ("theta", "general_fraction", "delta", "blend_frames"):
+            col.prop(settings, name)
+        row = col.row()
         row.active = settings.beat_sync  # it shapes the warp only
         row.prop(settings, "speed_range")
-        col = layout.column(heading="Cost Weights", align=True)
-        for name in (
-            "lambda_style",
-            "lambda_rhythm",
-            "lambda_carry",
-            "lambda_transition",
-            "lambda_consistency",
-            "lambda_range",
-            "lambda_repetition",
-            "repetition_alpha",
-            "repetition_window",
-            "mirror_repeat",
-            "song_repeat",
-            "lambda_stretch",
-            "stretch_beta",
-            "lambda_anchor",
-            "lambda_tempo",
-            "lambda_energy",
-        ):
+        col = layout.column(heading="The Search Favours", align=True)
+        for name in ADVANCED_WEIGHTS:
             col.prop(settings, name)
 
 
@@ -299,4 +301,5 @@ classes = (
     PCDANCE_UL_anchors,
     PCDANCE_UL_bone_map,
     PCDANCE_UL_takes,
+    PCDANCE_MT_presets,
 )

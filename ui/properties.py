@@ -13,6 +13,30 @@ from ..pcdance_addon.rig.key_reduction import KeyTolerance
 KEYS = KeyTolerance()  # Key Reduction's defaults, defined once in the core
 
 
+# The Advanced panel's weights, in the order it shows them, and what a user preset saves: those and
+# the material settings (not the seed or the alternative: each take's own choice).
+ADVANCED_WEIGHTS = (
+    "lambda_consistency",
+    "lambda_style",
+    "lambda_rhythm",
+    "lambda_tempo",
+    "lambda_energy",
+    "lambda_transition",
+    "lambda_carry",
+    "lambda_range",
+    "lambda_repetition",
+    "repetition_alpha",
+    "repetition_window",
+    "mirror_repeat",
+    "song_repeat",
+    "lambda_stretch",
+    "stretch_beta",
+    "lambda_anchor",
+)
+PRESET_SETTINGS = ("variation", "theta", "general_fraction", "delta", "blend_frames", "speed_range", *ADVANCED_WEIGHTS)
+PRESET_SUBDIR = "pc_dance"  # the user's presets: Blender's scripts/presets/pc_dance
+
+
 def _song_changed(self, context):
     """Choosing a song analyses it, so its duration, tempo and beats show in the panel.
 
@@ -199,25 +223,26 @@ class PCDanceSettings(bpy.types.PropertyGroup):
     )
     # Advanced: the paper's parameters, defaults as in the paper (see SynthesisSettings).
     theta: bpy.props.FloatProperty(
-        name="Song Similarity (theta)",
-        description="Eq. 10: a database unit stays in the graph when its style is at least this similar to the "
-        "song's (cosine). Lower keeps more units: more variety, less style",
+        name="Material Filter",
+        description="theta (eq. 10; paper 0.95): a database unit stays in the graph when its style is at "
+        "least this similar to the song's (cosine). Lower keeps more units: more variety, less style",
         default=0.95,
         min=-1.0,
         max=1.0,
     )
     general_fraction: bpy.props.FloatProperty(
-        name="General Set",
-        description="Share of the best-connected units always kept in the graph, so it never falls apart",
+        name="Always-Usable Share",
+        description="The general set I^0 (eq. 10): share of the best-connected units always kept in the "
+        "graph, so it never falls apart",
         default=0.1,
         min=0.0,
         max=1.0,
         subtype="FACTOR",
     )
     delta: bpy.props.FloatProperty(
-        name="Transition Threshold (delta, cm)",
-        description="Eq. 2: two units may follow each other when the pose gap between them is at most this. "
-        "Higher gives more choices and rougher cuts",
+        name="Largest Cut Jump (cm)",
+        description="delta (eq. 2; paper 20 cm): two units may follow each other when the pose gap between "
+        "them is at most this. Higher gives more choices and rougher cuts",
         default=20.0,
         min=0.1,
         soft_max=100.0,
@@ -231,56 +256,56 @@ class PCDanceSettings(bpy.types.PropertyGroup):
     # The weights of eq. 17, defaults the paper's (section 5.1). Every term with a unit of its own is
     # divided by its spread first (a departure from the paper, see synthesis/costs.py).
     lambda_style: bpy.props.FloatProperty(
-        name="Style",
+        name="Match Song Style",
         description="lambda1 (eq. 12; paper 1): weight of the style distance to the song",
         default=1.0,
         min=0.0,
     )
     lambda_rhythm: bpy.props.FloatProperty(
-        name="Rhythm",
+        name="Match Song Rhythm",
         description="lambda2 (eq. 12; paper 10): weight of the rhythm distance to the song",
         default=10.0,
         min=0.0,
     )
     lambda_carry: bpy.props.FloatProperty(
-        name="Carry",
+        name="Memory of Earlier Steps",
         description="lambda3 (eq. 17; paper 1): how much of the cost so far each step carries on",
         default=1.0,
         min=0.0,
         max=1.0,
     )
     lambda_transition: bpy.props.FloatProperty(
-        name="Transition",
+        name="Smooth Cuts",
         description="lambda4 (eq. 17; paper 2): weight of the pose gap at each cut",
         default=2.0,
         min=0.0,
     )
     lambda_consistency: bpy.props.FloatProperty(
-        name="Consistency",
+        name="Match the Song",
         description="lambda5 (eq. 17; paper 1): weight of the style and rhythm distances together",
         default=1.0,
         min=0.0,
     )
     lambda_range: bpy.props.FloatProperty(
-        name="Range of Motion",
+        name="Stay Near the Start",
         description="lambda6 (eq. 17; paper 10): keeps the dancer near where it started",
         default=10.0,
         min=0.0,
     )
     lambda_repetition: bpy.props.FloatProperty(
-        name="Repetition",
+        name="Avoid Repeats",
         description="lambda7 (eq. 17; paper 1): weight against using a unit again within the window",
         default=1.0,
         min=0.0,
     )
     repetition_alpha: bpy.props.FloatProperty(
-        name="Repetition Scale (alpha)",
+        name="Repeat Penalty",
         description="alpha (eq. 15; paper 100): the cost of each repeat within the window",
         default=100.0,
         min=0.0,
     )
     repetition_window: bpy.props.IntProperty(
-        name="Repetition Window (p)",
+        name="Repeat Memory (units)",
         description=(
             "p (eq. 15), in 2-s units: how far back a unit played again counts as a repeat. PC-Dance's own 8, "
             "the paper gives no value; 0: the whole song"
@@ -310,19 +335,19 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         min=0.0,
     )
     lambda_stretch: bpy.props.FloatProperty(
-        name="Limb Stretch",
+        name="Open, Extended Poses",
         description="lambda8 (eq. 17; paper 10): favours units with lively, extended limbs",
         default=10.0,
         min=0.0,
     )
     stretch_beta: bpy.props.FloatProperty(
-        name="Stretch Scale (beta)",
+        name="Open Pose Scale",
         description="beta (eq. 16; paper 100): scales the stretch term (it cancels once the term is in spreads)",
         default=100.0,
         min=0.0,
     )
     lambda_anchor: bpy.props.FloatProperty(
-        name="Anchor Pose",
+        name="Reach Anchor Poses",
         description="lambda9 (eq. 17; paper 100): how strongly the search picks units that hold the anchor poses",
         default=100.0,
         min=0.0,
