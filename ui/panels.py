@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The PC-Dance sidebar panels (3D View, tab "PC-Dance"), in workflow order: dancer, bone map, song,
-anchors, generate, crowd, database, advanced."""
+anchors, generate, takes, crowd, database, advanced."""
 
 import bpy
 
@@ -16,7 +16,7 @@ class _PCDancePanel:
 
 class PCDANCE_PT_main(_PCDancePanel, bpy.types.Panel):
     """The PC-Dance tab: its sub-panels in workflow order (Dancer, Bone Map, Song, Anchor Poses,
-    Generate, Crowd, Motion Database, Advanced), and a running generation's progress on top."""
+    Generate, Takes, Crowd, Motion Database, Advanced), and a running generation's progress on top."""
 
     bl_label = "PC-Dance"
     bl_idname = "PCDANCE_PT_main"

@@ -37,7 +37,17 @@ def test_the_panels_come_in_workflow_order(fresh_scene, installed):
     panels = importlib.import_module(f"{installed}.ui.panels")
     subpanels = [c for c in panels.classes if getattr(c, "bl_parent_id", "") == "PCDANCE_PT_main"]
     labels = [c.bl_label for c in subpanels]
-    assert labels == ["Dancer", "Bone Map", "Song", "Anchor Poses", "Generate", "Crowd", "Motion Database", "Advanced"]
+    assert labels == [
+        "Dancer",
+        "Bone Map",
+        "Song",
+        "Anchor Poses",
+        "Generate",
+        "Takes",
+        "Crowd",
+        "Motion Database",
+        "Advanced",
+    ]
     assert all(hasattr(bpy.types, c.__name__) for c in subpanels)
     assert "DEFAULT_CLOSED" not in getattr(panels.PCDANCE_PT_dancer, "bl_options", set())
 
