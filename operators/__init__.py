@@ -11,6 +11,7 @@ from . import (
     database_ops,
     generate_ops,
     preset_ops,
+    regenerate_ops,
     song_ops,
     take_ops,
 )
@@ -24,6 +25,7 @@ classes = (
     *generate_ops.classes,
     *take_ops.classes,
     *preset_ops.classes,
+    *regenerate_ops.classes,
     *crowd_ops.classes,
 )
 

@@ -137,6 +137,34 @@ def delivered_motion(settings, motion):
     return in_place(motion) if settings.root_motion == "IN_PLACE" else motion
 
 
+def write_dance(obj, request: Request, dance, settings, name: str):
+    """The dance into a new action on ``obj`` as the scene's After Generate options ask (Key
+    Reduction, Root Motion, Rig Controls); returns (action, retargeted motion, keys, bones switched
+    to quaternions)."""
+    from ..scene.action_writer import write_action
+    from ..scene.rigify_ik import bake_ik_controls
+
+    # Key Reduction keeps a key on every beat and every anchor (frames from the song's start).
+    keep = [round(t * request.fps) for t in dance.analysis.beats] + [
+        round(a.time * request.fps) for a in request.anchors
+    ]
+    action, moved, keys, switched = write_action(
+        obj,
+        dance.result.motion,
+        request.fps,
+        name,
+        request.binding,
+        request.start_frame,
+        request.key_tolerance,
+        keep,
+        settings.root_motion,
+    )
+    if settings.rig_controls != "FK":
+        frames = request.start_frame + np.arange(moved.quats.shape[0], dtype=np.float64)
+        keys += bake_ik_controls(obj, action, frames, request.key_tolerance, keep)
+    return action, moved, keys, switched
+
+
 def apply_result(context, request: Request, dance, seconds: float) -> str:
     """Write the dance into a new action on the armature, set the frame range; returns the report.
 
@@ -148,9 +176,9 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     from ..pcdance_addon.motion.foot_lock import describe_feet
     from ..pcdance_addon.rig.root_bone import root_bone
     from ..pcdance_addon.synthesis.beat_sync import describe_sync
-    from ..scene.action_writer import push_to_nla, write_action
+    from ..scene.action_writer import push_to_nla
     from ..scene.rig_binding import constrained_bones
-    from ..scene.rigify_ik import bake_ik_controls, set_switches
+    from ..scene.rigify_ik import set_switches
     from ..scene.takes import add_take
     from ..scene.timeline import fit_timing
     from .song_ops import NO_AUDIO, add_song_strip, set_beat_markers, song_strip_file
@@ -159,26 +187,8 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     settings = scene.pcdance
     obj = bpy.data.objects[request.armature]
     motion = dance.result.motion
-    name = f"Dance {Path(request.song).stem}"
-    # Key Reduction keeps a key on every beat and every anchor (frames from the song's start).
-    keep = [round(t * request.fps) for t in dance.analysis.beats] + [
-        round(a.time * request.fps) for a in request.anchors
-    ]
-    action, moved, keys, switched = write_action(
-        obj,
-        motion,
-        request.fps,
-        name,
-        request.binding,
-        request.start_frame,
-        request.key_tolerance,
-        keep,
-        settings.root_motion,
-    )
+    action, moved, keys, switched = write_dance(obj, request, dance, settings, f"Dance {Path(request.song).stem}")
     add_take(obj, action, request.song, request.settings.seed, settings.preset, request.settings.style)
-    if settings.rig_controls != "FK":
-        frames = request.start_frame + np.arange(moved.quats.shape[0], dtype=np.float64)
-        keys += bake_ik_controls(obj, action, frames, request.key_tolerance, keep)
     start = request.start_frame
     timed = fit_timing(scene, settings.scene_timing, song_end_frame(request.fps, motion.duration, start), start)
     r = dance.result

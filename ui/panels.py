@@ -107,6 +107,14 @@ class PCDANCE_PT_takes(_PCDancePanel, bpy.types.Panel):
         row = layout.row(align=True)
         row.operator("pcdance.take_keep", icon="CHECKMARK")
         row.operator("pcdance.take_next_seed", icon="FILE_REFRESH")
+        col = layout.column(heading="Regenerate", align=True)
+        settings = context.scene.pcdance
+        col.prop(settings, "regenerate_use_preview")
+        row = col.row(align=True)
+        row.active = not (settings.regenerate_use_preview and context.scene.use_preview_range)
+        row.prop(settings, "regenerate_start")
+        row.prop(settings, "regenerate_end")
+        col.operator("pcdance.regenerate_range", icon="FILE_REFRESH")
 
 
 class PCDANCE_PT_crowd(_PCDancePanel, bpy.types.Panel):

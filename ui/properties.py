@@ -411,6 +411,15 @@ class PCDanceSettings(bpy.types.PropertyGroup):
         description="Generate puts the song's beats on the timeline as markers 'PC-Dance beat N' (anchor markers stay)",
         default=False,
     )
+    regenerate_start: bpy.props.IntProperty(
+        name="From", description="First frame Regenerate Range dances anew", default=1
+    )
+    regenerate_end: bpy.props.IntProperty(name="To", description="Last frame Regenerate Range dances anew", default=120)
+    regenerate_use_preview: bpy.props.BoolProperty(
+        name="Use Preview Range",
+        description="Regenerate the timeline's preview range (where one is set) instead of From and To",
+        default=False,
+    )
     song_strip: bpy.props.StringProperty(
         name="Song Strip",
         description="The sequencer's sound strip the song was taken from (Use Active Sound Strip); Generate "
