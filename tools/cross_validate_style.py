@@ -30,7 +30,6 @@ the test split, so the embedding models see those songs' embeddings as the encod
 """
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -38,8 +37,9 @@ import numpy as np
 
 from pcdance_addon.files import write_text_atomic
 from pcdance_addon.synthesis.song_style import STYLE_NAMES, bars_of_three, song_inputs, tempo_angle
-from tools.shared_data import REPO
+from tools.shared_data import REPO, needs_data
 from tools.style_song_features import DEFAULT_OUT as DEFAULT_FEATURES
+from tools.style_song_features import load_features, test_split_songs
 
 LETTERS = tuple(STYLE_NAMES)
 C_GRID = (0.1, 1.0, 10.0)
@@ -351,18 +351,14 @@ def run(features, test_names=(), progress=print) -> tuple[str, float]:
     return report(features, cv, cv3, test_names), choose_unsure(features, cv, test_names)
 
 
+@needs_data
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--features", type=Path, default=DEFAULT_FEATURES)
     parser.add_argument("--out", type=Path, default=REPO / "build" / "style_cv.md")
     args = parser.parse_args(argv)
-    if not args.features.exists():
-        print(f"{args.features}: not found (run python -m tools.style_song_features first)", file=sys.stderr)
-        return 2
-    with np.load(args.features) as f:
-        features = {k: f[k] for k in f.files}
-    test = json.loads((REPO / "tools" / "split.json").read_text())["test"]
-    text, _ = run(features, test)
+    features = load_features(args.features)
+    text, _ = run(features, sorted(test_split_songs()))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     write_text_atomic(args.out, text)
     print(text)

@@ -18,7 +18,6 @@ cross-validation, then the test songs, read once, through the add-on's own code 
 """
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -36,10 +35,9 @@ from tools.cross_validate_style import (
     song_units,
     standardisation,
 )
-from tools.shared_data import REPO
+from tools.shared_data import REPO, needs_data
 from tools.style_song_features import DEFAULT_OUT as DEFAULT_FEATURES
-
-SPLIT_FILE = REPO / "tools" / "split.json"
+from tools.style_song_features import SPLIT_FILE, load_features, test_split_songs
 
 
 def fit(features, train: np.ndarray) -> dict:
@@ -132,18 +130,15 @@ def card(arrays: dict, cv_text: str, rows: list[dict], train_count: int, head_pa
     return "\n".join(lines) + "\n"
 
 
+@needs_data
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--features", type=Path, default=DEFAULT_FEATURES)
     parser.add_argument("--split", type=Path, default=SPLIT_FILE)
     parser.add_argument("--out", type=Path, default=REPO / "models")
     args = parser.parse_args(argv)
-    if not args.features.exists():
-        print(f"{args.features}: not found (run python -m tools.style_song_features first)", file=sys.stderr)
-        return 2
-    with np.load(args.features) as f:
-        features = {k: f[k] for k in f.files}
-    test_names = set(json.loads(args.split.read_text())["test"])
+    features = load_features(args.features)
+    test_names = test_split_songs(args.split)
     test = np.array([str(n) in test_names for n in features["names"]])
     cv_text, threshold = run(features, sorted(test_names))
     arrays = fit(features, ~test)

@@ -12,7 +12,6 @@ centres are from one another, against how far the songs of one style lie from th
 """
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -20,10 +19,9 @@ import numpy as np
 
 from pcdance_addon.files import atomic_write, write_text_atomic
 from pcdance_addon.synthesis.song_style import PROTOTYPE_FILE, STYLE_NAMES
-from tools.shared_data import REPO
+from tools.shared_data import REPO, needs_data
 from tools.style_song_features import DEFAULT_OUT as DEFAULT_FEATURES
-
-SPLIT_FILE = REPO / "tools" / "split.json"
+from tools.style_song_features import SPLIT_FILE, load_features, test_split_songs
 
 
 def song_means(features) -> np.ndarray:
@@ -69,18 +67,15 @@ def card(letters, counts, table, spread) -> str:
     return "\n".join(lines) + "\n"
 
 
+@needs_data
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--features", type=Path, default=DEFAULT_FEATURES)
     parser.add_argument("--split", type=Path, default=SPLIT_FILE)
     parser.add_argument("--out", type=Path, default=REPO / "models")
     args = parser.parse_args(argv)
-    if not args.features.exists():
-        print(f"{args.features}: not found (run python -m tools.style_song_features first)", file=sys.stderr)
-        return 2
-    with np.load(args.features) as f:
-        features = {k: f[k] for k in f.files}
-    test = set(json.loads(args.split.read_text())["test"])
+    features = load_features(args.features)
+    test = test_split_songs(args.split)
     names, styles = features["names"], features["styles"]
     keep = np.array([n not in test for n in names])
     means = song_means(features)

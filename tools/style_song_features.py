@@ -11,6 +11,7 @@ name. The file never ships (it holds features of songs that may not).
 """
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -23,6 +24,20 @@ from pcdance_addon.synthesis.song_style import AUDIBLE_LEVEL
 from tools.shared_data import REPO, data_set, needs_data
 
 DEFAULT_OUT = REPO / "build" / "style_songs.npz"
+SPLIT_FILE = REPO / "tools" / "split.json"
+
+
+def load_features(path=DEFAULT_OUT) -> dict:
+    """The song features file's arrays; FileNotFoundError naming it when it is not made yet."""
+    if not Path(path).exists():
+        raise FileNotFoundError(f"{path}: not found (run python -m tools.style_song_features first)")
+    with np.load(path) as f:
+        return {k: f[k] for k in f.files}
+
+
+def test_split_songs(split=SPLIT_FILE) -> set[str]:
+    """The names of the test split's dances (tools/split.json), kept for reporting."""
+    return set(json.loads(Path(split).read_text())["test"])
 
 
 def song_features(folder: Path) -> dict:
