@@ -104,17 +104,23 @@ def unit_probabilities(style_embedding: np.ndarray, models_dir=None) -> tuple[np
 def load_song_model(models_dir: str | None = None) -> dict:
     """The song stage: weight [classes, classes + 3], bias, the inputs' mean and scale, and the "unsure" threshold."""
     path = Path(models_dir or MODELS_DIR) / HEAD_FILE
-    load_head(models_dir)  # the file's own checks first
-    with np.load(path) as f:
-        if "song_weight" not in f.files:
-            raise InputFileError(path, "has no song-level classifier (an older file: run make train, or reinstall)")
-        model = {k: f[k].astype(np.float64) for k in ("song_weight", "song_bias", "song_mean", "song_scale")}
-        model["unsure_below"] = float(f["unsure_below"])
-    n = len(load_head(models_dir)[2])
-    if model["song_weight"].shape != (n, n + SONG_EXTRA_INPUTS) or model["song_mean"].shape != (n + SONG_EXTRA_INPUTS,):
+    _, _, classes = load_head(models_dir)  # the file's own checks first
+    keys = ("song_weight", "song_bias", "song_mean", "song_scale", "unsure_below")
+    try:
+        with np.load(path) as f:
+            if "song_weight" not in f.files:
+                raise InputFileError(path, "has no song-level classifier (an older file: run make train, or reinstall)")
+            model = {k: f[k].astype(np.float64) for k in keys}
+    except InputFileError:
+        raise
+    except Exception as exc:  # a key missing or a damaged array, whichever numpy meets first
+        raise InputFileError(path, f"not a readable song-level classifier ({type(exc).__name__})") from None
+    model["unsure_below"] = float(model["unsure_below"])
+    n, width = len(classes), len(classes) + SONG_EXTRA_INPUTS
+    shapes_ok = model["song_weight"].shape == (n, width) and model["song_mean"].shape == (width,)
+    if not shapes_ok or not all(np.isfinite(v).all() for v in model.values()):
         raise InputFileError(
-            path,
-            f"song-level classifier of shape {model['song_weight'].shape}, expected [{n}, {n + SONG_EXTRA_INPUTS}]",
+            path, f"song-level classifier of shape {model['song_weight'].shape}, expected [{n}, {width}]"
         )
     return model
 

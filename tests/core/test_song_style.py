@@ -146,4 +146,12 @@ def test_an_older_classifier_file_without_the_song_stage_is_named(tmp_path):
     with pytest.raises(InputFileError, match="music_style_head.npz.*has no song-level classifier"):
         song_style.song_style(np.zeros((2, 32)), np.zeros((2, 2, 200)), 8, 100.0, 4, models_dir=tmp_path)
     song_style.load_song_model.cache_clear()
+    # One with the song stage's weights but not the rest: named, not a KeyError.
+    with np.load(MODELS_DIR / song_style.HEAD_FILE) as f:
+        partial = {k: f[k] for k in f.files if k != "unsure_below"}
+    np.savez(tmp_path / song_style.HEAD_FILE, **partial)
+    song_style.load_head.cache_clear()
+    with pytest.raises(InputFileError, match="music_style_head.npz.*not a readable song-level classifier"):
+        song_style.song_style(np.zeros((2, 32)), np.zeros((2, 2, 200)), 8, 100.0, 4, models_dir=tmp_path)
+    song_style.load_song_model.cache_clear()
     song_style.load_head.cache_clear()
