@@ -7,6 +7,7 @@ each edge (``scene/range_splice.py``, ``synthesis/regenerate.py``), in a copy of
 that becomes a new take: the old take stays, to compare or to go back to.
 """
 
+import os
 import time
 from dataclasses import dataclass
 
@@ -46,6 +47,11 @@ def gather_range(context) -> RangeRequest:
     if take.action is None:
         raise UserError(f"Take '{take.name}' has no action any more: choose another take")
     request = gather(context, obj)
+    if take.song and os.path.basename(request.song) != take.song:
+        raise UserError(
+            f"Take '{take.name}' was danced to {take.song}, not {os.path.basename(request.song)}: choose that song "
+            "to regenerate part of it"
+        )
     request.settings.seed = take.seed + 1
     start, end = regenerate_frames(context.scene)
     last = int(round(take.action.frame_range[1]))

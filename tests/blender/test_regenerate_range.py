@@ -68,7 +68,7 @@ def test_regenerating_frames_100_to_200_keeps_every_key_outside_90_to_210(take):
     assert "frames 100-200 regenerated" in bpy.context.scene.pcdance.last_report
 
 
-def test_a_range_outside_the_dance_or_shorter_than_a_unit_is_refused_and_nothing_changes(take):
+def test_a_range_outside_the_dance_or_shorter_than_a_unit_is_refused_and_nothing_changes(take, tmp_path):
     obj, settings = take, bpy.context.scene.pcdance
     actions = set(bpy.data.actions.keys())
     settings.regenerate_start, settings.regenerate_end = 250, 400
@@ -82,6 +82,15 @@ def test_a_range_outside_the_dance_or_shorter_than_a_unit_is_refused_and_nothing
     scene.use_preview_range, scene.frame_preview_start, scene.frame_preview_end = True, 5, 10
     settings.regenerate_use_preview = True
     with pytest.raises(RuntimeError, match="frames 5 to 10 are 6 frames"):
+        bpy.ops.pcdance.regenerate_range()
+    # Another song than the take's: the new range would dance to other music.
+    import shutil
+
+    other = tmp_path / "other.ogg"
+    shutil.copy(SONG, other)
+    settings.regenerate_use_preview, settings.regenerate_start, settings.regenerate_end = False, 100, 200
+    settings.song = str(other)
+    with pytest.raises(RuntimeError, match="was danced to xmoto_madeirastew_trim.ogg, not other.ogg"):
         bpy.ops.pcdance.regenerate_range()
     assert set(bpy.data.actions.keys()) == actions and len(obj.pcdance_takes) == 1
 
