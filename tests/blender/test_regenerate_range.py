@@ -2,6 +2,8 @@
 """Regenerate Range: frames 100 to 200 of a take danced anew, every key outside 90 to 210 the take's
 own, the crossfade continuous, and a new take beside the old."""
 
+import importlib
+
 import bpy
 import numpy as np
 import pytest
@@ -98,3 +100,37 @@ def test_a_range_outside_the_dance_or_shorter_than_a_unit_is_refused_and_nothing
 def test_regenerate_range_is_greyed_out_without_a_take(fresh_scene):
     assert bpy.ops.pcdance.create_dancer() == {"FINISHED"}
     assert not bpy.ops.pcdance.regenerate_range.poll()
+
+
+def test_an_anchor_inside_the_range_still_holds(fresh_scene, installed):
+    """The new dance is searched with the take's anchors and used whole inside the range: an anchor at
+    frame 150 is hit exactly after regenerating 100 to 200 (root-relative, facing +z, as the anchor
+    tests read it)."""
+    from mathutils import Quaternion
+
+    costs = importlib.import_module(f"{installed}.pcdance_addon.synthesis.costs")
+    names = importlib.import_module(f"{installed}.pcdance_addon.motion.skeleton").JOINT_NAMES
+    scene = bpy.context.scene
+    scene.render.fps, scene.render.fps_base = 24, 1.0
+    assert bpy.ops.pcdance.create_dancer() == {"FINISHED"}
+    obj = bpy.context.active_object
+    scene.pcdance.song = str(SONG)
+    scene.frame_set(150)
+    obj.pose.bones["l_shoulder"].rotation_quaternion = Quaternion((1.0, 0.0, 0.0), 1.1)
+    obj.pose.bones["r_elbow"].rotation_quaternion = Quaternion((0.0, 0.0, 1.0), 0.8)
+
+    def joints():
+        scene.frame_set(150)
+        bpy.context.view_layer.update()
+        return np.array([np.array(obj.pose.bones[n].head) for n in names])
+
+    want = joints()
+    assert bpy.ops.pcdance.add_anchor() == {"FINISHED"}
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    scene.pcdance.regenerate_start, scene.pcdance.regenerate_end = 100, 200
+    assert bpy.ops.pcdance.regenerate_range() == {"FINISHED"}
+    assert obj.animation_data.action == obj.pcdance_takes[1].action
+    to_y_up = np.array([[1.0, 0, 0], [0, 0, 1.0], [0, -1.0, 0]])
+    a, b = costs.facing_poses(joints() @ to_y_up.T), costs.facing_poses(want @ to_y_up.T)
+    error_cm = 100 * np.linalg.norm((a - b).reshape(-1, 3), axis=-1)
+    assert error_cm.max() < 0.01, error_cm
