@@ -267,7 +267,7 @@ def run(argv) -> int:
         if args.beat_tracker:
             beats = importlib.import_module(f"{pkg}.pcdance_addon.music.beats")
             beats.check_tracker(args.beat_tracker)
-            importlib.import_module(f"{pkg}.ui.preferences").use_tracker_for_session(args.beat_tracker)
+            importlib.import_module(f"{pkg}.scene.tracker_choice").use_tracker_for_session(args.beat_tracker)
         settings = context.scene.pcdance
         settings.song = str(song)
         if settings.song_error:
@@ -471,13 +471,10 @@ def _outputs(bpy, args, pkg, scene, rigs, dances, db):
     preview = importlib.import_module(f"{pkg}.scene.preview")
     generate_ops = importlib.import_module(f"{pkg}.operators.generate_ops")
     if args.bvh:
-        write_bvh = importlib.import_module(f"{pkg}.pcdance_addon.formats.bvh_export").write_bvh
-        files = importlib.import_module(f"{pkg}.pcdance_addon.files")
         base = Path(args.bvh).resolve()
         for k, dance in enumerate(dances):
             motion = generate_ops.delivered_motion(scene.pcdance, dance.result.motion)
-            out = write_bvh(motion, dancer_bvh_path(base, k, len(dances)))
-            summary = files.write_text_atomic(files.summary_path(out), dance.path_summary(db) + "\n")
+            out, summary = dance.write(db, dancer_bvh_path(base, k, len(dances)), motion)
             print(f"PC-Dance: BVH -> {out}, its path -> {summary}", file=sys.stderr)
     if args.render or args.preview:
         preview.ensure_camera(scene, obj, args.resolution)

@@ -175,8 +175,7 @@ def _analyze(args) -> None:
 
 def _generate(args) -> None:
     """generate: the whole pipeline, a dance for the song as BVH with its path summary beside it."""
-    from .files import check_output, summary_path, write_text_atomic
-    from .formats.bvh_export import write_bvh
+    from .files import check_output
     from .motion.foot_lock import describe_feet
     from .synthesis.beat_sync import describe_sync
     from .synthesis.generate import generate
@@ -197,8 +196,7 @@ def _generate(args) -> None:
     if args.speed_range is not None:
         settings.rate_limit = args.speed_range
     dance, db = generate(args.audio, args.db, args.anchors, preset_settings(args.preset, settings), _progress_bar())
-    out = write_bvh(dance.result.motion, args.out)
-    summary = write_text_atomic(summary_path(out), dance.path_summary(db) + "\n")
+    out, summary = dance.write(db, args.out)
     r = dance.result
     print(f"Dance for {args.audio}: {len(r.path)} units, {len(r.cuts)} cuts, {r.motion.n_frames} frames -> {out}")
     print(f"  graph: {r.kept_nodes} of {db.n_units} units kept, {r.kept_edges} edges")

@@ -8,6 +8,20 @@ a timer and writes the result on the main thread.
 
 import threading
 
+from .errors import Cancelled
+
+
+def cancellable(progress=None, cancel=None):
+    """``report(stage, fraction)``: raises :class:`Cancelled` once ``cancel()`` is True, else passes to ``progress``."""
+
+    def report(stage, fraction):
+        if cancel is not None and cancel():
+            raise Cancelled(stage)
+        if progress:
+            progress(stage, fraction)
+
+    return report
+
 
 class BackgroundJob:
     """Run ``fn(*args, progress=..., cancel=..., **kwargs)`` on a daemon thread."""

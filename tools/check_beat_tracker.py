@@ -79,7 +79,7 @@ def check_songs() -> list[dict]:
 def check_clicks(tmp: Path) -> list[dict]:
     import soundfile as sf
 
-    from tests.core.test_music import click_track
+    from tools.click_tracks import click_track
 
     cases = {f"{bpm} bpm": np.arange(0.5, 20.0, 60 / bpm) for bpm in (60, 90, 120, 150, 180)}
     first = np.arange(0.5, 15.0, 0.5)

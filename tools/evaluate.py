@@ -32,6 +32,8 @@ from pcdance_addon.synthesis.encoders import embed_dance, embed_music
 from pcdance_addon.synthesis.graph import build_graph
 from pcdance_addon.synthesis.presets import preset_settings
 from pcdance_addon.synthesis.synthesize import Anchor, SynthesisSettings, synthesize
+from pcdance_addon.timing import TARGET_FPS as FPS
+from pcdance_addon.timing import UNIT_SECONDS
 from tools import eval_data, variety_metrics
 from tools.eval_metrics import diversity, frechet_distance, geometric_features, jerk, kinetic_features, normalise, pfc
 from tools.shared_data import REPO
@@ -196,8 +198,8 @@ class Harness:
                 anchors = []
                 if row.anchors:
                     for frac in (0.25, 0.5, 0.75):
-                        t = round(frac * song.n_units * 2.0 * 30) / 30.0
-                        anchors.append(Anchor(t, song.real.local_rot[int(round(t * 30))], f"at {t:.1f} s"))
+                        t = round(frac * song.n_units * UNIT_SECONDS * FPS) / FPS
+                        anchors.append(Anchor(t, song.real.local_rot[int(round(t * FPS))], f"at {t:.1f} s"))
                 result = synthesize(
                     db,
                     graph,
@@ -241,8 +243,8 @@ def _features(motions) -> tuple[np.ndarray, np.ndarray]:
     for positions in motions:
         for w in _windows(positions):
             w = w - w[:1, :1]  # relative to the window's first root position, as Bailando does
-            kin.append(kinetic_features(w, 30.0))
-            geo.append(geometric_features(w, 30.0))
+            kin.append(kinetic_features(w, FPS))
+            geo.append(geometric_features(w, FPS))
     return np.array(kin), np.array(geo)
 
 
@@ -251,13 +253,13 @@ def dance_record(h: Harness, d: Dance) -> dict:
     (the bootstrap's draws) are sums, not new feature extractions."""
     songs = {s.name: s for s in h.songs}
     kin, geo = _features([d.positions])
-    j = jerk(d.positions, 30.0)
+    j = jerk(d.positions, FPS)
     near = np.zeros(len(j), dtype=bool)
     for c in d.cuts:
         near[max(0, c - 3) : c + 2] = True
     song = songs[d.song]
     correct = list(d.predicted_styles == song.style) if d.predicted_styles is not None else []
-    dance_beats = motion_beats(d.positions, 30.0)
+    dance_beats = motion_beats(d.positions, FPS)
     return {
         "kin": kin,
         "geo": geo,
@@ -266,13 +268,13 @@ def dance_record(h: Harness, d: Dance) -> dict:
         **{f"bas_{k}": v for k, v in bas_and_chance(song.beats_librosa, dance_beats, "librosa").items()},
         "correct": correct,
         "judged": list(d.judged_styles == song.style) if d.judged_styles is not None else [],
-        "skating": float(foot_skating(d.positions, 30.0).mean()),
-        "pfc": pfc(d.positions, 30.0),
+        "skating": float(foot_skating(d.positions, FPS).mean()),
+        "pfc": pfc(d.positions, FPS),
         "jerk_cut": float(j[near].mean()) if near.any() else None,
         "jerk_in": float(j[~near].mean()),
         "anchor_error": list(d.anchor_error),
-        "pose_recurrence": variety_metrics.pose_recurrence(d.positions, 30.0),
-        "energy": variety_metrics.joint_speed(d.positions, 30.0),
+        "pose_recurrence": variety_metrics.pose_recurrence(d.positions, FPS),
+        "energy": variety_metrics.joint_speed(d.positions, FPS),
     }
 
 
@@ -426,17 +428,17 @@ def songs_without_dances(h: Harness, tiny: bool) -> list[dict]:
         dance, _ = generate(path)
         motion = dance.result.motion
         positions = motion.positions()
-        beats = motion_beats(positions, 30.0)
+        beats = motion_beats(positions, FPS)
         madmom = analyze(path, "madmom").beats
         row = {"song": path.stem, "minutes": motion.duration / 60}
         for name, music in (("madmom", madmom), ("librosa", librosa_beats(path))):
             row.update(bas_and_chance(music[music < motion.duration], beats, name))
-        j = jerk(positions, 30.0)
+        j = jerk(positions, FPS)
         near = np.zeros(len(j), dtype=bool)
         for c in dance.result.cuts:
             near[max(0, c - 3) : c + 2] = True
         row["cuts per minute"] = len(dance.result.cuts) / row["minutes"]
-        row["skating"] = 100 * float(foot_skating(positions, 30.0).mean())
+        row["skating"] = 100 * float(foot_skating(positions, FPS).mean())
         row["jerk at cuts"] = float(j[near].mean()) if near.any() else float("nan")
         judged = Counter(h.judge.predict(positions).tolist())
         total = max(sum(judged.values()), 1)
@@ -468,7 +470,7 @@ def _figures(h: Harness, dances: dict, results: dict, out: Path) -> list[str]:
     for b in song.beats[song.beats < span]:
         ax.axvline(b, color="0.75", lw=1)
     for y, (label, d) in enumerate((("real", real), ("PC-Dance", full))):
-        mb = motion_beats(d.positions, 30.0)
+        mb = motion_beats(d.positions, FPS)
         mb = mb[mb < span]
         ax.plot(mb, np.full(len(mb), y), "|", ms=18, mew=2, label=label)
     ax.set_yticks([0, 1], ["real dance", "PC-Dance"])
@@ -546,7 +548,7 @@ def _contact_sheet(dances: dict, song, plt):
             ax = axes[r, c]
             _stick_figure(ax, d.positions[min(f, len(d.positions) - 1)], f"C{r % 10}")
             if r == 0:
-                ax.set_title(f"{f / 30:.1f} s", fontsize=8)
+                ax.set_title(f"{f / FPS:.1f} s", fontsize=8)
         axes[r, 0].set_ylabel(name.replace(" (", "\n("), fontsize=6, rotation=0, ha="right", va="center")
     fig.suptitle(f"Every row's dance of {song.name} at the same frames (front view)")
     fig.tight_layout()

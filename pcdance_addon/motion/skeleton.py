@@ -75,6 +75,10 @@ OFFSETS: np.ndarray = _rest_offsets()
 OFFSETS.setflags(write=False)
 
 N_JOINTS = len(JOINT_NAMES)
+# Each joint's main child: the one that gives its bone's direction along the body's chains (the
+# spine up to the head, each leg to the toes, each arm to the wrist; the pelvis points up the spine).
+PRIMARY_CHILD = {0: 3, 3: 6, 6: 9, 9: 12, 12: 15, 13: 16, 14: 17, 16: 18, 17: 19, 18: 20, 19: 21}
+PRIMARY_CHILD.update({1: 4, 2: 5, 4: 7, 5: 8, 7: 10, 8: 11})
 JOINT_INDEX = {name: i for i, name in enumerate(JOINT_NAMES)}
 
 # Height of the pelvis above the floor in the canonical rest pose: hip drop + leg + foot.

@@ -25,6 +25,7 @@ from ..motion.skeleton import (
     N_JOINTS,
     OFFSETS,
     PARENTS,
+    PRIMARY_CHILD,
     children,
     forward_kinematics,
 )
@@ -33,10 +34,8 @@ from .joint_maps import check_mapping, detect_mapping
 
 LEAVES = tuple(j for j in range(N_JOINTS) if not children(j))
 
-# For the rest alignment: which child gives each joint's main direction, and which rest axis
-# (in the parent's frame) fixes the twist about it.
-PRIMARY_CHILD = {0: 3, 3: 6, 6: 9, 9: 12, 12: 15, 13: 16, 14: 17, 16: 18, 17: 19, 18: 20, 19: 21}
-PRIMARY_CHILD.update({1: 4, 2: 5, 4: 7, 5: 8, 7: 10, 8: 11})
+# For the rest alignment: the main child gives each joint's direction (skeleton.PRIMARY_CHILD), and
+# this rest axis (in the parent's frame) fixes the twist about it.
 _X, _Y, _Z = np.eye(3)
 TWIST_AXIS = {3: _X, 6: _X, 9: _X, 12: _X, 13: _Y, 14: _Y, 16: _Z, 17: _Z, 18: _Z, 19: _Z}
 TWIST_AXIS.update({1: _Z, 2: _Z, 4: _Z, 5: _Z, 7: _X, 8: _X})

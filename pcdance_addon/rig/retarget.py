@@ -35,6 +35,7 @@ from ..motion.skeleton import (
     N_JOINTS,
     OFFSETS,
     PARENTS,
+    PRIMARY_CHILD,
     REST_PELVIS_HEIGHT,
     joint_positions,
     world_rotations,
@@ -43,10 +44,6 @@ from ..motion.source import SourceMotion
 from .canonicalize import place_joints, rest_alignment
 from .joint_maps import RIG_TABLES, check_mapping, detect_mapping, normalise_name
 from .rig_pose import BLENDER_AXES, matrix_from_wxyz, quat_wxyz
-
-# Canonical chains along which a bone's direction is measured (joint -> next joint on the chain).
-NEXT_ON_CHAIN = {0: 3, 3: 6, 6: 9, 9: 12, 12: 15, 13: 16, 14: 17, 16: 18, 17: 19, 18: 20, 19: 21}
-NEXT_ON_CHAIN.update({1: 4, 2: 5, 4: 7, 5: 8, 7: 10, 8: 11})
 
 
 @dataclass
@@ -169,8 +166,8 @@ def bind(rig: TargetRig, mapping: dict[str, str]) -> Binding:
     chain_child = {}
     for j in np.nonzero(bone_of >= 0)[0].tolist():
         k = j
-        while k in NEXT_ON_CHAIN:
-            k = NEXT_ON_CHAIN[k]
+        while k in PRIMARY_CHILD:
+            k = PRIMARY_CHILD[k]
             if bone_of[k] >= 0:
                 chain_child[j] = k
                 break
@@ -229,7 +226,7 @@ def _bone_world(binding: Binding, world_canonical: np.ndarray, positions: np.nda
         j = joint_of[b]
         rot = np.einsum("ab,tbc,dc->tad", BLENDER_AXES, world_canonical[:, j] @ binding.align[j].T, BLENDER_AXES)
         k = binding.chain_child.get(j)
-        if k is not None and NEXT_ON_CHAIN.get(j) != k:
+        if k is not None and PRIMARY_CHILD.get(j) != k:
             # The rig skips a canonical joint here: swing the bone onto the observed direction.
             rest_dir = rig.rest_heads[binding.bone_of[k]] - rig.rest_heads[b]
             want = (positions[:, k] - positions[:, j]) @ BLENDER_AXES.T

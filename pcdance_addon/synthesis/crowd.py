@@ -25,9 +25,10 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..jobs import cancellable
 from ..motion.beats import beat_alignment_score, motion_beats
 from ..timing import TARGET_FPS
-from .generate import GeneratedDance, cancellable, dance_for, prepare
+from .generate import GeneratedDance, dance_for, prepare
 from .synthesize import SynthesisSettings, pull_to_anchors
 from .unison import BLEND_SECONDS, dance_in_unison, unison_mask, unison_ranges
 

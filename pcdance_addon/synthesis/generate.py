@@ -8,9 +8,9 @@ from pathlib import Path
 import numpy as np
 
 from .. import DEFAULT_DATABASE
-from ..errors import Cancelled
 from ..formats.anchor_file import load_anchor_file
 from ..formats.database import checked_embeddings, load_database
+from ..jobs import cancellable
 from ..motion.skeleton import JOINT_INDEX, JOINT_NAMES, N_JOINTS
 from ..music.analysis import MusicAnalysis, analyze_cached
 from ..music.features import unit_intensity
@@ -45,6 +45,15 @@ class GeneratedDance:
             )
         return "\n".join(lines)
 
+    def write(self, db, path, motion=None) -> tuple:
+        """The dance as BVH at ``path`` (``motion`` instead of the result's own, e.g. in place) and its
+        path summary beside it (``files.summary_path``), both atomically; returns (BVH path, summary path)."""
+        from ..files import summary_path, write_text_atomic
+        from ..formats.bvh_export import write_bvh
+
+        out = write_bvh(self.result.motion if motion is None else motion, path)
+        return out, write_text_atomic(summary_path(out), self.path_summary(db) + "\n")
+
 
 def canonical_anchors(path) -> list[Anchor]:
     """The enabled anchors of an anchor file whose bones are the canonical joints, as the search takes them.
@@ -61,18 +70,6 @@ def canonical_anchors(path) -> list[Anchor]:
             rot[JOINT_INDEX[name]] = matrix_from_wxyz(np.asarray(quat))
         anchors.append(Anchor(pose.seconds(TARGET_FPS), rot, pose.label()))
     return anchors
-
-
-def cancellable(progress=None, cancel=None):
-    """``report(stage, fraction)``: raises :class:`Cancelled` once ``cancel()`` is True, else passes to ``progress``."""
-
-    def report(stage, fraction):
-        if cancel is not None and cancel():
-            raise Cancelled(stage)
-        if progress:
-            progress(stage, fraction)
-
-    return report
 
 
 @dataclass

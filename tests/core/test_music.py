@@ -14,20 +14,10 @@ from pcdance_addon.music.analysis import analyze
 from pcdance_addon.music.beats import BEAT_FEATURE_DIM, BEATNET, LIBROSA
 from pcdance_addon.music.decode import decode
 from tests.conftest import FIXTURES
+from tools.click_tracks import bar_track, click_track
 from tools.rhythm_labels import assign_labels, fit_centroids, load_centroids, save_centroids
 
 CLIP = FIXTURES / "xmoto_madeirastew_trim.ogg"
-
-
-def click_track(beat_times, duration, sr=44100):
-    """Short 1 kHz clicks at the given times (s), mono float32."""
-    y = np.zeros(int(duration * sr), dtype=np.float32)
-    n = int(0.03 * sr)
-    click = (np.sin(2 * np.pi * 1000 * np.arange(n) / sr) * np.exp(-np.arange(n) / (0.006 * sr))).astype(np.float32)
-    for t in beat_times:
-        i = int(round(t * sr))
-        y[i : i + n] += click[: len(y) - i]
-    return 0.5 * y
 
 
 def f_measure(detected, reference, window=0.07):
@@ -58,22 +48,6 @@ def test_fixture_analysis_shapes_and_ranges():
     assert 60 < a.tempo_bpm < 200 and 15 < len(a.beats) < 45
     assert (a.beats >= 0).all() and (a.beats < a.duration).all()
     assert set(a.timings) == {"decode", "features", "beats"}
-
-
-def bar_track(bpm: float, beats_per_bar: int, seconds: float = 30.0, sr: int = 44100) -> np.ndarray:
-    """Oom-pah-pah: a loud high click with a bass note on each bar's first beat, softer clicks on the rest."""
-    y = np.zeros(int(seconds * sr), dtype=np.float32)
-    t = np.arange(int(0.08 * sr)) / sr
-    beat, k = 60.0 / bpm, 0
-    while k * beat < seconds - 0.2:
-        down = k % beats_per_bar == 0
-        note = (1.0 if down else 0.4) * np.sin(2 * np.pi * (880 if down else 440) * t) * np.exp(-t / 0.02)
-        if down:
-            note += 0.8 * np.sin(2 * np.pi * 110 * t) * np.exp(-t / 0.05)
-        i = int(k * beat * sr)
-        y[i : i + len(t)] += note[: len(y) - i].astype(np.float32)
-        k += 1
-    return 0.5 * y
 
 
 def test_the_bar_decoder_hears_three_beats_a_bar_from_four(tmp_path):

@@ -11,8 +11,8 @@ from pcdance_addon.errors import InputFileError, SettingError
 from pcdance_addon.formats.bvh import load_bvh
 from pcdance_addon.rig.canonicalize import canonicalize
 from tests.core.test_dance_with_melody import _points_from_canonical, _write_dance
-from tests.core.test_music import click_track
 from tools import paired_dataset
+from tools.click_tracks import click_track
 from tools.paired_dataset import (
     build,
     cross_validation_folds,
