@@ -3,6 +3,7 @@
 
 import bpy
 
+from ..scene import song_analysis
 from . import (
     anchor_ops,
     bone_map_ops,
@@ -46,7 +47,7 @@ def unregister():
     generate_ops.stop_running_jobs()
     if stop_jobs_before_load in bpy.app.handlers.load_pre:
         bpy.app.handlers.load_pre.remove(stop_jobs_before_load)
-    if bpy.app.timers.is_registered(song_ops.poll_song_analysis):
-        bpy.app.timers.unregister(song_ops.poll_song_analysis)
+    if bpy.app.timers.is_registered(song_analysis.poll_song_analysis):
+        bpy.app.timers.unregister(song_analysis.poll_song_analysis)
     for cls in reversed(classes):
         bpy.utils.unregister_class(cls)

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..pcdance_addon.timing import SONG_START_FRAME, TARGET_FPS, song_seconds
 from ..scene.timeline import scene_fps, song_end_frame, song_start
-from ..ui.preferences import beat_tracker
+from ..scene.tracker_choice import beat_tracker
 from .active_armature import active_armature
 
 _running = {"job": None}  # the one generation in progress, for the Cancel button
@@ -425,7 +425,7 @@ class PCDANCE_OT_generate(WorkerOperator, bpy.types.Operator):
 
 def stop_running_jobs() -> None:
     """Cancel the generation and the song analysis running on workers (a file is being loaded)."""
-    from .song_ops import stop_song_analysis
+    from ..scene.song_analysis import stop_song_analysis
 
     job = _running["job"]
     if job is not None:

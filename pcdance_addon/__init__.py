@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """PC-Dance core: music-driven dance synthesis on numpy. Never imports bpy.
 
-The pipeline (see DESIGN.md): motion files -> canonical motions -> 2-s units in a motion database;
+The pipeline (see docs/architecture.md): motion files -> canonical motions -> 2-s units in a motion database;
 later stages add music analysis, the ONNX encoders, the motion graph search and composition.
 """
 

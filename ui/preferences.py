@@ -5,8 +5,7 @@ import importlib.util
 
 import bpy
 
-PACKAGE = __package__.rpartition(".")[0]  # the extension's own package, e.g. bl_ext.user_default.pc_dance
-DEFAULT_TRACKER = "beatnet"  # pcdance_addon.music.beats.DEFAULT_TRACKER (not imported: the core loads lazily)
+from ..scene.tracker_choice import DEFAULT_TRACKER, PACKAGE
 
 TRACKER_ITEMS = [
     (
@@ -49,25 +48,6 @@ def tracker_label(tracker: str) -> str:
     """The short name and licence of the tracker an analysis names (its first word is the tracker's)."""
     key = tracker.split(" ")[0].lower() if tracker else ""
     return next((name for item, name, _ in TRACKER_ITEMS if item == key), tracker)
-
-
-_session = {"tracker": None}  # batch.py --beat-tracker: this process only, the user's preferences untouched
-
-
-def use_tracker_for_session(name: str | None) -> None:
-    """Use tracker ``name`` in this process whatever the preferences say (None: the preferences again)."""
-    _session["tracker"] = name
-
-
-def beat_tracker(context=None) -> str:
-    """The tracker for this process (batch's --beat-tracker), else the one chosen in the preferences;
-    the default when the add-on runs as a plain package, which has no preferences."""
-    if _session["tracker"]:
-        return _session["tracker"]
-    addon = (context or bpy.context).preferences.addons.get(PACKAGE)
-    if addon is None or addon.preferences is None:
-        return DEFAULT_TRACKER
-    return addon.preferences.beat_tracker
 
 
 classes = (PCDancePreferences,)

@@ -44,17 +44,17 @@ def _song_changed(self, context):
     runs here. The core remembers it, so Generate does not decode the song again (and waits for a
     running analysis rather than starting a second).
     """
-    from ..operators import song_ops
+    from ..scene import song_analysis
 
     self.song_strip = ""  # a song chosen by hand is no longer the strip's (Use Active Sound Strip sets it after)
-    if song_ops.analyse_on_worker():
-        song_ops.start_song_analysis(context.scene)
+    if song_analysis.analyse_on_worker():
+        song_analysis.start_song_analysis(context.scene)
     else:
-        song_ops.refresh_song_info(self)
+        song_analysis.refresh_song_info(self)
 
 
 def _anchors_changed(self, context):
-    from ..operators.anchor_ops import sync_markers
+    from ..scene.anchors import sync_markers
 
     sync_markers(context.scene, context.active_object)
 

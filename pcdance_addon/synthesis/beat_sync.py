@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Beat-synchronous composition: time-warp the composed dance so that its motion beats land on the song's beats.
 
-Beyond the paper (DESIGN.md, "Beyond the paper: on the beat"; Kim, Park and Shin 2003, the paper's
+Beyond the paper (docs/architecture.md, "Beyond the paper"; Kim, Park and Shin 2003, the paper's
 ref. [15]). In: the composed 30-fps dance, its motion beats, the song's beats. Out: the same dance
 played on a monotone clock ``s(t)`` (source seconds at song second ``t``).
 

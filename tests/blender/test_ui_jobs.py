@@ -39,7 +39,7 @@ def _drum_track(path, seconds: float = 180.0, bpm: float = 120.0, rate: int = 22
 @pytest.fixture
 def on_worker(installed):
     """Songs chosen in this test are analysed on a worker, as in the UI."""
-    song_ops = importlib.import_module(f"{installed}.operators.song_ops")
+    song_ops = importlib.import_module(f"{installed}.scene.song_analysis")
     song_ops.ANALYSE_ON_WORKER = True
     yield song_ops
     song_ops.stop_song_analysis()
