@@ -49,15 +49,19 @@ def data_set(name: str) -> Path:
     return target
 
 
+class DataFileError(ValueError):
+    """A data file a tool reads exists but is not what the tool needs; the message names it."""
+
+
 def needs_data(main):
-    """A tool's ``main`` that reads ``shared/`` data: a missing data set or file ends it with its
-    message and exit status 2, not a traceback."""
+    """A tool's ``main`` that reads ``shared/`` data: a missing data set or file, or one that cannot be
+    read (DataFileError), ends it with its message and exit status 2, not a traceback."""
 
     @functools.wraps(main)
     def run(*args, **kwargs):
         try:
             return main(*args, **kwargs)
-        except FileNotFoundError as exc:
+        except (FileNotFoundError, DataFileError) as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
 

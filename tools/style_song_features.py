@@ -21,7 +21,7 @@ from pcdance_addon.files import atomic_write
 from pcdance_addon.music.analysis import analyze
 from pcdance_addon.synthesis.encoders import embed_music
 from pcdance_addon.synthesis.song_style import AUDIBLE_LEVEL
-from tools.shared_data import REPO, data_set, needs_data
+from tools.shared_data import REPO, DataFileError, data_set, needs_data
 
 DEFAULT_OUT = REPO / "build" / "style_songs.npz"
 SPLIT_FILE = REPO / "tools" / "split.json"
@@ -31,13 +31,21 @@ def load_features(path=DEFAULT_OUT) -> dict:
     """The song features file's arrays; FileNotFoundError naming it when it is not made yet."""
     if not Path(path).exists():
         raise FileNotFoundError(f"{path}: not found (run python -m tools.style_song_features first)")
-    with np.load(path) as f:
-        return {k: f[k] for k in f.files}
+    try:
+        with np.load(path) as f:
+            return {k: f[k] for k in f.files}
+    except Exception as exc:  # a folder, or not an .npz: whichever numpy meets first
+        raise DataFileError(f"{path}: not a song features file ({type(exc).__name__})") from None
 
 
 def test_split_songs(split=SPLIT_FILE) -> set[str]:
     """The names of the test split's dances (tools/split.json), kept for reporting."""
-    return set(json.loads(Path(split).read_text())["test"])
+    try:
+        return set(json.loads(Path(split).read_text())["test"])
+    except FileNotFoundError:
+        raise
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise DataFileError(f"{split}: not a split file with a 'test' list ({type(exc).__name__})") from None
 
 
 def song_features(folder: Path) -> dict:

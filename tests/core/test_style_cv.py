@@ -82,3 +82,14 @@ def test_the_shipped_fit_round_trips_through_the_add_ons_own_code(tmp_path):
     assert all("beats a bar" in r["found"].basis for r in rows)
     song_style.load_head.cache_clear()
     song_style.load_song_model.cache_clear()
+
+
+def test_a_missing_folder_or_junk_features_file_is_named_with_exit_status_2(tmp_path, capsys):
+    junk = tmp_path / "junk.npz"
+    junk.write_text("junk")
+    for path, message in ((tmp_path / "none.npz", "not found"), (tmp_path, "not a song features file"),
+                          (junk, "not a song features file")):  # fmt: skip
+        assert cv.main(["--features", str(path), "--out", str(tmp_path / "cv.md")]) == 2
+        err = capsys.readouterr().err
+        assert f"{path}: {message}" in err and "Traceback" not in err
+    assert not (tmp_path / "cv.md").exists()
