@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Generate for Selected Armatures: a crowd, every selected armature its own dance for the song.
 
-The song's analysis and graph are shared (``synthesis.crowd``); each dancer gets its own seed and
+The song's analysis and graph are shared (``synthesis.crowd.dances``); each dancer gets its own seed and
 the dances differ pairwise by more than ``crowd.MIN_DISTANCE_CM``. Anchors are each armature's own,
 or the active armature's for everyone (*Crowd Anchors*). The work runs on the worker like Generate,
 progress per dancer, and the actions are written only once every dance is made, in one undo step:
@@ -72,8 +72,8 @@ def unison_of(scene) -> tuple:
 
 
 def run_crowd(crowd: CrowdRequest, progress=None, cancel=None):
-    """The core's crowd for the request (never touches bpy); returns a synthesis.crowd.Crowd."""
-    from ..pcdance_addon.synthesis.crowd import generate_crowd
+    """The core's crowd for the request (never touches bpy); returns a synthesis.crowd.dances.Crowd."""
+    from ..pcdance_addon.synthesis.crowd.dances import generate_crowd
 
     first = crowd.requests[0]
     return generate_crowd(

@@ -61,7 +61,7 @@ def gather(context, obj=None, anchors_from=None) -> Request:
     (of ``anchors_from``, by default the armature itself); raise UserError if unusable."""
     from ..pcdance_addon.errors import SettingError
     from ..pcdance_addon.rig.root_bone import root_bone
-    from ..pcdance_addon.synthesis.synthesize import Anchor
+    from ..pcdance_addon.synthesis.anchors import Anchor
     from ..scene.rig_binding import RigError, anchor_to_canonical, binding_for
     from ..scene.rigify_ik import check_ik_controls
 

@@ -23,7 +23,9 @@ import json
 import sys
 
 from . import DEFAULT_DATABASE
+from .command_line import EXIT_ERROR, add_dance_options, add_mirror_option, dance_settings, progress_bar
 from .errors import PCDanceError, SettingError
+from .music.trackers import DEFAULT_TRACKER, TRACKERS
 
 
 def _print_summary(summary: dict, path) -> None:
@@ -49,81 +51,17 @@ def _read_mapping(path) -> dict:
     return mapping
 
 
-def _progress_bar():
-    """Progress on stderr: a bar that redraws on a terminal, a line per quarter in a batch log."""
-    tty = sys.stderr.isatty()
-    last = {"key": None}
-
-    def show(stage: str, fraction: float) -> None:
-        fraction = min(max(fraction, 0.0), 1.0)
-        key = (stage, int(20 * fraction) if tty else int(4 * fraction))
-        if key == last["key"]:
-            return
-        last["key"] = key
-        filled = int(20 * fraction)
-        bar = f"{stage:8s} [{'#' * filled}{'.' * (20 - filled)}] {100 * fraction:5.1f}%"
-        sys.stderr.write(("\r" + bar + ("\n" if fraction >= 1.0 else "")) if tty else bar + "\n")
-        sys.stderr.flush()
-
-    return show
-
-
-def _tracker_argument(parser) -> None:
-    from .music.beats import DEFAULT_TRACKER, TRACKERS
-
-    parser.add_argument(
-        "--beat-tracker",
-        choices=list(TRACKERS),
-        default=DEFAULT_TRACKER,
-        help="beatnet (default, weights CC BY 4.0), madmom (non-commercial models) or librosa",
-    )
-
-
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m pcdance_addon", description="PC-Dance core")
     sub = parser.add_subparsers(dest="command", required=True)
     p_an = sub.add_parser("analyze", help="analyse a song: units, tempo, beats")
     p_an.add_argument("song")
     p_an.add_argument("--json", action="store_true", help="machine-readable output")
-    _tracker_argument(p_an)
+    p_an.add_argument(
+        "--beat-tracker", choices=list(TRACKERS), default=DEFAULT_TRACKER, help="what finds the song's beats"
+    )
     p_gen = sub.add_parser("generate", help="generate a dance for a song and write it as BVH")
-    p_gen.add_argument("--audio", required=True)
-    p_gen.add_argument("--db", default=None, help="motion database (default: the one that ships)")
-    p_gen.add_argument("--anchors", default=None, help="anchor pose file (JSON)")
-    p_gen.add_argument("--seed", type=int, default=0, help="0: the best dance; another seed: a variation near it")
-    p_gen.add_argument(
-        "--variation", type=float, default=0.25, help="how far a seed's dance may stray from the best (0 to 2)"
-    )
-    p_gen.add_argument("--preset", default="default", help="weight preset: default, on-the-beat or varied (see README)")
-    p_gen.add_argument(
-        "--leave-out",
-        default="novelty",
-        metavar="TAGS",
-        help="sources the dance may not use, by tag or name, comma-separated (the default database's tags: "
-        "salsa, ballet, modern, folk, animal, novelty); default: novelty; '' keeps every source",
-    )
-    p_gen.add_argument(
-        "--no-beat-sync", action="store_true", help="the paper's plain 2-s units, not warped onto the song's beats"
-    )
-    p_gen.add_argument(
-        "--no-foot-lock", action="store_true", help="leave the feet as the material has them, not held where they land"
-    )
-    p_gen.add_argument(
-        "--speed-range",
-        type=float,
-        default=None,
-        metavar="R",
-        help="beat sync plays the dance at 1/R to R times its recorded speed, R from 1.05 to 2 (default "
-        "sqrt(2) = 1.41, the narrowest range from which every tempo can be reached; lower keeps the capture's "
-        "own timing and puts fewer steps on the beat)",
-    )
-    _tracker_argument(p_gen)
-    p_gen.add_argument(
-        "--style",
-        default="music",
-        help="the style the dance is searched for: music (default: the style the music sounds like), "
-        "cha-cha, rumba, tango or waltz",
-    )
+    add_dance_options(p_gen, audio_required=True, tracker_default=DEFAULT_TRACKER)
     p_gen.add_argument("--out", required=True, help="output BVH; the path summary goes beside it as .txt")
     p_sum = sub.add_parser("db-summary", help="print a motion database's summary")
     p_sum.add_argument("db", nargs="?", default=str(DEFAULT_DATABASE))
@@ -133,9 +71,7 @@ def _parser() -> argparse.ArgumentParser:
     p_build.add_argument("files", nargs="+")
     p_build.add_argument("--hop", type=int, default=60, help="frames between unit starts (60 = no overlap)")
     p_build.add_argument("--mapping", help="JSON file {canonical joint: joint name in the files}")
-    p_build.add_argument(
-        "--mirror", action="store_true", help="add every clip's left-right mirror image (twice the units)"
-    )
+    add_mirror_option(p_build)
     return parser
 
 
@@ -144,7 +80,7 @@ def _analyze(args) -> None:
     from .music.analysis import analyze
     from .synthesis.song_style import analysis_style
 
-    result = analyze(args.song, args.beat_tracker, progress=_progress_bar())
+    result = analyze(args.song, args.beat_tracker, progress=progress_bar())
     style = analysis_style(result)
     summary = result.summary()
     summary["style"] = {
@@ -179,23 +115,11 @@ def _generate(args) -> None:
     from .motion.foot_lock import describe_feet
     from .synthesis.beat_sync import describe_sync
     from .synthesis.generate import generate
-    from .synthesis.presets import preset_settings
     from .synthesis.song_style import analysis_style
-    from .synthesis.synthesize import SynthesisSettings
 
     check_output(args.out, "--out")
-    settings = SynthesisSettings(
-        seed=args.seed,
-        variation=args.variation,
-        beat_sync=not args.no_beat_sync,
-        foot_lock=not args.no_foot_lock,
-        beat_tracker=args.beat_tracker,
-        leave_out=tuple(w.strip() for w in args.leave_out.split(",") if w.strip()),
-        style=args.style,
-    )
-    if args.speed_range is not None:
-        settings.rate_limit = args.speed_range
-    dance, db = generate(args.audio, args.db, args.anchors, preset_settings(args.preset, settings), _progress_bar())
+    settings = dance_settings(args)
+    dance, db = generate(args.audio, args.db, args.anchors, settings, progress_bar())
     out, summary = dance.write(db, args.out)
     r = dance.result
     print(f"Dance for {args.audio}: {len(r.path)} units, {len(r.cuts)} cuts, {r.motion.n_frames} frames -> {out}")
@@ -260,7 +184,7 @@ def main(argv=None) -> int:
         COMMANDS[args.command](args)
     except PCDanceError as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_ERROR
     return 0
 
 

@@ -4,8 +4,10 @@ chosen in the add-on's preferences (``ui/preferences.py`` draws them), else the 
 
 import bpy
 
+# The core's list, which imports neither numpy nor numba, so the preferences can draw it at registration.
+from ..pcdance_addon.music.trackers import DEFAULT_TRACKER
+
 PACKAGE = __package__.rpartition(".")[0]  # the extension's own package, e.g. bl_ext.user_default.pc_dance
-DEFAULT_TRACKER = "beatnet"  # pcdance_addon.music.beats.DEFAULT_TRACKER (not imported: the core loads lazily)
 
 
 _session = {"tracker": None}  # batch.py --beat-tracker: this process only, the user's preferences untouched

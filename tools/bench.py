@@ -197,7 +197,7 @@ PAPER_TABLE4 = {(100_000, 60): 1.54, (100_000, 120): 3.20, (200_000, 60): 3.31, 
 def random_graph(n_edges: int, out_degree: int = 50, seed: int = 0):
     import numpy as np
 
-    from pcdance_addon.synthesis.graph import MotionGraph
+    from pcdance_addon.synthesis.search.graph import MotionGraph
 
     rng = np.random.default_rng(seed)
     n_nodes = max(n_edges // out_degree, 2)
@@ -228,7 +228,8 @@ def python_loop_viterbi(graph, node_cost, w):
 def bench_search() -> None:
     import numpy as np
 
-    from pcdance_addon.synthesis.search import STATES_PER_NODE, SearchWeights, viterbi
+    from pcdance_addon.synthesis.search.viterbi import STATES_PER_NODE, viterbi
+    from pcdance_addon.synthesis.settings import SearchWeights
 
     print(f"search (Viterbi over edges, all eq. 17 path terms on, {STATES_PER_NODE} path states per node)")
     print("  edges       song   nodes   first (s)  best of 5  peak MB | paper (s)  paper / ours (best)")
@@ -260,7 +261,7 @@ def bench_search() -> None:
     )
     from pcdance_addon import DEFAULT_DATABASE
     from pcdance_addon.formats.database import load_database
-    from pcdance_addon.synthesis.graph import build_graph
+    from pcdance_addon.synthesis.search.graph import build_graph
     from pcdance_addon.synthesis.synthesize import unit_travel
 
     db = load_database(DEFAULT_DATABASE)
@@ -345,7 +346,7 @@ CROWD_SIZES = (1, 10, 50)
 def crowd_once(n: int) -> None:
     """Child process: a crowd of ``n`` on the fixture song (analysis cached first, as in a session)."""
     from pcdance_addon.music.analysis import analyze_cached
-    from pcdance_addon.synthesis.crowd import generate_crowd
+    from pcdance_addon.synthesis.crowd.dances import generate_crowd
 
     song = REPO / "tests" / "fixtures" / "xmoto_madeirastew_trim.ogg"
     analyze_cached(song)
@@ -391,7 +392,7 @@ def bench_crowd() -> None:
 def search_once(spec: str) -> None:
     import numpy as np
 
-    from pcdance_addon.synthesis.search import viterbi
+    from pcdance_addon.synthesis.search.viterbi import viterbi
 
     n_edges, seconds = (int(v) for v in spec.split(","))
     graph = random_graph(n_edges)

@@ -35,7 +35,7 @@ from pcdance_addon.motion.foot_lock import LEGS, contacts, knee_bend
 from pcdance_addon.motion.skeleton import JOINT_INDEX
 from pcdance_addon.motion.skeleton import world_rotations as canonical_world_rotations
 from pcdance_addon.synthesis.generate import generate
-from pcdance_addon.synthesis.synthesize import SynthesisSettings
+from pcdance_addon.synthesis.settings import SynthesisSettings
 from tools.check_musicality import jerk_near_and_away, judged_pass, rule_scores, speed_minima
 from tools.reference_beats import librosa_beats, medoid_beats
 from tools.shared_data import needs_data

@@ -49,7 +49,7 @@ from pcdance_addon.errors import PCDanceError
 from pcdance_addon.motion.features import foot_skating
 from pcdance_addon.synthesis.generate import generate
 from pcdance_addon.synthesis.presets import PRESETS, preset_settings
-from pcdance_addon.synthesis.synthesize import SynthesisSettings
+from pcdance_addon.synthesis.settings import SynthesisSettings
 from tools.eval_metrics import jerk
 from tools.reference_beats import essentia_beats, librosa_beats, librosa_click_lag, medoid_beats
 
@@ -216,8 +216,8 @@ def print_ceiling(out_of_reach: list[str], songs: int) -> None:
 
 
 def check_crowds(songs, n: int, db=None, preset: str = "default") -> int:
-    """A crowd of ``n`` per song (``synthesis.crowd``), every dancer measured as a single dance is."""
-    from pcdance_addon.synthesis.crowd import generate_crowd
+    """A crowd of ``n`` per song (``synthesis.crowd.dances``), every dancer measured as a single dance is."""
+    from pcdance_addon.synthesis.crowd.dances import generate_crowd
 
     passed = total = 0
     every = []

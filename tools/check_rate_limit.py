@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pcdance_addon.synthesis.beat_sync import RATE_LIMIT
+from pcdance_addon.synthesis.settings import RATE_LIMIT
 from tools.shared_data import needs_data
 
 LIMITS = {"1.25 (before)": 1.25, "sqrt(2) (shipped)": RATE_LIMIT}
@@ -83,7 +83,7 @@ def paired_interval(differences: np.ndarray, resamples: int) -> tuple[float, flo
 def shipped_database(seeds: int, resamples: int) -> None:
     """Part 2 of the module docstring."""
     from pcdance_addon.synthesis.generate import generate
-    from pcdance_addon.synthesis.synthesize import SynthesisSettings
+    from pcdance_addon.synthesis.settings import SynthesisSettings
     from tools import check_musicality
 
     with tempfile.TemporaryDirectory() as tmp:

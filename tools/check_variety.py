@@ -36,12 +36,13 @@ from pathlib import Path
 
 import numpy as np
 
+from pcdance_addon.command_line import leave_out_tags
 from pcdance_addon.errors import PCDanceError
 from pcdance_addon.formats.database import load_database
 from pcdance_addon.motion.features import foot_skating
 from pcdance_addon.synthesis.generate import generate
 from pcdance_addon.synthesis.presets import PRESETS, preset_settings
-from pcdance_addon.synthesis.synthesize import SynthesisSettings
+from pcdance_addon.synthesis.settings import SynthesisSettings
 from tools import variety_metrics as vm
 from tools.check_musicality import jerk_near_and_away, judged_pass, rule_scores, speed_minima
 from tools.reference_beats import librosa_beats, medoid_beats
@@ -194,7 +195,7 @@ def main(argv=None) -> int:
             if args.blend_frames is not None:
                 settings = replace(settings, blend_frames=args.blend_frames)
             if args.leave_out is not None:
-                settings = replace(settings, leave_out=tuple(t.strip() for t in args.leave_out.split(",") if t.strip()))
+                settings = replace(settings, leave_out=leave_out_tags(args.leave_out))
             try:
                 row, reference = measure(song, settings, db, args.db, reference)
             except PCDanceError as exc:

@@ -16,8 +16,7 @@ would ship as a named preset; with none, none ships.
 import argparse
 import sys
 
-from pcdance_addon.synthesis.costs import CostWeights
-from pcdance_addon.synthesis.search import SearchWeights
+from pcdance_addon.synthesis.settings import CostWeights, SearchWeights
 from tools.choose_tempo_weight import METRICS, cells, figures
 from tools.evaluate import RESAMPLES, Harness, Row, _reference
 from tools.shared_data import needs_data

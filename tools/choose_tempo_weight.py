@@ -21,7 +21,7 @@ import sys
 
 import numpy as np
 
-from pcdance_addon.synthesis.costs import CostWeights
+from pcdance_addon.synthesis.settings import CostWeights
 from tools.evaluate import RESAMPLES, Harness, Row, _reference, row_metrics, song_intervals
 from tools.shared_data import needs_data
 

@@ -22,9 +22,10 @@ import numpy as np
 
 from pcdance_addon.formats.database import SCHEMA_VERSION, MotionDatabase, build_database, load_database, save_database
 from pcdance_addon.motion.canonical import CanonicalMotion
-from pcdance_addon.music.beats import BEAT_RATES, DEFAULT_TRACKER, track
+from pcdance_addon.music.beats import BEAT_RATES, track
 from pcdance_addon.music.decode import decode
 from pcdance_addon.music.features import FRAME_RATE, FRAMES_PER_UNIT, song_frames, unit_count, unit_features
+from pcdance_addon.music.trackers import DEFAULT_TRACKER
 from pcdance_addon.timing import TARGET_FPS
 from tools.dance_with_melody import FPS as DANCE_FPS
 from tools.dance_with_melody import clock_alignment, load_dance, on_song_clock

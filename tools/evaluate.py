@@ -26,12 +26,13 @@ from pcdance_addon.motion.beats import beat_alignment_score, motion_beats
 from pcdance_addon.motion.features import foot_skating
 from pcdance_addon.music.features import unit_intensity
 from pcdance_addon.music.structure import unit_repeats
+from pcdance_addon.synthesis.anchors import Anchor
 from pcdance_addon.synthesis.compose import compose
-from pcdance_addon.synthesis.costs import CostWeights
 from pcdance_addon.synthesis.encoders import embed_dance, embed_music
-from pcdance_addon.synthesis.graph import build_graph
 from pcdance_addon.synthesis.presets import preset_settings
-from pcdance_addon.synthesis.synthesize import Anchor, SynthesisSettings, synthesize
+from pcdance_addon.synthesis.search.graph import build_graph
+from pcdance_addon.synthesis.settings import CostWeights, SynthesisSettings
+from pcdance_addon.synthesis.synthesize import synthesize
 from pcdance_addon.timing import TARGET_FPS as FPS
 from pcdance_addon.timing import UNIT_SECONDS
 from tools import eval_data, variety_metrics

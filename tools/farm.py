@@ -38,8 +38,8 @@ import sys
 import time
 from pathlib import Path
 
-from batch import dancer_bvh_path, parse_unison_range
-from pcdance_addon.synthesis.song_style import FROM_MUSIC, STYLE_CHOICES
+from pcdance_addon.command_line import dancer_bvh_path, parse_unison_range
+from pcdance_addon.synthesis.style_choice import FROM_MUSIC, STYLE_CHOICES
 
 REPO = Path(__file__).resolve().parents[1]
 COLUMNS = ("song", "scene", "seed", "outputs")

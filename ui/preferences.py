@@ -5,23 +5,25 @@ import importlib.util
 
 import bpy
 
-from ..scene.tracker_choice import DEFAULT_TRACKER, PACKAGE
+from ..pcdance_addon.music.trackers import DEFAULT_TRACKER, TRACKERS
+from ..scene.tracker_choice import PACKAGE
 
-TRACKER_ITEMS = [
-    (
-        "beatnet",
+# Each tracker of the core's list (music/trackers.py) in the preferences' words: a tracker added
+# there without words here fails at registration.
+TRACKER_WORDS = {
+    "beatnet": (
         "BeatNet (CC BY 4.0)",
         "BeatNet's network (Heydari et al. 2021), weights CC BY 4.0: commercial use with attribution. "
         "The same on every platform",
     ),
-    (
-        "madmom",
+    "madmom": (
         "madmom (non-commercial models)",
         "madmom's networks: their trained models are CC BY-NC-SA 4.0, so not for paid work. Needs the separate "
         "PC-Dance madmom Tracker extension (Linux)",
     ),
-    ("librosa", "librosa (no network)", "librosa's dynamic-programming tracker on the onset curve (ISC licence)"),
-]
+    "librosa": ("librosa (no network)", "librosa's dynamic-programming tracker on the onset curve (ISC licence)"),
+}
+TRACKER_ITEMS = [(name, *TRACKER_WORDS[name]) for name in TRACKERS]
 
 
 class PCDancePreferences(bpy.types.AddonPreferences):

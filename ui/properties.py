@@ -8,9 +8,53 @@ anchor stores the pose as the bones' own rotations, by bone name.
 
 import bpy
 
+from ..pcdance_addon.command_line import leave_out_tags
 from ..pcdance_addon.rig.key_reduction import KeyTolerance
+from ..pcdance_addon.synthesis.settings import BOUNDS, CostWeights, SearchWeights, SynthesisSettings, default_of
 
 KEYS = KeyTolerance()  # Key Reduction's defaults, defined once in the core
+
+
+# Each property built on a core setting, by the setting's path in SynthesisSettings: its default,
+# min and max are the core's (synthesis/settings.py), and synthesis_settings() hands it back there.
+PROPERTY_SETTINGS = {
+    "seed": "seed",
+    "variation": "variation",
+    "speed_range": "rate_limit",
+    "theta": "theta",
+    "general_fraction": "general_fraction",
+    "delta": "delta",
+    "lambda_style": "cost.lambda1",
+    "lambda_rhythm": "cost.lambda2",
+    "lambda_carry": "search.lambda3",
+    "lambda_transition": "search.lambda4",
+    "lambda_consistency": "cost.lambda5",
+    "lambda_range": "search.lambda6",
+    "lambda_repetition": "search.lambda7",
+    "repetition_alpha": "search.alpha",
+    "repetition_window": "search.window",
+    "mirror_repeat": "search.mirror_repeat",
+    "song_repeat": "search.song_repeat",
+    "lambda_stretch": "cost.lambda8",
+    "stretch_beta": "cost.beta",
+    "lambda_anchor": "cost.lambda9",
+    "lambda_tempo": "cost.tempo",
+    "lambda_energy": "cost.energy",
+    "blend_frames": "blend_frames",
+    "alternative": "alternative",
+}
+
+
+def _core_limits(prop: str) -> dict:
+    """Property ``prop``'s default, min and max: those of its core setting (PROPERTY_SETTINGS), so the
+    panel offers exactly what the core accepts."""
+    path = PROPERTY_SETTINGS[prop]
+    default, bound = default_of(path), BOUNDS[path]
+    kind = type(default)
+    limits = {"default": default, "min": kind(bound.low)}
+    if bound.high != float("inf"):
+        limits["max"] = kind(bound.high)
+    return limits
 
 
 # The Advanced panel's weights, in the order it shows them, and what a user preset saves: those and
@@ -171,7 +215,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             "tags: salsa, ballet, modern, folk, animal, novelty (the Macarena and the chicken dance). The "
             "default leaves out the novelty clips, which otherwise fill most of a dance. Empty: every source"
         ),
-        default="novelty",  # SynthesisSettings.leave_out
+        default=",".join(default_of("leave_out")),
     )
     seed: bpy.props.IntProperty(
         name="Seed",
@@ -180,8 +224,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             "the paper): the search runs on costs with seeded noise, and the report says how far its cost is "
             "from the best"
         ),
-        default=0,
-        min=0,
+        **_core_limits("seed"),
     )
     variation: bpy.props.FloatProperty(
         name="Variation",
@@ -189,9 +232,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             "How far a seed's dance may stray from the best: the noise on the search's costs, in their spread "
             "over the units (PC-Dance's own; 0.25 kept ten seeds 0.9 to 10.1 % above the best cost on the demo song)"
         ),
-        default=0.25,
-        min=0.0,
-        max=2.0,
+        **_core_limits("variation"),
     )
     beat_sync: bpy.props.BoolProperty(
         name="Beat Sync",
@@ -217,34 +258,27 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             "1.41 (sqrt 2, the default) is the narrowest range from which every tempo can be reached; "
             "lower keeps more of the capture's own timing and puts fewer steps on the beat"
         ),
-        default=2.0**0.5,
-        min=1.05,
-        max=2.0,
+        **_core_limits("speed_range"),
     )
     # Advanced: the paper's parameters, defaults as in the paper (see SynthesisSettings).
     theta: bpy.props.FloatProperty(
         name="Material Filter",
         description="theta (eq. 10; paper 0.95): a database unit stays in the graph when its style is at "
         "least this similar to the song's (cosine). Lower keeps more units: more variety, less style",
-        default=0.95,
-        min=-1.0,
-        max=1.0,
+        **_core_limits("theta"),
     )
     general_fraction: bpy.props.FloatProperty(
         name="Always-Usable Share",
         description="The general set I^0 (eq. 10): share of the best-connected units always kept in the "
         "graph, so it never falls apart",
-        default=0.1,
-        min=0.0,
-        max=1.0,
+        **_core_limits("general_fraction"),
         subtype="FACTOR",
     )
     delta: bpy.props.FloatProperty(
         name="Largest Cut Jump (cm)",
         description="delta (eq. 2; paper 20 cm): two units may follow each other when the pose gap between "
         "them is at most this. Higher gives more choices and rougher cuts",
-        default=20.0,
-        min=0.1,
+        **_core_limits("delta"),
         soft_max=100.0,
     )
     preset: bpy.props.EnumProperty(
@@ -258,51 +292,42 @@ class PCDanceSettings(bpy.types.PropertyGroup):
     lambda_style: bpy.props.FloatProperty(
         name="Match Song Style",
         description="lambda1 (eq. 12; paper 1): weight of the style distance to the song",
-        default=1.0,
-        min=0.0,
+        **_core_limits("lambda_style"),
     )
     lambda_rhythm: bpy.props.FloatProperty(
         name="Match Song Rhythm",
         description="lambda2 (eq. 12; paper 10): weight of the rhythm distance to the song",
-        default=10.0,
-        min=0.0,
+        **_core_limits("lambda_rhythm"),
     )
     lambda_carry: bpy.props.FloatProperty(
         name="Memory of Earlier Steps",
         description="lambda3 (eq. 17; paper 1): how much of the cost so far each step carries on",
-        default=1.0,
-        min=0.0,
-        max=1.0,
+        **_core_limits("lambda_carry"),
     )
     lambda_transition: bpy.props.FloatProperty(
         name="Smooth Cuts",
         description="lambda4 (eq. 17; paper 2): weight of the pose gap at each cut",
-        default=2.0,
-        min=0.0,
+        **_core_limits("lambda_transition"),
     )
     lambda_consistency: bpy.props.FloatProperty(
         name="Match the Song",
         description="lambda5 (eq. 17; paper 1): weight of the style and rhythm distances together",
-        default=1.0,
-        min=0.0,
+        **_core_limits("lambda_consistency"),
     )
     lambda_range: bpy.props.FloatProperty(
         name="Stay Near the Start",
         description="lambda6 (eq. 17; paper 10): keeps the dancer near where it started",
-        default=10.0,
-        min=0.0,
+        **_core_limits("lambda_range"),
     )
     lambda_repetition: bpy.props.FloatProperty(
         name="Avoid Repeats",
         description="lambda7 (eq. 17; paper 1): weight against using a unit again within the window",
-        default=1.0,
-        min=0.0,
+        **_core_limits("lambda_repetition"),
     )
     repetition_alpha: bpy.props.FloatProperty(
         name="Repeat Penalty",
         description="alpha (eq. 15; paper 100): the cost of each repeat within the window",
-        default=100.0,
-        min=0.0,
+        **_core_limits("repetition_alpha"),
     )
     repetition_window: bpy.props.IntProperty(
         name="Repeat Memory (units)",
@@ -310,9 +335,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             "p (eq. 15), in 2-s units: how far back a unit played again counts as a repeat. PC-Dance's own 8, "
             "the paper gives no value; 0: the whole song"
         ),
-        default=8,  # SearchWeights.window (the core is imported only when an operator runs)
-        min=0,
-        max=64,
+        **_core_limits("repetition_window"),
     )
     mirror_repeat: bpy.props.FloatProperty(
         name="Mirror Counts as Repeat",
@@ -320,9 +343,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             "How much of a repeat it is to play a unit's mirror image (the database's mirrored clips): "
             "0 as in the paper, 1 (the default) the same as the unit itself"
         ),
-        default=1.0,  # SearchWeights.mirror_repeat
-        min=0.0,
-        max=1.0,
+        **_core_limits("mirror_repeat"),
     )
     song_repeat: bpy.props.FloatProperty(
         name="Song-Wide Repeat",
@@ -331,26 +352,22 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             "song is, on top of the window's count, so nothing comes back often. 1 (the default, not tuned): "
             "an old repeat counts like one in the window; 0: the paper's term alone"
         ),
-        default=1.0,  # SearchWeights.song_repeat
-        min=0.0,
+        **_core_limits("song_repeat"),
     )
     lambda_stretch: bpy.props.FloatProperty(
         name="Open, Extended Poses",
         description="lambda8 (eq. 17; paper 10): favours units with lively, extended limbs",
-        default=10.0,
-        min=0.0,
+        **_core_limits("lambda_stretch"),
     )
     stretch_beta: bpy.props.FloatProperty(
         name="Open Pose Scale",
         description="beta (eq. 16; paper 100): scales the stretch term (it cancels once the term is in spreads)",
-        default=100.0,
-        min=0.0,
+        **_core_limits("stretch_beta"),
     )
     lambda_anchor: bpy.props.FloatProperty(
         name="Reach Anchor Poses",
         description="lambda9 (eq. 17; paper 100): how strongly the search picks units that hold the anchor poses",
-        default=100.0,
-        min=0.0,
+        **_core_limits("lambda_anchor"),
     )
     lambda_tempo: bpy.props.FloatProperty(
         name="Tempo Fit",
@@ -359,8 +376,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             "pulse the warp can put on the song's beats. 10 (the paper's rhythm weight) makes a unit at the warp's "
             "rate limit cost as much as one spread of rhythm distance"
         ),
-        default=10.0,
-        min=0.0,
+        **_core_limits("lambda_tempo"),
     )
     lambda_energy: bpy.props.FloatProperty(
         name="Energy Fit",
@@ -369,8 +385,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             "ones calm material (the song's loudness rank against the units' motion rank). 10, the paper's "
             "rhythm weight, is not tuned"
         ),
-        default=10.0,  # CostWeights.energy
-        min=0.0,
+        **_core_limits("lambda_energy"),
     )
     blend_frames: bpy.props.IntProperty(
         name="Cut Smoothing (frames)",
@@ -379,16 +394,12 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             "smoothing). 10 was the narrowest width whose cuts were as smooth as the rest of the dance on the "
             "validation songs"
         ),
-        default=10,  # SynthesisSettings.blend_frames (synthesis/compose.py BLEND_FRAMES)
-        min=0,
-        max=30,
+        **_core_limits("blend_frames"),
     )
     alternative: bpy.props.IntProperty(
         name="Alternative",
         description="0 takes the best dance; 1, 2, ... take the next best distinct dances",
-        default=0,
-        min=0,
-        max=16,
+        **_core_limits("alternative"),
     )
     database_out: bpy.props.StringProperty(
         name="New Database",
@@ -555,18 +566,12 @@ class PCDanceSettings(bpy.types.PropertyGroup):
 
     def key_tolerance(self):
         """Key Reduction's tolerances as the core's KeyTolerance, or None when it is off."""
-        from ..pcdance_addon.rig.key_reduction import KeyTolerance
-
         if not self.key_reduction:
             return None
         return KeyTolerance(self.key_angle_tolerance, self.key_distance_tolerance)
 
     def synthesis_settings(self):
         """These settings as the core's SynthesisSettings."""
-        from ..pcdance_addon.synthesis.costs import CostWeights
-        from ..pcdance_addon.synthesis.search import SearchWeights
-        from ..pcdance_addon.synthesis.synthesize import SynthesisSettings
-
         return SynthesisSettings(
             theta=self.theta,
             general_fraction=self.general_fraction,
@@ -598,7 +603,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             beat_sync=self.beat_sync,
             foot_lock=self.foot_lock,
             rate_limit=self.speed_range,
-            leave_out=tuple(w.strip() for w in self.leave_out.split(",") if w.strip()),
+            leave_out=leave_out_tags(self.leave_out),
             style=self.dance_style,
         )
 

@@ -10,9 +10,10 @@ import numpy as np
 
 from ..errors import InputFileError
 from ..timing import UNIT_SECONDS
-from .beats import BEAT_RATES, DEFAULT_TRACKER, beat_features, check_tracker, tempo_from_beats, track
+from .beats import BEAT_RATES, beat_features, tempo_from_beats, track
 from .decode import decode
 from .features import FRAMES_PER_UNIT, song_frames, unit_count, unit_features
+from .trackers import DEFAULT_TRACKER, check_tracker
 
 SILENT_LEVEL = -0.5
 BEAT_SOUND_FRAMES = 5  # 50 ms either side at 100 fps

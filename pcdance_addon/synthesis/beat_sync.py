@@ -47,9 +47,9 @@ from scipy.interpolate import BPoly, PchipInterpolator
 from ..compiled import cached_njit
 from ..motion.canonical import CanonicalMotion
 from ..motion.rotation import resample_linear_at, resample_rotations_at
-from ..timing import UNIT_SECONDS
+from ..timing import UNIT_FRAMES, UNIT_SECONDS
+from .settings import RATE_LIMIT
 
-RATE_LIMIT = float(np.sqrt(2.0))  # the dance plays at most this much faster or slower than recorded (see above)
 KNOT_MARGIN = 1.025  # knots keep this far inside the bounds, so the smooth curve through them stays within
 
 
@@ -355,3 +355,58 @@ def warp_motion(motion: CanonicalMotion, warp: BeatWarp, n_frames: int) -> tuple
     source = dict(motion.source)
     source["beat_sync"] = {"matched": warp.matched, "music_beats": warp.music_beats}
     return CanonicalMotion(local, root, motion.fps, source), times
+
+
+class BeatSync:
+    """Beat sync (PC-Dance's own, beyond the paper) for one song, the one object the synthesis asks:
+    the tempo term for the search (:meth:`tempo_term`), how much more dance than song the warp may
+    play (:meth:`extra_units`), and the warp of the composed dance onto the song's beats
+    (:meth:`warp`)."""
+
+    def __init__(self, music_beats, n_units: int, rate_limit: float = RATE_LIMIT):
+        self.n_units, self.rate_limit = n_units, rate_limit
+        self.beats = usable_beats(music_beats, n_units * UNIT_SECONDS)  # None: no usable beats
+
+    def tempo_term(self, unit_interval: np.ndarray) -> np.ndarray | None:
+        """tempo_cost for units of beat interval ``unit_interval`` [nodes] at every song unit
+        [song units, nodes]; None where the song has no usable beats."""
+        if self.beats is None:
+            return None
+        return tempo_cost(unit_interval, music_intervals(self.beats, self.n_units), self.rate_limit)
+
+    def extra_units(self) -> int:
+        """Units of dance beyond the song's: a dance slower than the song is played faster, so it
+        needs more material than the song is long."""
+        return int(np.ceil(extra_dance(self.rate_limit) * self.n_units)) + 1
+
+    def warp(self, db, path, motion: CanonicalMotion, cuts: np.ndarray, n_frames: int, fixed=()):
+        """The first ``n_frames`` of the song danced from the composed motion of ``path`` warped onto
+        the song's beats, the cuts where they now play, a summary, and the song second at which each
+        unit that is heard starts. With no usable beats, or a path without motion beats, the
+        composed motion plays unwarped, with a warning. ``fixed``: (song s, dance s) pairs the clock
+        passes through (the anchors)."""
+        beats, rate_limit = self.beats, self.rate_limit
+        song_seconds = n_frames / motion.fps
+        warp = None
+        if beats is not None:
+            times, confidence = path_beats(db.beat_times, db.beat_confidence, path)
+            warp = plan_warp(beats, times, song_seconds, motion.duration, confidence, fixed, rate_limit)
+        if warp is None:
+            if beats is None:
+                warning = (
+                    "the song has no usable beats (silence, speech or free rhythm): the dance keeps plain 2-s units"
+                )
+            else:
+                warning = "the dance's units have no motion beats to put on the song's: the dance keeps plain 2-s units"
+            plain = CanonicalMotion(motion.local_rot[:n_frames], motion.root_pos[:n_frames], motion.fps, motion.source)
+            heard = 0 if beats is None else len(beats)
+            summary = {"matched": 0, "music_beats": heard, "warning": warning}
+            return plain, cuts[cuts < n_frames], summary, np.arange(n_frames // UNIT_FRAMES) * float(UNIT_SECONDS)
+        warped, times = warp_motion(motion, warp, n_frames)
+        played = cuts[cuts / motion.fps < times[-1]]
+        moved_cuts = np.searchsorted(times, played / motion.fps).astype(int)
+        units = int(np.floor(times[-1] * motion.fps / UNIT_FRAMES)) + 1
+        # Unit k starts at dance time k * UNIT_SECONDS; the song reaches it where the clock does.
+        starts = np.interp(np.arange(units) * float(UNIT_SECONDS), times, np.arange(n_frames) / motion.fps)
+        summary = {"matched": warp.matched, "music_beats": warp.music_beats, **rate_summary(times, motion.fps)}
+        return warped, moved_cuts, summary, starts

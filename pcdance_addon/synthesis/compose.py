@@ -21,12 +21,7 @@ from ..formats.database import MotionDatabase
 from ..motion.canonical import CanonicalMotion
 from ..motion.rotation import quintic_fade, sixd_to_matrix, yaw_matrix, yaw_of
 from ..timing import TARGET_FPS, UNIT_FRAMES
-
-# Frames on each side of a cut that its jump is spread over. 10 (1/3 s) is the narrowest of 4, 6, 8, 10
-# and 12 at which the jerk around cuts was at most the jerk elsewhere on every Dance with Melody
-# validation song (tools/split.json; the 7 songs check_variety runs on were not used): 420 to 317
-# against 447 to 350 m/s^3 at 10, 444 against 435 at 8 on one song.
-BLEND_FRAMES = 10
+from .settings import BLEND_FRAMES
 
 
 @dataclass

@@ -14,36 +14,14 @@ unitless and are used as they are. beta scales the stretch before its spread is 
 cancels; it stays for eq. 16's form.
 """
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from ..errors import SettingError
 from ..motion.rotation import yaw_matrix
 from ..music.features import fractional_ranks
+from .settings import CostWeights
 
 EPS = 1e-9
-
-
-@dataclass
-class CostWeights:
-    """lambda1, lambda2 (eq. 12), lambda5, lambda8, lambda9 (eq. 17) and beta (eq. 16): the paper's
-    values (its section 5.1), on terms divided by their spread (see the module docstring)."""
-
-    lambda1: float = 1.0  # style distance (paper: 1)
-    lambda2: float = 10.0  # rhythm distance (paper: 10)
-    lambda5: float = 1.0  # consistency (paper: 1)
-    lambda8: float = 10.0  # limb stretch (paper: 10)
-    lambda9: float = 100.0  # anchor pose (paper: 100)
-    beta: float = 100.0  # stretch scale (eq. 16; paper: 100; cancels once the term's spread is taken out)
-    # Beyond the paper (PC-Dance's own): beat sync's tempo compatibility (beat_sync.tempo_cost, 1 at
-    # the warp's rate bound). 10 is the paper's rhythm weight lambda2: a unit at the rate bound costs
-    # as much as one spread of rhythm distance. Not tuned; the README says what else was tried, where.
-    tempo: float = 10.0
-    # Beyond the paper (PC-Dance's own): the energy term (:func:`energy`), in spreads like the
-    # paper's terms. 10 is the paper's rhythm weight lambda2 again: one spread of intensity mismatch
-    # costs as much as one spread of rhythm distance. Not tuned; the README gives what it does.
-    energy: float = 10.0
 
 
 def embedding_distance(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -17,9 +17,11 @@ from ..music.features import unit_intensity
 from ..music.structure import unit_repeats
 from ..rig.rig_pose import matrix_from_wxyz
 from ..timing import TARGET_FPS
+from .anchors import Anchor
 from .encoders import embed_music
-from .graph import cached_graph
-from .synthesize import Anchor, SynthesisResult, SynthesisSettings, synthesize
+from .search.graph import cached_graph
+from .settings import SynthesisSettings
+from .synthesize import SynthesisResult, synthesize
 
 
 @dataclass

@@ -12,7 +12,7 @@ search terms off, for comparison.
 from dataclasses import replace
 
 from ..errors import SettingError
-from .synthesize import SynthesisSettings
+from .settings import SynthesisSettings
 
 PRESETS = {
     "default": {

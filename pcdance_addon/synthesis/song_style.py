@@ -26,15 +26,12 @@ from pathlib import Path
 import numpy as np
 
 from .. import MODELS_DIR
-from ..errors import InputFileError, SettingError
+from ..errors import InputFileError
+from .style_choice import FROM_MUSIC, STYLE_NAMES, check_style_choice
 
 HEAD_FILE = "music_style_head.npz"
 PROTOTYPE_FILE = "style_prototypes.npz"
-STYLE_NAMES = {"C": "cha-cha", "R": "rumba", "T": "tango", "W": "waltz"}
 UNKNOWN = "unknown"
-# The Style setting: the style the music sounds like (the default), or one the user chooses.
-FROM_MUSIC = "music"
-STYLE_CHOICES = (FROM_MUSIC, *STYLE_NAMES.values())
 # A unit counts when its loudest RMS frame is above this level (the rhythm input maps -80..0 dB
 # relative to the song's loudest frame to -1..1, so -0.5 is 60 dB down: the beat filter's level).
 AUDIBLE_LEVEL = -0.5
@@ -190,14 +187,6 @@ def analysis_style(analysis, models_dir=None) -> SongStyle:
     return song_style(
         style, analysis.rhythm, len(analysis.beats), analysis.tempo_bpm, analysis.beats_per_bar, models_dir
     )
-
-
-def check_style_choice(style: str) -> None:
-    """Raise SettingError unless ``style`` is one of STYLE_CHOICES."""
-    if style not in STYLE_CHOICES:
-        raise SettingError(
-            "style", f"'{style}' is not one of {', '.join(STYLE_CHOICES)} ('{FROM_MUSIC}': as the music sounds)"
-        )
 
 
 @lru_cache(maxsize=4)

@@ -201,3 +201,42 @@ def test_blenders_command_line_runs_batch_mode_as_pc_dance(fresh_scene, installe
     assert out.read_text().startswith("HIERARCHY")
     assert package.cli_command(["--audio", str(SONG), "--beat-tracker", "aubio"]) == 2
     assert "invalid choice: 'aubio'" in capfd.readouterr().err
+
+
+def _options(parser) -> dict:
+    """Each long option of an argparse parser: its default, choices and help."""
+    return {
+        a.option_strings[-1]: (a.default, a.choices, a.help)
+        for a in parser._actions
+        if a.option_strings and a.option_strings[-1].startswith("--") and a.dest != "help"
+    }
+
+
+def test_batch_and_the_core_command_line_list_the_same_dance_options_from_one_definition(installed):
+    """``batch.py --help`` and ``python -m pcdance_addon generate --help`` offer every dance option with
+    the same default, choices and words (the beat tracker's default aside: batch mode's is the add-on
+    preferences'). An option declared again by hand in either, or left out of one, fails here."""
+    batch_mode = importlib.import_module(f"{installed}.operators.batch_mode")
+    cli = importlib.import_module(f"{installed}.pcdance_addon.__main__")
+    generate = next(
+        choice
+        for action in cli._parser()._actions
+        if action.choices and "generate" in action.choices
+        for name, choice in action.choices.items()
+        if name == "generate"
+    )
+    core, batch = _options(generate), _options(batch_mode.parser())
+    core.pop("--out")  # the CLI's BVH; batch mode has --bvh and the other outputs
+    assert set(core) <= set(batch), set(core) - set(batch)
+    for flag, (default, choices, words) in core.items():
+        other = batch[flag]
+        if flag == "--beat-tracker":
+            assert default == "beatnet" and other[0] is None and choices == other[1]
+        elif flag == "--audio":  # required in the CLI; batch mode's --build-db needs none
+            assert words == other[2]
+        else:
+            assert (default, choices, words) == other, flag
+    help_text = _batch(installed, "--help")
+    assert help_text.returncode == 0, help_text.stderr
+    for flag in core:
+        assert flag in help_text.stdout

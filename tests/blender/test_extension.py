@@ -92,7 +92,7 @@ def test_music_analysis_runs_inside_blender(installed):
     from tests.conftest import FIXTURES
 
     music = importlib.import_module(f"{installed}.pcdance_addon.music.analysis")
-    beats = importlib.import_module(f"{installed}.pcdance_addon.music.beats")
+    beats = importlib.import_module(f"{installed}.pcdance_addon.music.trackers")
     prefs = bpy.context.preferences.addons[installed].preferences
     assert prefs.beat_tracker == beats.DEFAULT_TRACKER == "beatnet"
     result = music.analyze(FIXTURES / "xmoto_madeirastew_trim.ogg", prefs.beat_tracker)

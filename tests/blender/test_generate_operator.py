@@ -307,10 +307,10 @@ def test_blender_cancelling_the_modal_generate_frees_the_button_and_stops_the_wo
 
 
 def test_the_panels_dance_styles_are_the_cores_and_reach_the_search(fresh_scene, installed):
-    song_style = importlib.import_module(f"{installed}.pcdance_addon.synthesis.song_style")
+    style_choice = importlib.import_module(f"{installed}.pcdance_addon.synthesis.style_choice")
     props = bpy.context.scene.pcdance
     items = [item.identifier for item in props.bl_rna.properties["dance_style"].enum_items]
-    assert tuple(items) == song_style.STYLE_CHOICES
+    assert tuple(items) == style_choice.STYLE_CHOICES
     for name in items:
         props.dance_style = name
         assert props.synthesis_settings().style == name
@@ -321,7 +321,7 @@ def test_the_panels_defaults_and_bounds_are_the_cores(fresh_scene, installed):
     """A fresh scene's settings are SynthesisSettings' defaults, field by field (a default restated in
     ui/properties.py that drifts from the core fails here), and each bounded setting's limits in the
     panel are where the core's check starts refusing."""
-    core = importlib.import_module(f"{installed}.pcdance_addon.synthesis.synthesize")
+    core = importlib.import_module(f"{installed}.pcdance_addon.synthesis.settings")
     errors = importlib.import_module(f"{installed}.pcdance_addon.errors")
     props = bpy.context.scene.pcdance
     panel, defaults = asdict(props.synthesis_settings()), asdict(core.SynthesisSettings())
@@ -342,6 +342,17 @@ def test_the_panels_defaults_and_bounds_are_the_cores(fresh_scene, installed):
     assert asdict(props.key_tolerance()) == pytest.approx(asdict(key_reduction.KeyTolerance()), rel=1e-6)
     props.key_reduction = False
     rna = props.bl_rna.properties
+    # Every bounded core setting is a property with the core's limits (anchor_blend_frames is the
+    # core's alone: the panel has no control for it), and no property limits more or less.
+    properties = importlib.import_module(f"{installed}.ui.properties").PROPERTY_SETTINGS
+    assert set(core.BOUNDS) - set(properties.values()) == {"anchor_blend_frames"}
+    for name, path in properties.items():
+        bound = core.BOUNDS[path]
+        assert rna[name].hard_min == pytest.approx(bound.low, rel=1e-6), name
+        if bound.high == float("inf"):
+            assert rna[name].hard_max >= 3e38 or rna[name].hard_max == 2**31 - 1, name  # Blender's own ceiling
+        else:
+            assert rna[name].hard_max == pytest.approx(bound.high, rel=1e-6), name
     for name, field in (("speed_range", "rate_limit"), ("variation", "variation"), ("general_fraction", None)):
         field = field or name
         low, high = rna[name].hard_min, rna[name].hard_max

@@ -32,7 +32,7 @@ def _preferences(installed):
 
 
 def test_madmom_is_refused_until_its_zip_is_installed_then_dances(fresh_scene, installed, tmp_path):
-    beats = importlib.import_module(f"{installed}.pcdance_addon.music.beats")
+    beats = importlib.import_module(f"{installed}.pcdance_addon.music.trackers")
     music = importlib.import_module(f"{installed}.pcdance_addon.music.analysis")
     batch = importlib.import_module(f"{installed}.batch")
     assert bpy.ops.pcdance.create_dancer() == {"FINISHED"}

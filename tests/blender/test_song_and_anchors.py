@@ -41,7 +41,7 @@ def test_choosing_a_song_shows_its_duration_tempo_and_beats(fresh_scene):
 
 
 def test_the_beat_tracker_preference_chooses_the_tracker_the_panel_names(fresh_scene, installed):
-    beats = importlib.import_module(f"{installed}.pcdance_addon.music.beats")
+    beats = importlib.import_module(f"{installed}.pcdance_addon.music.trackers")
     prefs = bpy.context.preferences.addons[installed].preferences
     settings = bpy.context.scene.pcdance
     settings.song = str(SONG)

@@ -11,9 +11,9 @@ from pcdance_addon.errors import SettingError
 from pcdance_addon.formats.database import load_database
 from pcdance_addon.motion.beats import beat_alignment_score, motion_beats
 from pcdance_addon.motion.canonical import CanonicalMotion
+from pcdance_addon.synthesis.anchors import Anchor
 from pcdance_addon.synthesis.beat_sync import (
     RATE_BOUNDS,
-    RATE_LIMIT,
     music_intervals,
     plan_warp,
     rate_summary,
@@ -22,9 +22,9 @@ from pcdance_addon.synthesis.beat_sync import (
     warp_motion,
 )
 from pcdance_addon.synthesis.compose import compose, unit_rotations
-from pcdance_addon.synthesis.costs import CostWeights
-from pcdance_addon.synthesis.graph import build_graph
-from pcdance_addon.synthesis.synthesize import Anchor, SynthesisSettings, synthesize
+from pcdance_addon.synthesis.search.graph import build_graph
+from pcdance_addon.synthesis.settings import RATE_LIMIT, CostWeights, SynthesisSettings
+from pcdance_addon.synthesis.synthesize import synthesize
 
 FPS = 30.0
 
@@ -255,7 +255,7 @@ def test_the_warp_passes_through_fixed_knots():
 @pytest.mark.parametrize("beat_sync", [True, False])
 def test_anchors_hold_at_off_grid_scene_frames(small_db, fps, frame, beat_sync):
     """A scene frame between two dance frames gets the pose too, after resampling to the scene's rate."""
-    from pcdance_addon.synthesis.synthesize import _anchor_error_cm
+    from pcdance_addon.synthesis.anchors import anchor_error_cm
 
     db, graph = small_db
     pose = unit_rotations(db, 42)[20]
@@ -265,7 +265,7 @@ def test_anchors_hold_at_off_grid_scene_frames(small_db, fps, frame, beat_sync):
     settings = SynthesisSettings(beat_sync=beat_sync)
     result = synthesize(db, graph, *_embeddings(db, 6), [Anchor(t, pose)], settings, music)
     scene = result.motion.resampled(float(fps))
-    assert _anchor_error_cm(scene, frame, Anchor(t, pose)) < 0.01
+    assert anchor_error_cm(scene, frame, Anchor(t, pose)) < 0.01
 
 
 def _reference_chain_steps(music, motion, gain, score, back, lookahead, lo_rate, hi_rate, rate_penalty):

@@ -46,7 +46,7 @@ def test_the_repetition_window_reaches_the_dance_measured():
     (the fixture clip)."""
     from pcdance_addon import DEFAULT_DATABASE
     from pcdance_addon.formats.database import load_database
-    from pcdance_addon.synthesis.synthesize import SynthesisSettings
+    from pcdance_addon.synthesis.settings import SynthesisSettings
     from tools.check_variety import measure
 
     db = load_database(DEFAULT_DATABASE)

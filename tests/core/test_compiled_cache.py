@@ -32,10 +32,10 @@ if name == "pc_dance":  # batch.py's load_addon(): the checkout as a package nam
 else:
     sys.path.insert(0, repo)
     prefix = "pcdance_addon"
-search = importlib.import_module(prefix + ".synthesis.search")
-graph_module = importlib.import_module(prefix + ".synthesis.graph")
+search = importlib.import_module(prefix + ".synthesis.search.viterbi")
+graph_module = importlib.import_module(prefix + ".synthesis.search.graph")
 beat_sync = importlib.import_module(prefix + ".synthesis.beat_sync")
-kernel = importlib.import_module(prefix + ".synthesis.search_kernel")
+kernel = importlib.import_module(prefix + ".synthesis.search.kernel")
 
 rng = np.random.default_rng(3)
 n = 12

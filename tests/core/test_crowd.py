@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from pcdance_addon.errors import SettingError
-from pcdance_addon.synthesis.crowd import (
+from pcdance_addon.synthesis.anchors import Anchor
+from pcdance_addon.synthesis.crowd.dances import (
     CLEARANCE_M,
     MIN_DISTANCE_CM,
     SEED_TRIES,
@@ -15,7 +16,7 @@ from pcdance_addon.synthesis.crowd import (
     mean_joint_distance_cm,
     root_track,
 )
-from pcdance_addon.synthesis.synthesize import Anchor, SynthesisSettings
+from pcdance_addon.synthesis.settings import SynthesisSettings
 from tests.conftest import FIXTURES
 from tools.check_musicality import measure_dance
 
@@ -100,11 +101,11 @@ def test_a_dancer_avoids_the_units_the_earlier_dancers_play_scaled_by_variation(
 def test_the_avoided_units_pay_the_penalty_and_units_outside_the_song_s_nodes_are_skipped():
     """An earlier dancer (with anchors of its own, say) may play units this dancer's search does not
     hold; those are skipped, and each (song unit, unit) pays once per dancer that played it."""
-    from pcdance_addon.synthesis.synthesize import _avoided
+    from pcdance_addon.synthesis.variation import avoided
 
     nodes = np.array([2, 5, 7])  # database units 2, 5 and 7 of 9 are this song's nodes
     searched = np.zeros((3, 3))
-    out = _avoided(searched, 1.5, nodes, 9, [np.array([5, 8, 2, 7]), np.array([5, 0, 7])])
+    out = avoided(searched, 1.5, nodes, 9, [np.array([5, 8, 2, 7]), np.array([5, 0, 7])])
     assert out.tolist() == [[0.0, 3.0, 0.0], [0.0, 0.0, 0.0], [1.5, 0.0, 1.5]]
     assert searched.sum() == 0.0  # the search's costs are not changed in place
 

@@ -12,10 +12,10 @@ from pcdance_addon.motion.canonical import CanonicalMotion
 from pcdance_addon.motion.features import intensity
 from pcdance_addon.motion.rotation import yaw_matrix
 from pcdance_addon.music.features import fractional_ranks, unit_intensity
-from pcdance_addon.synthesis.costs import CostWeights, energy
-from pcdance_addon.synthesis.graph import build_graph
-from pcdance_addon.synthesis.search import SearchWeights
-from pcdance_addon.synthesis.synthesize import SynthesisSettings, synthesize
+from pcdance_addon.synthesis.costs import energy
+from pcdance_addon.synthesis.search.graph import build_graph
+from pcdance_addon.synthesis.settings import CostWeights, SearchWeights, SynthesisSettings
+from pcdance_addon.synthesis.synthesize import synthesize
 
 FPS = 30.0
 

@@ -8,7 +8,7 @@ import numpy as np
 from pcdance_addon import DEFAULT_DATABASE
 from pcdance_addon.formats.database import UNIT_ARRAYS, load_database, save_database
 from pcdance_addon.synthesis.generate import generate
-from pcdance_addon.synthesis.synthesize import SynthesisSettings
+from pcdance_addon.synthesis.settings import SynthesisSettings
 from tests.conftest import FIXTURES
 
 SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"

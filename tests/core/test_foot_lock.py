@@ -20,8 +20,9 @@ from pcdance_addon.motion.foot_lock import (
 )
 from pcdance_addon.motion.skeleton import JOINT_INDEX, OFFSETS, joint_positions, world_rotations
 from pcdance_addon.synthesis.compose import compose
-from pcdance_addon.synthesis.graph import build_graph
-from pcdance_addon.synthesis.synthesize import SynthesisSettings, synthesize
+from pcdance_addon.synthesis.search.graph import build_graph
+from pcdance_addon.synthesis.settings import SynthesisSettings
+from pcdance_addon.synthesis.synthesize import synthesize
 
 FPS = 30.0
 LEG_JOINTS = [JOINT_INDEX[name] for leg in LEGS for name in leg[:3]]

@@ -8,11 +8,12 @@ import pytest
 import soundfile as sf
 
 from pcdance_addon.errors import InputFileError, SettingError
-from pcdance_addon.music import beatnet
+from pcdance_addon.music import beatnet, trackers
 from pcdance_addon.music import beats as beats_module
 from pcdance_addon.music.analysis import analyze
-from pcdance_addon.music.beats import BEAT_FEATURE_DIM, BEATNET, LIBROSA
+from pcdance_addon.music.beats import BEAT_FEATURE_DIM
 from pcdance_addon.music.decode import decode
+from pcdance_addon.music.trackers import BEATNET, LIBROSA
 from tests.conftest import FIXTURES
 from tools.click_tracks import bar_track, click_track
 from tools.rhythm_labels import assign_labels, fit_centroids, load_centroids, save_centroids
@@ -318,7 +319,7 @@ def test_a_corrupt_or_wrong_beat_model_is_named(tmp_path):
 def test_unknown_or_missing_tracker_is_a_setting_error(monkeypatch):
     with pytest.raises(SettingError, match="beat_tracker.*'aubio' is not one of beatnet, madmom, librosa"):
         analyze(CLIP, "aubio")
-    monkeypatch.setattr(beats_module, "madmom_available", lambda: False)
+    monkeypatch.setattr(trackers, "madmom_available", lambda: False)
     with pytest.raises(SettingError) as info:
         analyze(CLIP, "madmom")
     # One message: what is missing, its licence, how to install it in Blender and for the CLI, the default.

@@ -7,11 +7,9 @@ import numpy as np
 import pytest
 
 from pcdance_addon.errors import SettingError
-from pcdance_addon.synthesis.costs import CostWeights
 from pcdance_addon.synthesis.generate import generate
 from pcdance_addon.synthesis.presets import PRESETS, preset_settings
-from pcdance_addon.synthesis.search import SearchWeights
-from pcdance_addon.synthesis.synthesize import SynthesisSettings
+from pcdance_addon.synthesis.settings import CostWeights, SearchWeights, SynthesisSettings
 from tests.conftest import FIXTURES
 
 
@@ -59,7 +57,7 @@ def test_the_varied_preset_plays_no_unit_or_mirror_image_twice_in_a_song_that_re
     different unit); the default's song-wide count and the varied preset play 60 different ones."""
     from pcdance_addon import DEFAULT_DATABASE
     from pcdance_addon.formats.database import load_database, mirror_twins
-    from pcdance_addon.synthesis.graph import build_graph
+    from pcdance_addon.synthesis.search.graph import build_graph
     from pcdance_addon.synthesis.synthesize import synthesize
 
     db = load_database(DEFAULT_DATABASE)

@@ -7,8 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pcdance_addon.synthesis.graph import MotionGraph, build_graph
-from pcdance_addon.synthesis.search import STATES_PER_NODE, SearchWeights, path_cost, viterbi
+from pcdance_addon.synthesis.search.graph import MotionGraph, build_graph
+from pcdance_addon.synthesis.search.viterbi import STATES_PER_NODE, path_cost, viterbi
+from pcdance_addon.synthesis.settings import SearchWeights
 
 
 def random_graph(rng, n_nodes, density):
@@ -122,7 +123,7 @@ def test_graph_of_the_default_database():
     # Natural edges (one frame apart in the source) have small gaps.
     assert np.median(graph.gap[graph.natural]) < 6.0
     # Blocked construction gives the same edges as one block.
-    from pcdance_addon.synthesis import graph as motion_graph
+    from pcdance_addon.synthesis.search import graph as motion_graph
 
     small = motion_graph.BLOCK_ROWS
     try:
@@ -134,7 +135,7 @@ def test_graph_of_the_default_database():
 
 
 def test_alternatives_are_distinct_and_start_with_the_best():
-    from pcdance_addon.synthesis.search import alternatives
+    from pcdance_addon.synthesis.search.viterbi import alternatives
 
     graph, node_cost, disp, turn = case(7, n_nodes=6, steps=6)
     best = viterbi(graph, node_cost, disp, turn)
@@ -153,7 +154,7 @@ def test_alternatives_are_distinct_and_start_with_the_best():
 def test_graph_cache_round_trips(tmp_path):
     from pcdance_addon import DEFAULT_DATABASE
     from pcdance_addon.formats.database import load_database
-    from pcdance_addon.synthesis.graph import cached_graph
+    from pcdance_addon.synthesis.search.graph import cached_graph
 
     db = load_database(DEFAULT_DATABASE)
     first = cached_graph(db, cache_dir=tmp_path)
@@ -170,7 +171,7 @@ def test_the_graph_cache_stays_in_its_bound_dropping_the_least_recently_used(tmp
 
     from pcdance_addon import DEFAULT_DATABASE
     from pcdance_addon.formats.database import load_database
-    from pcdance_addon.synthesis import graph as graph_module
+    from pcdance_addon.synthesis.search import graph as graph_module
 
     db = load_database(DEFAULT_DATABASE)
     sizes = {}
@@ -201,7 +202,7 @@ def test_the_graph_cache_stays_in_its_bound_dropping_the_least_recently_used(tmp
 def test_an_unusable_cached_graph_is_built_again_with_one_line_saying_so(tmp_path, caplog, fault):
     from pcdance_addon import DEFAULT_DATABASE
     from pcdance_addon.formats.database import load_database
-    from pcdance_addon.synthesis import graph as graph_module
+    from pcdance_addon.synthesis.search import graph as graph_module
 
     db = load_database(DEFAULT_DATABASE)
     built = graph_module.cached_graph(db, cache_dir=tmp_path)
@@ -241,7 +242,7 @@ def test_a_graph_cached_by_older_code_is_built_again(tmp_path, monkeypatch):
     either gives another version, and a graph cached under another version is not used."""
     from pcdance_addon import DEFAULT_DATABASE
     from pcdance_addon.formats.database import load_database
-    from pcdance_addon.synthesis import graph as graph_module
+    from pcdance_addon.synthesis.search import graph as graph_module
 
     source = Path(graph_module.__file__)
     edited = tmp_path / "graph.py"
@@ -291,7 +292,7 @@ def test_prefetch_hints_and_unreached_nodes_change_nothing(monkeypatch, window):
     """The prefetch hints run only on graphs far larger than a test's (search_kernel.HINT_BYTES), so
     here they are forced on and compared with the unpruned search. Two nodes have no incoming edge:
     a path may start on them and never reach them again."""
-    from pcdance_addon.synthesis import search_kernel
+    from pcdance_addon.synthesis.search import kernel as search_kernel
 
     rng = np.random.default_rng(21)
     graph = random_graph(rng, 50, 0.3)
@@ -357,7 +358,7 @@ def test_the_song_wide_count_is_the_same_from_histories_or_counts_and_says_when_
     """One search three ways: each state's whole path (its window and the older path), per-node
     counts, and, with the memory allowed cut down, the last 12 units only (then an approximation,
     reported)."""
-    from pcdance_addon.synthesis import search
+    from pcdance_addon.synthesis.search import viterbi as search
 
     rng = np.random.default_rng(5)
     n = 300
@@ -387,7 +388,7 @@ def test_the_song_wide_count_is_the_same_from_histories_or_counts_and_says_when_
 
 def _counted_plan(plan_of):
     """repetition_plan, but with the song-wide count always kept as per-node counts."""
-    from pcdance_addon.synthesis.search import RepetitionPlan
+    from pcdance_addon.synthesis.search.viterbi import RepetitionPlan
 
     def plan(weights, n_steps, n_nodes, k_states, positions=False):
         exact = plan_of(weights, n_steps, n_nodes, k_states, positions)
@@ -454,7 +455,7 @@ def test_the_path_signature_changes_nothing(monkeypatch, weights, memory_entries
     (from the shortest path up) and without it finds the same path at the same cost, whether the
     whole path is kept, entries drop out of a cut one, or only a window is kept; with mirror twins
     and a chorus that may come back."""
-    from pcdance_addon.synthesis import search
+    from pcdance_addon.synthesis.search import viterbi as search
 
     rng = np.random.default_rng(8)
     n, steps = 200, 50

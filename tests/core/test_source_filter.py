@@ -10,7 +10,7 @@ from pcdance_addon.errors import SettingError
 from pcdance_addon.formats.database import load_database
 from pcdance_addon.formats.source_tags import excluded_sources, source_tags
 from pcdance_addon.synthesis.generate import generate
-from pcdance_addon.synthesis.synthesize import SynthesisSettings
+from pcdance_addon.synthesis.settings import SynthesisSettings
 from tests.conftest import FIXTURES
 
 SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"

@@ -10,9 +10,10 @@ from pcdance_addon.formats.database import load_database, mirror_twins
 from pcdance_addon.music.decode import FEATURE_SR
 from pcdance_addon.music.features import song_frames, unit_features
 from pcdance_addon.music.structure import MIN_LAG_UNITS, unit_repeats
-from pcdance_addon.synthesis.graph import MotionGraph, build_graph
-from pcdance_addon.synthesis.search import SearchWeights, path_cost, viterbi
-from pcdance_addon.synthesis.synthesize import SynthesisSettings, synthesize
+from pcdance_addon.synthesis.search.graph import MotionGraph, build_graph
+from pcdance_addon.synthesis.search.viterbi import path_cost, viterbi
+from pcdance_addon.synthesis.settings import SearchWeights, SynthesisSettings
+from pcdance_addon.synthesis.synthesize import synthesize
 
 UNIT = 2 * FEATURE_SR
 

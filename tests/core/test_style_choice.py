@@ -12,7 +12,7 @@ from pcdance_addon.formats.database import load_database
 from pcdance_addon.synthesis import song_style
 from pcdance_addon.synthesis.costs import embedding_distance
 from pcdance_addon.synthesis.generate import dance_for, prepare
-from pcdance_addon.synthesis.synthesize import SynthesisSettings
+from pcdance_addon.synthesis.settings import SynthesisSettings
 from tests.conftest import FIXTURES
 
 CLIP = FIXTURES / "xmoto_madeirastew_trim.ogg"

@@ -7,10 +7,12 @@ import pytest
 from pcdance_addon import DEFAULT_DATABASE
 from pcdance_addon.errors import SettingError
 from pcdance_addon.formats.database import load_database
+from pcdance_addon.synthesis.anchors import Anchor
 from pcdance_addon.synthesis.compose import unit_rotations
-from pcdance_addon.synthesis.costs import CostWeights, embedding_distance, facing_poses
-from pcdance_addon.synthesis.graph import adaptive_nodes, build_graph, general_set, subgraph
-from pcdance_addon.synthesis.synthesize import Anchor, SynthesisSettings, synthesize
+from pcdance_addon.synthesis.costs import embedding_distance, facing_poses
+from pcdance_addon.synthesis.search.graph import adaptive_nodes, build_graph, general_set, subgraph
+from pcdance_addon.synthesis.settings import CostWeights, SynthesisSettings
+from pcdance_addon.synthesis.synthesize import synthesize
 
 
 @pytest.fixture(scope="module")
@@ -73,10 +75,10 @@ def test_the_anchor_term_steers_the_search(setup):
     result = synthesize(db, graph, music, music, dance, dance, anchors=[Anchor(4.5, pose)], settings=settings)
     before, _ = result.anchor_error_cm[0]
     plain = synthesize(db, graph, music, music, dance, dance)
+    from pcdance_addon.synthesis.anchors import anchor_error_cm
     from pcdance_addon.synthesis.compose import compose
-    from pcdance_addon.synthesis.synthesize import _anchor_error_cm
 
-    plain_error = _anchor_error_cm(compose(db, plain.path).motion, 135, Anchor(4.5, pose))
+    plain_error = anchor_error_cm(compose(db, plain.path).motion, 135, Anchor(4.5, pose))
     assert before < plain_error
 
 

@@ -8,9 +8,9 @@ import pytest
 from pcdance_addon.errors import SettingError
 from pcdance_addon.motion.canonical import CanonicalMotion
 from pcdance_addon.motion.rotation import yaw_matrix, yaw_of
-from pcdance_addon.synthesis.crowd import MIN_DISTANCE_CM, generate_crowd, mean_joint_distance_cm
-from pcdance_addon.synthesis.synthesize import Anchor
-from pcdance_addon.synthesis.unison import BLEND_SECONDS, dance_in_unison, unison_mask, unison_ranges
+from pcdance_addon.synthesis.anchors import Anchor
+from pcdance_addon.synthesis.crowd.dances import MIN_DISTANCE_CM, generate_crowd, mean_joint_distance_cm
+from pcdance_addon.synthesis.crowd.unison import BLEND_SECONDS, dance_in_unison, unison_mask, unison_ranges
 from tests.conftest import FIXTURES
 
 SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"
@@ -139,8 +139,8 @@ def test_a_followers_own_anchor_inside_a_unison_range_or_its_crossfades_is_refus
 def test_shared_anchors_are_held_by_every_dancer_through_a_unison_range():
     """The anchor inside the range is the first dancer's, so every dancer holds it; the one in the
     blend after the range is pulled onto again once the blend is made."""
+    from pcdance_addon.synthesis.anchors import anchor_error_cm
     from pcdance_addon.synthesis.generate import generate
-    from pcdance_addon.synthesis.synthesize import _anchor_error_cm
 
     best, _ = generate(SONG)
     shared = [Anchor(t, best.result.motion.local_rot[int(t * 30) + 45].copy(), f"at {t} s") for t in (6.0, 8.3)]
@@ -148,4 +148,4 @@ def test_shared_anchors_are_held_by_every_dancer_through_a_unison_range():
     for dance in crowd.dances:
         motion = dance.result.motion
         for anchor in shared:
-            assert _anchor_error_cm(motion, int(round(anchor.time * motion.fps)), anchor) < 0.05
+            assert anchor_error_cm(motion, int(round(anchor.time * motion.fps)), anchor) < 0.05

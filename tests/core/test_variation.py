@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from pcdance_addon.synthesis.generate import generate
-from pcdance_addon.synthesis.synthesize import SynthesisSettings
+from pcdance_addon.synthesis.settings import SynthesisSettings
 from tests.conftest import FIXTURES
 
 SONG = FIXTURES / "xmoto_madeirastew_trim.ogg"

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from pcdance_addon.music.analysis import analyze
-from pcdance_addon.music.beats import BEATNET
+from pcdance_addon.music.trackers import BEATNET
 from tests.conftest import shared_data_set
 
 

@@ -25,11 +25,12 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from ..jobs import cancellable
-from ..motion.beats import beat_alignment_score, motion_beats
-from ..timing import TARGET_FPS
-from .generate import GeneratedDance, dance_for, prepare
-from .synthesize import SynthesisSettings, pull_to_anchors
+from ...jobs import cancellable
+from ...motion.beats import beat_alignment_score, motion_beats
+from ...timing import TARGET_FPS
+from ..anchors import pull_to_anchors
+from ..generate import GeneratedDance, dance_for, prepare
+from ..settings import SynthesisSettings
 from .unison import BLEND_SECONDS, dance_in_unison, unison_mask, unison_ranges
 
 MIN_DISTANCE_CM = 10.0  # the stated distance: any two dances of a crowd differ by more (mean joint distance)
@@ -90,7 +91,7 @@ def generate_crowd(
     ``progress(stage, fraction)`` reports the shared preparation, then "dancer k/n"; ``cancel()``
     stops it with Cancelled before anything is returned.
     """
-    from ..errors import SettingError
+    from ...errors import SettingError
 
     if n_dancers < 1:
         raise SettingError("dancers", f"{n_dancers}: a crowd needs at least one dancer")
@@ -166,7 +167,7 @@ def _check_unison_anchors(ranges, per_dancer) -> None:
     Shared anchors (the same for everyone) are the first dancer's and are met by all: inside a range
     the dancers copy the first dancer's pose, and a crossfade between two dances that both hold the
     same pose (up to heading, as anchors are) holds it too."""
-    from ..errors import SettingError
+    from ...errors import SettingError
 
     if not ranges or len(per_dancer) < 2:
         return
@@ -225,7 +226,7 @@ def formation(tracks: list, shape: str = "grid") -> np.ndarray:
     keeps any two roots at least the clearance apart whatever they do; ``closest_approach`` checks it.
     A grid fills rows of ceil(sqrt(D)) facing the camera; an arc spreads them on a circle segment.
     """
-    from ..errors import SettingError
+    from ...errors import SettingError
 
     n = len(tracks)
     reach = max(float(np.linalg.norm(t, axis=-1).max()) for t in tracks)

@@ -22,32 +22,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import search_kernel
+from ..settings import SearchWeights
+from . import kernel as search_kernel
 from .graph import MotionGraph
-
-
-@dataclass
-class SearchWeights:
-    """The weights of eq. 17 that the search applies: the paper's values (its section 5.1), except
-    the window p, which the paper does not give, and mirror_repeat and song_repeat, which are
-    PC-Dance's own. The synthesis hands the search gaps and travel divided by their spread (see
-    costs.py)."""
-
-    lambda3: float = 1.0  # carry of the accumulated cost (paper: 1)
-    lambda4: float = 2.0  # transition gap (paper: 2)
-    lambda6: float = 10.0  # range of motion (paper: 10)
-    lambda7: float = 1.0  # repetition (paper: 1)
-    alpha: float = 100.0  # repetition count scale, eq. 15 (paper: 100)
-    # p of eq. 15, in units: PC-Dance's own (16 s), the paper gives no value; 0: the whole song.
-    window: int = 8
-    # Beyond the paper: how much of a repeat it is to play a unit's mirror image (0: none, as in the
-    # paper; 1, the default: the same as the unit itself, since a clip and its mirror are the same
-    # material), where the database has mirrored clips.
-    mirror_repeat: float = 1.0
-    # Beyond the paper (PC-Dance's own): s above, how much of a repeat each earlier use anywhere in the
-    # song is, on top of the window's count (0: the paper's term alone). 1: an old repeat counts
-    # like one in the window; not tuned.
-    song_repeat: float = 1.0
 
 
 def history_length(window: int, n_steps: int) -> int:

@@ -47,7 +47,7 @@ Each destination is independent, so the result does not depend on the thread cou
 import numpy as np
 from numba import prange
 
-from ..compiled import cached_njit
+from ...compiled import cached_njit
 from .prefetch import prefetch
 
 # Pass 1 works in float32 (half the memory traffic), which keeps 24 bits: its few roundings stay

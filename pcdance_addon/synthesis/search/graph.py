@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..formats.database import MotionDatabase, content_hash
-from ..timing import FRAME_SECONDS
+from ...formats.database import MotionDatabase, content_hash
+from ...timing import FRAME_SECONDS
 
 log = logging.getLogger(__name__)
 
@@ -166,7 +166,7 @@ def graph_code_version(source: Path = Path(__file__)) -> str:
     """A hash of the add-on's version and the graph builder's own code (this module's source): part of
     every cached graph's name and checked inside it, so a graph built by other code, an update's or a
     hand edit's, is built again even where ``GRAPH_FORMAT`` was not raised."""
-    from .. import __version__
+    from ... import __version__
 
     return hashlib.sha256(__version__.encode() + b"\0" + Path(source).read_bytes()).hexdigest()[:12]
 
@@ -183,7 +183,7 @@ def cached_graph(db: MotionDatabase, delta: float = 20.0, max_out_degree: int = 
     used graphs dropped first. A cached file that cannot be read or does not fit the database
     (damaged, truncated, another format) is built anew and written over, with one logged line.
     """
-    from ..files import atomic_write, prune_least_recent, user_cache_dir
+    from ...files import atomic_write, prune_least_recent, user_cache_dir
 
     folder = Path(cache_dir) if cache_dir else user_cache_dir("graphs")
     key = db.content_sha256 or content_hash(db)  # a database built in memory and never saved has none

@@ -16,9 +16,9 @@ beat, so is everyone's inside a range.
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..errors import SettingError
-from ..motion.canonical import CanonicalMotion
-from ..motion.rotation import blend_offsets, raised_cosine, yaw_matrix, yaw_of
+from ...errors import SettingError
+from ...motion.canonical import CanonicalMotion
+from ...motion.rotation import blend_offsets, raised_cosine, yaw_matrix, yaw_of
 
 # About a beat at 120 bpm: long enough for a dancer to turn into the leader's facing without a
 # snap, short enough that the dance leaves the range on the leader's next step.
