@@ -22,7 +22,7 @@ PY42 := $(VENV42)/bin/python
 EXT_TEST_DIR := build/ext-test
 export PYTHON313
 
-.PHONY: setup demo test lint format test-core test-blender extension extension-test models train eval bench check-musicality check-beats beat-model check-wheels need-python313 clean
+.PHONY: setup demo test lint format test-core test-core-all test-blender extension extension-test models train eval bench check-musicality check-beats beat-model check-wheels need-python313 clean
 
 setup: $(VENV)/.installed $(VENV313)/.installed $(VENV53)/.installed $(VENV45)/.installed $(VENV42)/.installed
 
@@ -74,13 +74,19 @@ format: $(VENV)/.installed
 	$(VENV)/bin/ruff check --fix .
 
 # The core on both Pythons: 3.11 with numpy 1.26 (Blender 4.2 to 5.0), 3.13 with numpy 2.5 (5.1 to 5.3).
+# test-core skips the tests marked slow (5 s or more each: fresh processes, a Dask farm, the style
+# cross-validation), for a quick run while working; make test runs every test (test-core-all).
 test-core: $(VENV)/.installed $(VENV313)/.installed
+	$(PY) -m pytest -q -m "not slow" tests/core tests/real_data
+	$(PY313) -m pytest -q -p no:cacheprovider -m "not slow" tests/core
+
+test-core-all: $(VENV)/.installed $(VENV313)/.installed
 	$(PY) -m pytest -q tests/core tests/real_data
 	$(PY313) -m pytest -q -p no:cacheprovider tests/core
 
 # The Linux zip and the opt-in madmom tracker's zip, as the Blender tier installs them.
 extension-test: $(VENV)/.installed | need-python313
-	$(PY) -m tools.build_extension --platforms linux-x64 --out $(EXT_TEST_DIR)
+	$(PY) -m tools.build.build_extension --platforms linux-x64 --out $(EXT_TEST_DIR)
 
 # The Blender tier: the built zip installed into bpy 5.3.1, 5.0.1, 4.5 LTS and 4.2 LTS as a user
 # installs it; the madmom zip too, part way through (tests/blender/test_madmom_tracker.py).
@@ -92,18 +98,18 @@ test-blender: setup extension-test
 	$(BLENDER_ZIPS) $(PY45) -m pytest -q -p no:cacheprovider tests/blender
 	$(BLENDER_ZIPS) $(PY42) -m pytest -q -p no:cacheprovider tests/blender
 
-test: setup lint check-wheels test-core test-blender
+test: setup lint check-wheels test-core-all test-blender
 
 # Every platform's wheel set resolves for both Pythons (pip's dry run, metadata only): the zips can be built.
 check-wheels: $(VENV)/.installed | need-python313
-	$(PY) -m tools.build_extension --check-wheels
+	$(PY) -m tools.build.build_extension --check-wheels
 
 # Every platform's zip (each with Python 3.11's and 3.13's wheels) and the opt-in madmom zip (Linux).
 extension: $(VENV)/.installed | need-python313
-	$(PY) -m tools.build_extension --out dist
+	$(PY) -m tools.build.build_extension --out dist
 
 models: $(VENV)/.installed
-	$(PY) -m tools.build_default_db
+	$(PY) -m tools.build.build_default_db
 
 # Encoders: pairs from Dance with Melody (corrected clock, augmented copies, three splits), every
 # variant (full, without triplet, without rhythm alignment, untrained floor) with 3 seeds into
@@ -112,40 +118,40 @@ models: $(VENV)/.installed
 # and the style prototypes, from every song as the add-on analyses it.
 train: $(VENV)/.installed
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-train.txt
-	$(PY) -m tools.paired_dataset
-	$(PY) -m tools.train_seeds --ship
-	$(PY) -m tools.write_model_card
-	$(PY) -m tools.build_default_db
-	$(PY) -m tools.style_song_features
-	$(PY) -m tools.fit_song_style
-	$(PY) -m tools.fit_style_prototypes
+	$(PY) -m tools.data.paired_dataset
+	$(PY) -m tools.train.train_seeds --ship
+	$(PY) -m tools.train.write_model_card
+	$(PY) -m tools.build.build_default_db
+	$(PY) -m tools.train.style_song_features
+	$(PY) -m tools.train.fit_song_style
+	$(PY) -m tools.train.fit_style_prototypes
 
 # The evaluation (issue: the paper's tables): every row runs on the held-out Dance with Melody
 # dances; the encoder rows use build/train's 3 seeds (trained here when missing); writes
 # reports/eval.md and figures.
 eval: $(VENV)/.installed
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-train.txt
-	test -f build/pairs.npz || $(PY) -m tools.paired_dataset
-	$(PY) -m tools.train_seeds --variants full no_triplet no_rhythm --missing-only
-	$(PY) -m tools.evaluate --out reports
+	test -f build/pairs.npz || $(PY) -m tools.data.paired_dataset
+	$(PY) -m tools.train.train_seeds --variants full no_triplet no_rhythm --missing-only
+	$(PY) -m tools.eval.evaluate --out reports
 
 bench: $(VENV)/.installed
-	$(PY) -m tools.bench
+	$(PY) -m tools.checks.bench
 
 # Does the music drive the dance? BAS on the get-music.sh songs against three beat trackers.
 check-musicality: $(VENV)/.installed
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps -r requirements-check.txt
-	$(PY) -m tools.check_musicality
+	$(PY) -m tools.checks.check_musicality
 
 # The default tracker (BeatNet) against madmom on every real song, and on click tracks.
 check-beats: $(VENV)/.installed
 	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps -r requirements-check.txt
-	$(PY) -m tools.check_beat_tracker
+	$(PY) -m tools.checks.check_beat_tracker
 
 # BeatNet's network, exported from its PyPI wheel to models/beat_tracker.onnx (needs torch).
 beat-model: $(VENV)/.installed
 	$(PY) -m pip install --quiet --disable-pip-version-check -r requirements-train.txt
-	$(PY) -m tools.export_beat_model
+	$(PY) -m tools.train.export_beat_model
 
 clean:
 	rm -rf build dist .pytest_cache .ruff_cache

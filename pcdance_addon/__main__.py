@@ -160,7 +160,7 @@ def _build_db(args) -> None:
     """build-db: a database from motion files, embedded with the shipped encoders."""
     from .files import check_output
     from .formats.database import build_database, embed_units, save_database
-    from .formats.motion_files import load_clip
+    from .rig.motion_files import load_clip
 
     check_output(args.out, "output database")
     if args.hop < 1:

@@ -28,7 +28,7 @@ def shared_data_set(name: str) -> Path:
     tier that skipped would let ``make test`` pass without testing anything real."""
     import os
 
-    from tools.shared_data import data_set, shared_dir
+    from tools.data.shared_data import data_set, shared_dir
 
     if shared_dir() is None:
         if os.environ.get("CI", "").lower() in ("1", "true", "yes"):

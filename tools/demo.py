@@ -10,7 +10,7 @@ sheet of eight frames rendered with Workbench.
 import sys
 import time
 
-from tools.shared_data import REPO
+from tools.data.shared_data import REPO
 
 SONG = REPO / "tests" / "fixtures" / "xmoto_madeirastew_trim.ogg"
 OUT = REPO / "out"

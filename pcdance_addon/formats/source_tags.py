@@ -3,7 +3,7 @@
 may use.
 
 A source dict may carry its own ``tags`` (a list of words). The default database's sources are CMU
-clips with a ``style`` per subject (``tools/build_default_db.py``), which CMU's descriptions of the
+clips with a ``style`` per subject (``tools/build/build_default_db.py``), which CMU's descriptions of the
 takes, kept in each source, bear out: "dance - expressive arms, pirouette" and the like (ballet and
 modern), "dancing bear (human subject)" (animal), "russian dance" (folk), "Macarena Dance" and
 "chicken dance (2 subjects - subject A)" (novelty); the salsa takes are subjects 60 and 61.

@@ -39,7 +39,7 @@ CONTACT_SPEED = 0.5  # m/s: ... if it moves over the floor no faster than this
 MEDIAN_FRAMES = 5  # at 30 fps, 1/6 s: one noisy frame neither starts nor ends a contact
 MIN_CONTACT_FRAMES = 3  # a shorter touch is a tap, not a plant
 # Frames on each side of a contact over which the foot goes from the hold to the free ankle. Chosen on
-# the 6 Dance with Melody validation songs (tools.check_feet, seed 0, 2026-12-21) as the narrowest of
+# the 6 Dance with Melody validation songs (tools.checks.check_feet, seed 0, 2026-12-21) as the narrowest of
 # 4, 5, 6, 8 and 12 at which the jerk around the contacts' edges is no more with the lock than without
 # it on every song: at 6, 352 to 468 against 357 to 484 m/s^3; at 5, one song over (455 against 443).
 BLEND_FRAMES = 6

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """BeatNet's beat activation: its spectrogram front end (madmom-infer, BSD-2) and its CRNN
-(``models/beat_tracker.onnx``, weights CC BY 4.0, exported by ``tools/export_beat_model.py``).
+(``models/beat_tracker.onnx``, weights CC BY 4.0, exported by ``tools/train/export_beat_model.py``).
 
 BeatNet: Mojtaba Heydari, Frank Cwitkowitz and Zhiyao Duan, "BeatNet: CRNN and Particle Filtering
 for Online Joint Beat Downbeat and Meter Tracking", ISMIR 2021. The front end is BeatNet's own

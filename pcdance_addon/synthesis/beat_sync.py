@@ -31,7 +31,7 @@ How the warp is chosen:
   and 0.8 of the song's tempo could reach it at no level: under a 120-bpm song, 52 % of the default
   database's units with a pulse reached it at none (42 % in that gap, 75 to 96 bpm); at sqrt(2),
   2.5 % (slower than 43 bpm). On the validation songs sqrt(2) did better on every figure (README,
-  "On the beat": ``python -m tools.check_rate_limit``).
+  "On the beat": ``python -m tools.checks.check_rate_limit``).
 
 The search is told which units can reach the song's beats at all: :func:`tempo_cost`, a node cost
 term that is zero for a unit whose pulse matches the song's tempo (or twice it), grows to one at

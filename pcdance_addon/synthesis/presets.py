@@ -27,7 +27,7 @@ PRESETS = {
     "on-the-beat": {
         "label": "On the Beat (validated)",
         "about": (
-            "Tempo Fit 100: the weight python -m tools.choose_tempo_weight picked on the validation split over "
+            "Tempo Fit 100: the weight python -m tools.train.choose_tempo_weight picked on the validation split over "
             "seeds 0-2 (BAS 0.472 against 0.424 for 10, FID_g 13.7 against 21.4, FID_k 32.3 against 29.5, "
             "skating 1.39 cm/s against its bound 1.41). More steps on the beat, more foot sliding: on the 7 "
             "check songs (no weight was chosen on them; README, What was tuned on what), 18 of 35 dances pass "

@@ -18,7 +18,7 @@ from .style_choice import FROM_MUSIC, check_style_choice
 RATE_LIMIT = math.sqrt(2.0)
 # Frames on each side of a cut that its jump is spread over (compose.py). 10 (1/3 s) is the
 # narrowest of 4, 6, 8, 10 and 12 at which the jerk around cuts was at most the jerk elsewhere on
-# every Dance with Melody validation song (tools/split.json; the 7 songs check_variety runs on were
+# every Dance with Melody validation song (tools/data/split.json; the 7 songs check_variety runs on were
 # not used): 420 to 317 against 447 to 350 m/s^3 at 10, 444 against 435 at 8 on one song.
 BLEND_FRAMES = 10
 # Blender keeps a FloatProperty in 32 bits, so a limit the panel allows may arrive just outside the

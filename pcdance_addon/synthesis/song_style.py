@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The song's dance style: which of the training data's four ballroom styles the music sounds like.
 
-Two stages, both in ``models/music_style_head.npz`` (fitted by ``tools/fit_song_style.py`` on the
+Two stages, both in ``models/music_style_head.npz`` (fitted by ``tools/train/fit_song_style.py`` on the
 Dance with Melody songs outside the test split, balanced class weights):
 
 1. the units: a linear classifier on the music encoder's style embedding of every 2-s unit, its
@@ -192,7 +192,7 @@ def analysis_style(analysis, models_dir=None) -> SongStyle:
 @lru_cache(maxsize=4)
 def load_prototypes(models_dir: str | None = None) -> dict:
     """Each style's centre in the music encoder's style space: style name -> [32], the mean over the
-    training songs of that style of their units' mean embedding (``tools/fit_style_prototypes.py``)."""
+    training songs of that style of their units' mean embedding (``tools/train/fit_style_prototypes.py``)."""
     path = Path(models_dir or MODELS_DIR) / PROTOTYPE_FILE
     if not path.exists():
         raise InputFileError(path, "style prototype file not found (run make train, or reinstall the add-on)")

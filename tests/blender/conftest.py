@@ -30,7 +30,7 @@ def _zip_path() -> Path:
     # Run on its own (not from make): build the Linux zip first.
     out = REPO / "build" / "ext-test"
     subprocess.run(
-        [sys.executable, "-m", "tools.build_extension", "--platforms", "linux-x64", "--out", str(out)],
+        [sys.executable, "-m", "tools.build.build_extension", "--platforms", "linux-x64", "--out", str(out)],
         cwd=REPO,
         check=True,
     )

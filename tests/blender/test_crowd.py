@@ -92,16 +92,16 @@ def test_a_crowd_of_five_dances_five_different_dances_that_do_not_collide(fresh_
 
 
 def _every_dancer_follows_the_beat(heads, first_frame):
-    """tools.check_musicality's figures on what Blender plays: its motion beats from the bones'
+    """tools.checks.check_musicality's figures on what Blender plays: its motion beats from the bones'
     evaluated world heads, BAS against librosa's beats and against them shifted by half a beat.
 
     Every dancer scores at least twice its shifted score (the beat rule's ratio), as in the core
-    tier (tests/core/test_crowd.py). The check's floor of 0.30 is hard on this clip for a
+    tier (tests/core/synthesis/test_crowd.py). The check's floor of 0.30 is hard on this clip for a
     dance timed by the add-on's tracker (four of the five dancers meet it): librosa hears it at 187 bpm, BeatNet at
     94, and librosa's beats come 47 ms later, so a dance exactly on every one of BeatNet's beats
-    scores 0.303 (printed by ``python -m tools.check_musicality --crowd 5 --songs`` this clip)."""
-    from tools.check_musicality import bas, speed_minima
-    from tools.reference_beats import librosa_beats
+    scores 0.303 (printed by ``python -m tools.checks.check_musicality --crowd 5 --songs`` this clip)."""
+    from tools.checks.check_musicality import bas, speed_minima
+    from tools.eval.reference_beats import librosa_beats
 
     fps = 30.0
     music = librosa_beats(SONG)

@@ -45,7 +45,7 @@ def test_build_from_the_selected_armatures_action(fresh_scene, installed, tmp_pa
 
 def test_build_from_bvh_files_matches_the_cores_own_reader(fresh_scene, installed, tmp_path):
     database = importlib.import_module(f"{installed}.pcdance_addon.formats.database")
-    loaders = importlib.import_module(f"{installed}.pcdance_addon.formats.motion_files")
+    loaders = importlib.import_module(f"{installed}.pcdance_addon.rig.motion_files")
     scene = bpy.context.scene
     scene.render.fps = 30
     objects_before = set(bpy.data.objects.keys())

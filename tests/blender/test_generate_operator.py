@@ -265,7 +265,7 @@ def test_seeds_change_the_dance_and_the_report_says_by_how_much(fresh_scene):
 
     # Seed 5: with the retrained encoders and the warp's rate limit of sqrt(2), seeds 1 and 2 land 2.5
     # and 5.5 cm from the best dance on this song and seed 5 16.4 cm (measured in the core, 2026-12-15;
-    # at the limit of 1.25 seed 2 was 15.6 cm); tests/core/test_variation.py checks how many seeds land
+    # at the limit of 1.25 seed 2 was 15.6 cm); tests/core/synthesis/test_variation.py checks how many seeds land
     # far, this test that a seed set in Blender changes the dance written.
     best, report_best = dance(0)
     varied, report_varied = dance(5)

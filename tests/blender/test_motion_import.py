@@ -17,7 +17,7 @@ from tests.conftest import FIXTURES
 
 def _dancer_with_salsa(installed):
     aw = importlib.import_module(f"{installed}.scene.action_writer")
-    loaders = importlib.import_module(f"{installed}.pcdance_addon.formats.motion_files")
+    loaders = importlib.import_module(f"{installed}.pcdance_addon.rig.motion_files")
     rig_binding = importlib.import_module(f"{installed}.scene.rig_binding")
     motion = loaders.load_clip(FIXTURES / "cmu_60_01_trim.bvh").motion.resampled(30.0)  # 2.5 s at 30 fps
     assert bpy.ops.pcdance.create_dancer() == {"FINISHED"}

@@ -3,6 +3,8 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from tests.conftest import REPO
 
 
@@ -60,6 +62,7 @@ def test_build_db_with_an_explicit_mapping(tmp_path, salsa_bvh):
     assert out.returncode == 2 and "bad.json" in out.stderr
 
 
+@pytest.mark.slow
 def test_analyze_names_the_tracker_it_was_told_to_use():
     from tests.conftest import FIXTURES
 

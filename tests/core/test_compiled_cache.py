@@ -12,6 +12,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[2]
 
 # Runs the search (search_kernel.step) and the beat warp (beat_sync.chain_steps) under the package
@@ -68,6 +70,7 @@ def run(name: str, cache: Path, *extra: str) -> tuple[dict, str]:
     return json.loads(done.stdout.splitlines()[-1]), done.stderr
 
 
+@pytest.mark.slow
 def test_each_package_name_keeps_its_own_compiled_code_in_one_folder_in_any_order(tmp_path):
     batch, batch_log = run("pc_dance", tmp_path)  # make demo first: batch.py compiles
     assert batch["stats"] == {"step": [0, 1], "chain_steps": [0, 1]}, batch_log
@@ -80,6 +83,7 @@ def test_each_package_name_keeps_its_own_compiled_code_in_one_folder_in_any_orde
     assert again["path"] == batch["path"] and again["knots"] == batch["knots"]
 
 
+@pytest.mark.slow
 def test_a_foreign_or_damaged_cache_entry_is_compiled_again_with_a_message(tmp_path):
     reference, _ = run("pc_dance", tmp_path, "forge")  # leaves entries that claim the core's name
     foreign, foreign_log = run("pcdance_addon", tmp_path)

@@ -8,7 +8,8 @@ from tests.conftest import shared_data_set
 
 def test_the_harness_runs_every_row_and_writes_the_report(tmp_path):
     shared_data_set("dance-with-melody")
-    from tools.evaluate import ROWS, run
+    from tools.eval.evaluate import run
+    from tools.eval.harness import ROWS
 
     results = run(tmp_path, seeds=1, tiny=True)
     assert list(results) == [row.name for row in ROWS]
@@ -21,7 +22,7 @@ def test_the_harness_runs_every_row_and_writes_the_report(tmp_path):
     before, after = results["PC-Dance with 3 anchors"][0]["Anchor cm (before / after)"]
     assert after < 1e-6 < before
     report = (tmp_path / "eval.md").read_text()
-    assert "| PC-Dance (full) |" in report and "Command: `python -m tools.evaluate --tiny`" in report
+    assert "| PC-Dance (full) |" in report and "Command: `python -m tools.eval.evaluate --tiny`" in report
     # Every figure carries its interval over the songs, and claims are judged by them.
     full = next(line for line in report.splitlines() if line.startswith("| PC-Dance (full) |"))
     assert full.count(" [") >= 8

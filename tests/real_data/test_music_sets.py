@@ -12,7 +12,7 @@ from tests.conftest import shared_data_set
 @pytest.fixture(scope="module")
 def xmoto():
     shared_data_set("cmu-salsa")  # skips without ../shared
-    from tools.check_music import xmoto_tracks
+    from tools.checks.check_music import xmoto_tracks
 
     tracks = xmoto_tracks()
     assert len(tracks) == 7
@@ -37,7 +37,7 @@ def test_xmoto_tracks_have_plausible_steady_beats(xmoto):
 
 def test_dance_with_melody_alignment_check_runs():
     shared_data_set("dance-with-melody")
-    from tools.check_dance_alignment import SCALES, check, load_dances
+    from tools.checks.check_dance_alignment import SCALES, check, load_dances
 
     dances = load_dances()[:4]
     result = check(dances)
@@ -50,7 +50,7 @@ def test_dance_with_melody_alignment_check_runs():
 
 
 def test_phase_locking_is_one_on_the_beat_and_lost_with_a_wrong_clock():
-    from tools.check_dance_alignment import phase_locking
+    from tools.checks.check_dance_alignment import phase_locking
 
     music = np.arange(0.0, 60.0, 0.5)
     on_beat = music[music > 3.0][::2] - 2.0 + 0.1  # every other beat, 0.1 s late, start 2 s

@@ -5,8 +5,8 @@ import numpy as np
 
 from pcdance_addon import DEFAULT_DATABASE
 from pcdance_addon.formats.database import load_database
-from pcdance_addon.formats.motion_files import load_clip
 from pcdance_addon.motion.skeleton import JOINT_INDEX, PARENTS, forward_kinematics
+from pcdance_addon.rig.motion_files import load_clip
 from tests.conftest import shared_data_set
 
 
@@ -35,7 +35,7 @@ def test_every_asf_clip_round_trips_off_the_head_exactly():
 
 def test_default_database_rebuilds_to_the_shipped_one():
     shared_data_set("cmu-salsa")
-    from tools.build_default_db import build
+    from tools.build.build_default_db import build
 
     db, errors = build(progress=lambda msg: None)
     shipped = load_database(DEFAULT_DATABASE)
@@ -47,7 +47,7 @@ def test_default_database_rebuilds_to_the_shipped_one():
 
 def test_dance_with_melody_layout_and_fit():
     shared_data_set("dance-with-melody")
-    from tools.check_dance_with_melody import check_all
+    from tools.checks.check_dance_with_melody import check_all
 
     checks = check_all()
     assert len(checks) == 44 and sum(c.frames for c in checks) == 70817

@@ -102,7 +102,7 @@ class SearchResult:
 
 
 # Path states kept per node: 4 was exact on all 30 enumerable test graphs at the paper's weights
-# (3 was not: tests/core/test_search.py) and still meets the 100k-edge time target of make bench;
+# (3 was not: tests/core/synthesis/test_search.py) and still meets the 100k-edge time target of make bench;
 # 1 is the plain Viterbi. Chosen on those random graphs and the bench, not on any song: see the
 # README's search section for the figures.
 STATES_PER_NODE = 4

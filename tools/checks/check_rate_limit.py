@@ -1,0 +1,131 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Does the warp's rate limit of sqrt(2) dance better than the earlier 1.25? Asked on validation songs only.
+
+    python -m tools.checks.check_rate_limit [--seeds 3] [--resamples 200]
+
+sqrt(2) is derived, not tuned (``pcdance_addon.synthesis.beat_sync``: the narrowest limit at which a
+unit of any pulse reaches a song of any tempo). This tool is its evidence, in two parts, neither of
+which touches the test split or the songs of ``tools.checks.check_musicality``:
+
+1. The validation split of ``tools.train.choose_tempo_weight`` (25 training dances of Dance with Melody as
+   the database, 6 others as songs): FID_k, FID_g, BAS, style accuracy and skating over the seeds,
+   with 90 % bootstrap intervals over the songs, and that tool's admissibility rule against beat
+   sync off.
+2. The shipped database on every Dance with Melody song outside the test split that has its audio
+   (a minute of each, from 20 s in), danced with each limit over the seeds and measured as
+   ``tools.checks.check_musicality`` measures (librosa's beats): per song the mean over the seeds of the
+   difference, then a 90 % bootstrap interval over the songs of its mean. Also how hard each dance's
+   clock works: the largest ratio of its fastest to its slowest rate within any 2 s (a bar at 120
+   bpm), which the bounds cap at limit squared.
+"""
+
+import argparse
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from pcdance_addon.synthesis.settings import RATE_LIMIT
+from tools.data.shared_data import SPLIT_FILE, needs_data
+
+LIMITS = {"1.25 (before)": 1.25, "sqrt(2) (shipped)": RATE_LIMIT}
+EXCERPT = (20.0, 60.0)  # s: where each song's minute starts, and how long it is
+PAIRED = ("bas", "bas_shifted", "bas_own", "skating_cm_s", "jerk_at_cuts")
+
+
+def validation_split(seeds: int, resamples: int) -> None:
+    """Part 1 of the module docstring."""
+    from tools.eval.harness import Harness, Row, reference_features
+    from tools.train.choose_tempo_weight import METRICS, admissible, cells, figures
+
+    h = Harness(tiny=False, seeds=seeds, validation=True)
+    reference = reference_features(h)
+    print(f"1. validation split: songs {', '.join(s.name for s in h.songs)}; database of {h.db.n_units} units")
+    print("row                     " + "".join(f"{m:>24s}" for m in METRICS) + "  admissible")
+    rows = {"beat sync off": {"beat_sync": False}, **{f"limit {k}": {"rate_limit": v} for k, v in LIMITS.items()}}
+    results = {}
+    for name, settings in rows.items():
+        per_seed = [h.run_row(Row(name, "pcdance", settings=settings), k) for k in range(seeds)]
+        results[name] = figures(h, per_seed, reference, resamples)
+        baseline = results["beat sync off"]
+        ok = "-" if name == "beat sync off" else ("yes" if admissible(results[name], baseline) else "no")
+        print(f"{name:24s}{cells(results[name])}  {ok}", flush=True)
+
+
+def excerpts(folder: Path) -> list[Path]:
+    """A minute of every Dance with Melody song outside the test split, as WAV files in ``folder``."""
+    import librosa
+    import soundfile as sf
+
+    from tools.data.shared_data import data_set
+
+    split = json.loads(SPLIT_FILE.read_text())
+    root = data_set("dance-with-melody")
+    out = []
+    for name in sorted(split["train"] + split["validation"]):
+        mp3 = root / name / "audio.mp3"
+        if mp3.exists():
+            audio, rate = librosa.load(mp3, sr=44100, mono=True, offset=EXCERPT[0], duration=EXCERPT[1])
+            sf.write(folder / f"{name}.wav", audio, rate)
+            out.append(folder / f"{name}.wav")
+    return out
+
+
+def paired_interval(differences: np.ndarray, resamples: int) -> tuple[float, float]:
+    """5th and 95th percentiles of the mean of ``differences`` (one per song) over song resamples."""
+    rng = np.random.default_rng(0)
+    means = [differences[rng.integers(0, len(differences), len(differences))].mean() for _ in range(resamples)]
+    return tuple(float(v) for v in np.percentile(means, [5, 95]))
+
+
+def shipped_database(seeds: int, resamples: int) -> None:
+    """Part 2 of the module docstring."""
+    from pcdance_addon.synthesis.generate import generate
+    from pcdance_addon.synthesis.settings import SynthesisSettings
+    from tools.checks import check_musicality
+
+    with tempfile.TemporaryDirectory() as tmp:
+        songs = excerpts(Path(tmp))
+        print(f"2. shipped database, {len(songs)} Dance with Melody songs outside the test split, seeds 0-{seeds - 1}")
+        rows = {}
+        for name, limit in LIMITS.items():
+            for song in songs:
+                for seed in range(seeds):
+                    dance, _ = generate(song, None, settings=SynthesisSettings(seed=seed, rate_limit=limit))
+                    row = check_musicality.measure_dance(song, dance)
+                    row["swing"] = dance.result.beat_sync.get("swing", 1.0)
+                    rows[name, song.stem, seed] = row
+    before, after = LIMITS
+    names = sorted({song for _, song, _ in rows})
+    for name in LIMITS:
+        mine = [r for (n, _, _), r in rows.items() if n == name]
+        passed = sum(check_musicality.on_the_beat(r) for r in mine)
+        means = ", ".join(f"{m} {np.mean([r[m] for r in mine]):.3f}" for m in PAIRED)
+        swing = np.array([r["swing"] for r in mine])
+        print(
+            f"limit {name}: pass {passed}/{len(mine)}; {means}; fastest over slowest rate within 2 s: median "
+            f"{np.median(swing):.2f}, 95th percentile {np.percentile(swing, 95):.2f}, most {swing.max():.2f}"
+        )
+    for m in PAIRED:
+        d = np.array([np.mean([rows[after, s, k][m] - rows[before, s, k][m] for k in range(seeds)]) for s in names])
+        lo, hi = paired_interval(d, resamples)
+        print(f"  {m}: {after} - {before} = {d.mean():+.3f} [{lo:+.3f}, {hi:+.3f}]")
+
+
+@needs_data
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=3)
+    parser.add_argument("--resamples", type=int, default=200)
+    args = parser.parse_args(argv)
+    if args.seeds < 1 or args.resamples < 1:
+        parser.error("--seeds and --resamples must be at least 1")
+    validation_split(args.seeds, args.resamples)
+    shipped_database(args.seeds, args.resamples)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
