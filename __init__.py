@@ -37,12 +37,8 @@ def register():
 def cli_command(argv: list[str]) -> int:
     """``blender -b -c pc_dance ARGS``: batch mode (batch.py) with ARGS, its exit code returned."""
     from . import batch
-    from .pcdance_addon.command_line import EXIT_ERROR
 
-    try:
-        return batch.run(list(argv))
-    except SystemExit as stop:  # argparse's refusal of an option: its message is on stderr already
-        return stop.code if isinstance(stop.code, int) else EXIT_ERROR
+    return batch.run(list(argv))  # argparse's refusals and --help come back as exit codes too
 
 
 _cli = {"handle": None}

@@ -187,7 +187,13 @@ def _choose_armature(names):
 def run(argv) -> int:
     """Batch mode with the command line ``argv`` (Blender's own arguments before a "--" are
     skipped), in the add-on as registered; the exit code: 0, or EXIT_ERROR with the reason on stderr."""
-    args = arguments(argv)
+    try:
+        args = arguments(argv)
+    except SystemExit as stop:
+        # argparse's usage error (its message is on stderr already) or --help: an exit code, not an
+        # exception, so the caller can end the process its own way (the bpy module of 4.2 crashes if
+        # Python shuts down by SystemExit after the add-on registered its properties).
+        return 0 if stop.code in (0, None) else EXIT_ERROR
     started = time.perf_counter()
     if args.build_db:
         return build_database(args, started)
