@@ -15,7 +15,7 @@ def test_the_harness_runs_every_row_and_writes_the_report(tmp_path):
     assert list(results) == [row.name for row in ROWS]
     for name, per_seed in results.items():
         r = per_seed[0]
-        assert np.isfinite([r["FID_k"], r["FID_g"], r["Div_k"], r["BAS"], r["PFC"]]).all(), name
+        assert np.isfinite([r["FID_k"], r["FID_g"], r["KID_k"], r["KID_g"], r["Div_k"], r["BAS"], r["PFC"]]).all(), name
         assert 0.0 <= r["Style acc"] <= 1.0 and 0.0 <= r["BAS"] <= 1.0
         assert 0.0 <= r["Pose recurrence"] <= 1.0 and r["Energy (m/s)"] > 0.0, name
     # The real dances are the same whatever the seed; anchors are hit.
@@ -26,7 +26,11 @@ def test_the_harness_runs_every_row_and_writes_the_report(tmp_path):
     # Every figure carries its interval over the songs, and claims are judged by them.
     full = next(line for line in report.splitlines() if line.startswith("| PC-Dance (full) |"))
     assert full.count(" [") >= 8
-    assert any(v in report for v in ("| holds |", "| no |", "| tie (intervals overlap) |"))
+    # Claims are judged on the paired difference: each claim row carries the difference's interval.
+    claims = report.split("## The paper's claims")[1].split("\n## ")[0]
+    judged = [line for line in claims.splitlines() if line.startswith("| ") and "holds here" not in line]
+    assert judged and all(line.count(" [") >= 1 or "not measurable" in line for line in judged[1:])
+    assert any("| holds" in line or "| no |" in line for line in judged)
     for figure in ("beats.png", "cost_terms.png", "cut_smoothing.png", "fid.png", "contact_sheet.png"):
         assert (tmp_path / figure).stat().st_size > 1000 and f"]({figure})" in report
     # Both independent trackers' BAS beside their chance, the judge's ceiling, the songs without dances.
@@ -34,7 +38,12 @@ def test_the_harness_runs_every_row_and_writes_the_report(tmp_path):
         r = per_seed[0]
         for column in ("BAS madmom", "madmom shifted", "BAS librosa", "librosa shifted"):
             assert 0.0 <= r[column] <= 1.0, (name, column)
-    assert "the ceiling of the Style acc column" in report
+    assert "the column's ceiling" in report and "always the database's most common style" in report
+    # The beat rule's BAS beside its chance wherever the three trackers agree on the song.
+    for per_seed in results.values():
+        r = per_seed[0]
+        if np.isfinite(r["BAS rule"]):
+            assert 0.0 <= r["BAS rule"] <= 1.0 and 0.0 <= r["rule shifted"] <= 1.0 and 0.0 <= r["Beat F"] <= 1.0
     assert "## Songs without dances" in report
     unseen = report.split("## Songs without dances")[1]
     assert unseen.count("\n| ") >= 3  # header, rule and at least one song

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pcdance_addon.files import atomic_write
 from pcdance_addon.formats.database import SCHEMA_VERSION, MotionDatabase, build_database, load_database, save_database
 from pcdance_addon.motion.canonical import CanonicalMotion
 from pcdance_addon.music.beats import BEAT_RATES, track
@@ -30,7 +31,7 @@ from pcdance_addon.timing import TARGET_FPS
 from tools.data.dance_with_melody import FPS as DANCE_FPS
 from tools.data.dance_with_melody import clock_alignment, load_dance, on_song_clock
 from tools.data.shared_data import REPO, SPLIT_FILE, data_set
-from tools.eval.reference_beats import librosa_beats
+from tools.eval.reference_beats import librosa_beats, medoid_beats
 
 STYLES = ("C", "R", "T", "W")
 CACHE = REPO / "build" / "eval"
@@ -47,6 +48,10 @@ class TestSong:
     beats_madmom: np.ndarray = None  # s, excerpt time
     beats_librosa: np.ndarray = None  # s, excerpt time: librosa.beat.beat_track on the song itself
     real_untuned: CanonicalMotion = None  # the real dance without the BAS-tuned offset, N units long
+    # s, excerpt time: the beat rule's reference (reference_beats.medoid_beats), None where the three
+    # trackers do not agree on the song (reported, not judged); ``rule`` says which tracker and why.
+    beats_rule: np.ndarray | None = None
+    rule: dict = None
 
     @property
     def n_units(self) -> int:
@@ -86,6 +91,7 @@ def test_song(name: str, max_units: int | None = None) -> TestSong:
     madmom = decode(folder / "audio.mp3", beat_rate=BEAT_RATES["madmom"]).beat_audio
     beats_madmom = track(madmom, frames["onset"], n_song * FRAMES_PER_UNIT, "madmom").beats
     beats_librosa = librosa_beats(folder / "audio.mp3")
+    rule = medoid_beats(folder / "audio.mp3", {"librosa": beats_librosa})
     first = int(round(t0 * FRAME_RATE))
     n = min(real.n_frames // 60, (frames["onset"].shape[-1] - first) // FRAMES_PER_UNIT)
     if max_units:
@@ -112,7 +118,23 @@ def test_song(name: str, max_units: int | None = None) -> TestSong:
         beats_madmom=excerpt(beats_madmom),
         beats_librosa=excerpt(beats_librosa),
         real_untuned=untuned,
+        beats_rule=excerpt(rule["beats"]) if rule["judged"] else None,
+        rule={k: rule[k] for k in ("tracker", "judged", "reason")},
     )
+
+
+def song_tempo(name: str) -> float:
+    """A Dance with Melody song's tempo (bpm): the median beat interval of librosa's own tracker on
+    the whole song, cached in build/eval (the style baselines' one input)."""
+    CACHE.mkdir(parents=True, exist_ok=True)
+    path = CACHE / f"tempo_{name}.json"
+    if path.exists():
+        return float(json.loads(path.read_text())["bpm"])
+    beats = librosa_beats(data_set("dance-with-melody") / name / "audio.mp3")
+    bpm = 60.0 / float(np.median(np.diff(beats))) if len(beats) > 1 else float("nan")
+    with atomic_write(path, "w") as handle:
+        json.dump({"bpm": bpm}, handle)
+    return bpm
 
 
 def training_database(names: list[str], mirror: bool = False) -> tuple[MotionDatabase, np.ndarray]:

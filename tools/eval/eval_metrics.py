@@ -12,6 +12,13 @@
 - FID between two sets of feature vectors, both normalised by the reference (real) set's mean and
   standard deviation; diversity as the mean pairwise Euclidean distance inside a set (same
   normalisation).
+- KID (Binkowski et al. 2018, "Demystifying MMD GANs"): the unbiased estimate of the squared maximum
+  mean discrepancy with the cubic polynomial kernel k(x, y) = (x.y / d + 1)^3, on the same normalised
+  features. Unlike FID its estimate has no bias from the set sizes, so it can be compared between rows
+  of different sizes and under resampling.
+- Beat F-measure: the music beats against the motion beats, matched one to one within 70 ms
+  (mir_eval's matching, as its beat F-measure): precision (motion beats on a music beat), recall
+  (music beats that got a motion beat) and their harmonic mean.
 - PFC (EDGE's physical foot contact score): the mean over frames of (slower horizontal speed of the
   left ankle/toe) x (the same on the right) x (root acceleration, up component clamped at zero,
   divided by its maximum), times 10^4. Lower is better.
@@ -170,6 +177,45 @@ def frechet_distance(a: np.ndarray, b: np.ndarray) -> float:
     cov_a, cov_b = np.cov(a, rowvar=False) + ridge, np.cov(b, rowvar=False) + ridge
     root = np.real(linalg.sqrtm(cov_a @ cov_b))
     return float(np.sum((mu_a - mu_b) ** 2) + np.trace(cov_a + cov_b - 2.0 * root))
+
+
+def polynomial_kernel(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """KID's kernel between the rows of a [N, D] and b [M, D]: (a.b / D + 1)^3, [N, M]."""
+    return (a @ b.T / a.shape[1] + 1.0) ** 3
+
+
+def kernel_distance(a: np.ndarray, b: np.ndarray, within_a: float | None = None) -> float:
+    """KID between feature sets a [N, D] and b [M, D]: the unbiased squared MMD (both sets need two
+    rows or more). ``within_a``: a's own mean off-diagonal kernel value, when a is the same reference
+    set for many calls (it is the costly third of the sum)."""
+    n, m = len(a), len(b)
+    if n < 2 or m < 2:
+        return float("nan")
+    if within_a is None:
+        within_a = reference_kernel_mean(a)
+    kbb = polynomial_kernel(b, b)
+    within_b = (kbb.sum() - np.trace(kbb)) / (m * (m - 1))
+    return float(within_a + within_b - 2.0 * polynomial_kernel(a, b).mean())
+
+
+def reference_kernel_mean(a: np.ndarray) -> float:
+    """The mean kernel value over the distinct pairs of a's rows (KID's term of the reference set)."""
+    kaa = polynomial_kernel(a, a)
+    return float((kaa.sum() - np.trace(kaa)) / (len(a) * (len(a) - 1)))
+
+
+def beat_f_measure(music_beats, motion_beats, window: float = 0.07) -> dict:
+    """Precision, recall and F of ``motion_beats`` against ``music_beats`` (s), matched one to one
+    within ``window`` s (mir_eval.util.match_events). NaN where either has no beat."""
+    import mir_eval
+
+    music, motion = np.asarray(music_beats, dtype=float), np.asarray(motion_beats, dtype=float)
+    if len(music) == 0 or len(motion) == 0:
+        return {"precision": float("nan"), "recall": float("nan"), "f": float("nan")}
+    hits = len(mir_eval.util.match_events(music, motion, window))
+    precision, recall = hits / len(motion), hits / len(music)
+    f = 0.0 if hits == 0 else 2 * precision * recall / (precision + recall)
+    return {"precision": precision, "recall": recall, "f": f}
 
 
 def diversity(x: np.ndarray) -> float:

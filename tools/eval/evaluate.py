@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """`make eval`: the paper's comparison (its Tables 2 and 3) on Dance with Melody's held-out dances.
 
-    python -m tools.eval.evaluate [--out reports] [--seeds 3] [--tiny]
+    python -m tools.eval.evaluate [--out reports] [--seeds 3] [--tiny] [--untrained-only]
 
 Every row dances the same held-out songs from the same database (the training split's dances);
 rows with randomness run with several seeds and report mean and spread. The encoder rows (full,
@@ -21,39 +21,51 @@ from pathlib import Path
 from tools.data.shared_data import REPO
 from tools.eval.figures import write_figures
 from tools.eval.harness import (
+    COLUMNS,
     RESAMPLES,
     ROWS,
     Harness,
+    aggregate,
+    bootstrap_draws,
+    dance_record,
+    finite_mean,
     reference_features,
-    row_metrics,
-    song_intervals,
+    row_intervals,
     songs_without_dances,
+    style_baselines,
 )
 from tools.eval.report import write_report
 
 
-def run(out_dir: Path, seeds: int, tiny: bool) -> dict:
+def run(out_dir: Path, seeds: int, tiny: bool, untrained_only: bool = False) -> dict:
+    """Every row of ROWS (with ``untrained_only``, those that need no encoders of make train's seeds)
+    on the held-out songs; writes eval.md and the figures into ``out_dir``."""
     start = time.perf_counter()
     h = Harness(tiny, seeds)
     ref = reference_features(h)
-    results, dances_by_row, intervals = {}, {}, {}
+    results, dances_by_row, records = {}, {}, {}
     for row in ROWS:
-        per_seed, seeds_dances = [], []
+        if untrained_only and row.training_seeds:
+            continue
+        per_seed = []
         for seed in h.seeds if row.seeded else [0]:
             dances = h.run_row(row, seed)
-            per_seed.append(row_metrics(h, dances, ref))
+            per_seed.append([dance_record(h, d) for d in dances])
             dances_by_row.setdefault(row.name, dances)
-            seeds_dances.append(dances)
-        results[row.name] = per_seed
-        # Training seeds are the spread the claims are about: their intervals draw songs for all seeds.
-        drawn = seeds_dances if row.training_seeds else seeds_dances[:1]
-        intervals[row.name] = song_intervals(h, drawn, ref, 20 if tiny else RESAMPLES)
-        print(f"{row.name}: {per_seed[0]}", file=sys.stderr)
+        records[row.name] = per_seed
+        results[row.name] = [aggregate(r, ref) for r in per_seed]
+        print(f"{row.name}: {results[row.name][0]}", file=sys.stderr)
+    # One bootstrap for every row, over the songs and the seeds within them, with the same draws for
+    # all rows, so that every difference between two rows is paired.
+    draws = bootstrap_draws(records, ref, 20 if tiny else RESAMPLES)
+    estimates = {name: {c: finite_mean([r[c] for r in rows]) for c in COLUMNS} for name, rows in results.items()}
+    intervals = {name: row_intervals(estimates[name], draws[name]) for name in results}
     unseen = songs_without_dances(h, tiny)
     elapsed = time.perf_counter() - start
     out_dir.mkdir(parents=True, exist_ok=True)
     figures = write_figures(h, dances_by_row, results, out_dir)
-    write_report(h, results, intervals, figures, out_dir, elapsed, tiny, unseen)
+    baselines = style_baselines(h)
+    write_report(h, results, intervals, figures, out_dir, elapsed, tiny, unseen, estimates, draws, baselines)
     return results
 
 
@@ -62,8 +74,13 @@ def main(argv=None) -> int:
     parser.add_argument("--out", type=Path, default=REPO / "reports")
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--tiny", action="store_true", help="4 training dances, 2 short songs, 1 seed")
+    parser.add_argument(
+        "--untrained-only",
+        action="store_true",
+        help="only the rows that use the shipped encoders (no make train needed; the encoder ablation is left out)",
+    )
     args = parser.parse_args(argv)
-    run(args.out, args.seeds, args.tiny)
+    run(args.out, args.seeds, args.tiny, args.untrained_only)
     print(f"wrote {args.out / 'eval.md'}")
     return 0
 

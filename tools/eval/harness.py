@@ -1,6 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """`make eval`'s harness: the rows, the held-out songs and the database, each row's dances and their
-metrics, with bootstrap intervals over the songs (``tools.eval.evaluate`` runs it)."""
+metrics, with bootstrap intervals over the songs and the seeds within them, and paired differences
+between rows (``tools.eval.evaluate`` runs it)."""
 
 import sys
 from dataclasses import dataclass, field
@@ -24,13 +25,16 @@ from pcdance_addon.timing import TARGET_FPS as FPS
 from pcdance_addon.timing import UNIT_SECONDS
 from tools.eval import eval_data, variety_metrics
 from tools.eval.eval_metrics import (
+    beat_f_measure,
     diversity,
     frechet_distance,
     geometric_features,
     jerk,
+    kernel_distance,
     kinetic_features,
     normalise,
     pfc,
+    reference_kernel_mean,
 )
 from tools.eval.style_judge import StyleJudge
 from tools.train.train_seeds import run_dir
@@ -266,6 +270,10 @@ def dance_record(h: Harness, d: Dance) -> dict:
         "bas": beat_alignment_score(song.beats, dance_beats),
         **{f"bas_{k}": v for k, v in bas_and_chance(song.beats_madmom, dance_beats, "madmom").items()},
         **{f"bas_{k}": v for k, v in bas_and_chance(song.beats_librosa, dance_beats, "librosa").items()},
+        # The beat rule of the issue "A dance, not a loop": the medoid of three trackers independent of
+        # the add-on's, NaN on a song where they do not agree (reported, not judged).
+        **{f"bas_{k}": v for k, v in bas_and_chance(song.beats_rule, dance_beats, "rule").items()},
+        **{f"beat_{k}": v for k, v in _rule_f_measure(song.beats_rule, dance_beats).items()},
         "correct": correct,
         "judged": list(d.judged_styles == song.style) if d.judged_styles is not None else [],
         "skating": float(foot_skating(d.positions, FPS).mean()),
@@ -276,6 +284,13 @@ def dance_record(h: Harness, d: Dance) -> dict:
         "pose_recurrence": variety_metrics.pose_recurrence(d.positions, FPS),
         "energy": variety_metrics.joint_speed(d.positions, FPS),
     }
+
+
+def _rule_f_measure(music_beats, dance_beats) -> dict:
+    """beat_f_measure against the rule's beats, NaN where the song is not judged."""
+    if music_beats is None or len(music_beats) < 2:
+        return {"precision": float("nan"), "recall": float("nan"), "f": float("nan")}
+    return beat_f_measure(music_beats, dance_beats)
 
 
 def bas_and_chance(music_beats, dance_beats, name: str) -> dict:
@@ -290,17 +305,33 @@ def bas_and_chance(music_beats, dance_beats, name: str) -> dict:
     }
 
 
-def aggregate(records: list[dict], reference) -> dict:
+@dataclass
+class Reference:
+    """The real training dances' features in 4-s windows, the reference set of every FID and KID,
+    with KID's term of the reference set kept once it is computed (the costly third of the sum)."""
+
+    kin: np.ndarray
+    geo: np.ndarray
+    within: dict = field(default_factory=dict)
+
+    def kid(self, name: str, normalised_ref: np.ndarray, normalised_set: np.ndarray) -> float:
+        if name not in self.within:
+            self.within[name] = reference_kernel_mean(normalised_ref)
+        return kernel_distance(normalised_ref, normalised_set, self.within[name])
+
+
+def aggregate(records: list[dict], reference: Reference) -> dict:
     """A row's figures over the dances whose records are given (repeats allowed)."""
-    ref_k, ref_g = reference
-    rk, k = normalise(ref_k, np.concatenate([r["kin"] for r in records]))
-    rg, g = normalise(ref_g, np.concatenate([r["geo"] for r in records]))
+    rk, k = normalise(reference.kin, np.concatenate([r["kin"] for r in records]))
+    rg, g = normalise(reference.geo, np.concatenate([r["geo"] for r in records]))
     correct = [c for r in records for c in r["correct"]]
     judged = [c for r in records for c in r["judged"]]
     jerk_cut = [r["jerk_cut"] for r in records if r["jerk_cut"] is not None]
     out = {
         "FID_k": frechet_distance(rk, k),
         "FID_g": frechet_distance(rg, g),
+        "KID_k": reference.kid("kin", rk, k),
+        "KID_g": reference.kid("geo", rg, g),
         "Div_k": diversity(k),
         "Div_g": diversity(g),
         "Pose recurrence": float(np.mean([r["pose_recurrence"] for r in records])),
@@ -310,6 +341,9 @@ def aggregate(records: list[dict], reference) -> dict:
         "madmom shifted": float(np.nanmean([r["bas_madmom_shifted"] for r in records])),
         "BAS librosa": float(np.nanmean([r["bas_librosa"] for r in records])),
         "librosa shifted": float(np.nanmean([r["bas_librosa_shifted"] for r in records])),
+        "BAS rule": finite_mean([r["bas_rule"] for r in records]),
+        "rule shifted": finite_mean([r["bas_rule_shifted"] for r in records]),
+        "Beat F": finite_mean([r["beat_f"] for r in records]),
         "Style acc": float(np.mean(judged)) if judged else float("nan"),
         "Style (encoder)": float(np.mean(correct)) if correct else float("nan"),
         "Skating (cm/s)": 100 * float(np.mean([r["skating"] for r in records])),
@@ -326,6 +360,12 @@ def aggregate(records: list[dict], reference) -> dict:
     return out
 
 
+def finite_mean(values) -> float:
+    """The mean of the finite values, NaN (without numpy's warning) where there is none."""
+    finite = [v for v in values if np.isfinite(v)]
+    return float(np.mean(finite)) if finite else float("nan")
+
+
 def row_metrics(h: Harness, dances: list[Dance], reference) -> dict:
     """The row's figures over all its dances."""
     return aggregate([dance_record(h, d) for d in dances], reference)
@@ -337,6 +377,8 @@ RESAMPLES = 200  # bootstrap draws over songs
 COLUMNS = [
     "FID_k",
     "FID_g",
+    "KID_k",
+    "KID_g",
     "Div_k",
     "Div_g",
     "Pose recurrence",
@@ -346,6 +388,9 @@ COLUMNS = [
     "madmom shifted",
     "BAS librosa",
     "librosa shifted",
+    "BAS rule",
+    "rule shifted",
+    "Beat F",
     "Style acc",
     "Style (encoder)",
     "Skating (cm/s)",
@@ -355,20 +400,68 @@ COLUMNS = [
 ]
 
 
-def song_intervals(h: Harness, dances: list[list[Dance]], reference, resamples: int = RESAMPLES) -> dict:
-    """90 % bootstrap interval of every column over the songs (drawn with replacement, seeded), of
-    the mean over the seeds whose dances are given (one list per seed, the same songs in order).
+def bootstrap_draws(records_by_row: dict, reference: Reference, resamples: int = RESAMPLES, seed: int = 0) -> dict:
+    """Each row's figures over ``resamples`` bootstrap draws, songs first and then seeds within them.
 
-    With 8 songs the draws repeat dances, which lowers a row's diversity and can move its FID, so an
-    interval shows how much a figure depends on which songs were drawn, not a sampling law."""
+    ``records_by_row``: {row: [per seed: [per song: dance_record]]}, the same songs in the same order
+    in every row. A draw takes the songs with replacement and, for each seed the row has, one of its
+    seeds per drawn song, again with replacement; its figure is the mean over those seed slots.
+    Every row is drawn with the same random numbers (the same songs, the same seed choices where the
+    rows have as many seeds), so a difference between two rows is taken draw by draw: paired.
+    Returns {row: [per draw: {column: value}]}."""
+    n_songs = len(next(iter(records_by_row.values()))[0])
+    slots = max(len(per_seed) for per_seed in records_by_row.values())
+    rng = np.random.default_rng(seed)
+    songs = rng.integers(0, n_songs, (resamples, n_songs))
+    seed_choice = rng.random((resamples, slots, n_songs))
+    out = {}
+    for name, per_seed in records_by_row.items():
+        n_seeds = len(per_seed)
+        draws = []
+        for d in range(resamples):
+            figures = []
+            for slot in range(n_seeds):
+                chosen = (seed_choice[d, slot] * n_seeds).astype(int)
+                figures.append(aggregate([per_seed[chosen[i]][songs[d, i]] for i in range(n_songs)], reference))
+            draws.append({c: finite_mean([f[c] for f in figures]) for c in COLUMNS})
+        out[name] = draws
+    return out
+
+
+def interval(estimate: float, draws, level: float = 90.0) -> tuple[float, float]:
+    """The ``level`` % bootstrap interval of ``estimate``: the draws' percentile interval moved by the
+    bootstrap's own bias (the draws' mean minus the estimate). A draw repeats songs, which lowers a
+    set's diversity and raises its FID; without the shift the estimate could fall outside its own
+    interval. For an unbiased figure (KID, a mean) the shift is near 0."""
+    values = np.asarray([v for v in draws if np.isfinite(v)], dtype=float)
+    if not np.isfinite(estimate) or len(values) < 2:
+        return float("nan"), float("nan")
+    bias = float(values.mean()) - estimate
+    tail = (100.0 - level) / 2
+    low, high = np.percentile(values, [tail, 100.0 - tail])
+    return float(low - bias), float(high - bias)
+
+
+def row_intervals(estimates: dict, draws: list[dict]) -> dict:
+    """Every column's interval for a row: ``estimates`` {column: figure over all songs}."""
+    return {c: interval(estimates[c], [d[c] for d in draws]) for c in COLUMNS}
+
+
+def difference_interval(estimate_a, estimate_b, draws_a, draws_b, column_a, column_b=None) -> tuple:
+    """The paired difference a - b of two rows' (or two columns') figures: its estimate and interval,
+    from the same draws."""
+    column_b = column_b or column_a
+    diffs = [x[column_a] - y[column_b] for x, y in zip(draws_a, draws_b, strict=True)]
+    estimate = estimate_a - estimate_b
+    return estimate, interval(estimate, diffs)
+
+
+def song_intervals(h: Harness, dances: list[list[Dance]], reference, resamples: int = RESAMPLES) -> dict:
+    """Every column's 90 % interval over songs and seeds (see bootstrap_draws and interval) for one
+    row, its dances given per seed (the same songs in order)."""
     records = [[dance_record(h, d) for d in per_seed] for per_seed in dances]
-    rng = np.random.default_rng(0)
-    draws = []
-    for _ in range(resamples):
-        pick = rng.integers(0, len(records[0]), len(records[0]))
-        figures = [aggregate([per_seed[i] for i in pick], reference) for per_seed in records]
-        draws.append({c: np.nanmean([f[c] for f in figures]) for c in COLUMNS})
-    return {c: tuple(np.nanpercentile([d[c] for d in draws], [5, 95])) for c in COLUMNS}
+    estimates = {c: finite_mean([f[c] for f in (aggregate(r, reference) for r in records)]) for c in COLUMNS}
+    return row_intervals(estimates, bootstrap_draws({"row": records}, reference, resamples)["row"])
 
 
 def songs_without_dances(h: Harness, tiny: bool) -> list[dict]:
@@ -409,7 +502,30 @@ def songs_without_dances(h: Harness, tiny: bool) -> list[dict]:
     return rows
 
 
+def style_baselines(h: Harness) -> dict:
+    """What the Style acc column scores without looking at a dance, over the same 4-s windows of the
+    test songs: always the database's most common style (its dances' majority), and the style whose
+    songs' mean log tempo is nearest the song's (librosa's own tracker on each song, so the add-on's
+    analysis plays no part; tempo only, no meter). Returns {"majority": (style, accuracy),
+    "tempo": accuracy}."""
+    from collections import Counter
+
+    styles = [Path(src["name"]).name.split("_")[1] for src in h.db.sources]
+    majority = Counter(styles).most_common(1)[0][0]
+    tempo = {name: eval_data.song_tempo(name) for name in h.train}
+    by_style = {}
+    for name, bpm in tempo.items():
+        by_style.setdefault(name.split("_")[1], []).append(np.log2(bpm))
+    centres = {style: float(np.mean(v)) for style, v in by_style.items()}
+    windows = [len(_windows(song.real.positions())) for song in h.songs]
+    hits_majority = sum(n for n, song in zip(windows, h.songs, strict=True) if song.style == majority)
+    guesses = [min(centres, key=lambda c: abs(centres[c] - np.log2(eval_data.song_tempo(s.name)))) for s in h.songs]
+    hits_tempo = sum(n for n, g, song in zip(windows, guesses, h.songs, strict=True) if g == song.style)
+    total = max(sum(windows), 1)
+    return {"majority": (majority, hits_majority / total), "tempo": hits_tempo / total}
+
+
 def reference_features(h: Harness):
     """Features of the real training dances (the reference set), in 4-s windows of whole dances."""
     dances = (h.db.positions[h.db.source_index == k].reshape(-1, 22, 3) for k in range(len(h.db.sources)))
-    return _features(dances)
+    return Reference(*_features(dances))

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tools.eval.harness import COLUMNS, FULL_SEEDS, REAL, Harness
+from tools.eval.harness import COLUMNS, FULL_SEEDS, REAL, Harness, difference_interval
 
 
 def _cell(values, interval=None) -> str:
@@ -23,8 +23,13 @@ def _cell(values, interval=None) -> str:
     return text
 
 
+# A claim that a row is no worse than another holds when the worse end of the paired difference's
+# interval is within this share of the other row's figure: stated here, not tuned. A tie alone no
+# longer passes such a claim: the interval must also rule out a loss larger than the margin.
+NO_WORSE_MARGIN = 0.10
+BETTER, NO_WORSE = "better", "no worse"
 CLAIMS = [
-    # (claim, row a, row b, metric, a should be lower?)
+    # (claim, row a, row b, metric, a should be lower?[, kind: BETTER (default) or NO_WORSE])
     # PC-Dance's own, beyond the paper: beat sync (on in the full row) against the plain units.
     # BAS by madmom's beats: not the tracker PC-Dance dances to (BeatNet), so not its own measure.
     ("Beat sync puts the dance on the beat: BAS above the plain 2-s units", "PC-Dance (full)",
@@ -37,14 +42,23 @@ CLAIMS = [
     ("... and above a random walk", "PC-Dance (full)", "Random walk on the motion graph", "BAS madmom", False),
     ("... and by librosa's beats too, above the plain units", "PC-Dance (full)",
      "beat sync off (the paper's plain 2-s units)", "BAS librosa", False),
-    ("Beat sync costs nothing in realism: FID_k no higher than the plain units'", "PC-Dance (full)",
-     "beat sync off (the paper's plain 2-s units)", "FID_k", True),
-    ("... nor FID_g", "PC-Dance (full)", "beat sync off (the paper's plain 2-s units)", "FID_g", True),
-    ("... nor style accuracy lower", "PC-Dance (full)", "beat sync off (the paper's plain 2-s units)",
-     "Style acc", False),
+    ("By the beat rule (the medoid of three independent trackers): BAS above its half-beat-shifted score",
+     "PC-Dance (full)", "PC-Dance (full)", ("BAS rule", "rule shifted"), False),
+    ("... above the plain units", "PC-Dance (full)", "beat sync off (the paper's plain 2-s units)", "BAS rule", False),
+    ("... above the real dances (offsets tuned on BAS)", "PC-Dance (full)", REAL, "BAS rule", False),
+    ("... above a random walk", "PC-Dance (full)", "Random walk on the motion graph", "BAS rule", False),
+    ("Beat sync costs nothing in realism: FID_k no worse than the plain units'", "PC-Dance (full)",
+     "beat sync off (the paper's plain 2-s units)", "FID_k", True, NO_WORSE),
+    ("... nor FID_g", "PC-Dance (full)", "beat sync off (the paper's plain 2-s units)", "FID_g", True, NO_WORSE),
+    ("... nor KID_k", "PC-Dance (full)", "beat sync off (the paper's plain 2-s units)", "KID_k", True, NO_WORSE),
+    ("... nor style accuracy", "PC-Dance (full)", "beat sync off (the paper's plain 2-s units)",
+     "Style acc", False, NO_WORSE),
     ("PC-Dance is closer to real dances than a random walk on the graph (FID_k)", "PC-Dance (full)",
      "Random walk on the motion graph", "FID_k", True),
     ("... and on geometric features (FID_g)", "PC-Dance (full)", "Random walk on the motion graph", "FID_g", True),
+    ("... and by the unbiased kernel distance (KID_k)", "PC-Dance (full)", "Random walk on the motion graph",
+     "KID_k", True),
+    ("... (KID_g)", "PC-Dance (full)", "Random walk on the motion graph", "KID_g", True),
     ("PC-Dance is closer to real dances than style retrieval without transitions (FID_k)", "PC-Dance (full)",
      "Style retrieval, no transitions", "FID_k", True),
     ("PC-Dance matches the song's style better than a random walk", "PC-Dance (full)",
@@ -67,32 +81,64 @@ CLAIMS = [
 ]  # fmt: skip
 
 
-def claim_verdict(mean_a, mean_b, interval_a, interval_b, lower: bool) -> str:
-    """ "holds" when row a is better and the two rows' intervals over songs do not overlap, "no" when
-    it is worse and they do not, "tie" when they overlap."""
-    overlap = interval_a[0] <= interval_b[1] and interval_b[0] <= interval_a[1]
-    if overlap:
-        return "tie (intervals overlap)"
-    better = mean_a < mean_b if lower else mean_a > mean_b
-    return "holds" if better else "no"
+def claim_verdict(difference: float, interval: tuple, lower: bool, kind: str = BETTER, other: float = 0.0) -> str:
+    """A claim on the paired difference a - b and its interval (same songs, same seed draws).
+
+    BETTER: "holds" when the whole interval is on the claimed side of 0, "no" when it is on the other,
+    "not shown" when it holds 0. NO_WORSE: "holds" when the interval's worse end is within
+    NO_WORSE_MARGIN of the other row's figure ``other``, else "not shown" (or "no" when the whole
+    interval is past the margin)."""
+    low, high = interval
+    if not (np.isfinite(low) and np.isfinite(high)):
+        return "not measurable here"
+    if lower:  # a better means a - b below 0: flip, so that above 0 is better
+        low, high = -high, -low
+    if kind == NO_WORSE:
+        margin = NO_WORSE_MARGIN * abs(other)
+        if low >= -margin:
+            return f"holds (no worse than {NO_WORSE_MARGIN:.0%} of it)"
+        return "no" if high < -margin else f"not shown (could be worse by over {NO_WORSE_MARGIN:.0%})"
+    if low > 0:
+        return "holds"
+    if high < 0:
+        return "no"
+    return "not shown (the difference's interval holds 0)"
 
 
-def _claims(results: dict, intervals: dict) -> list[str]:
-    """Each claim with both rows' means and intervals, and whether it holds here."""
-    lines = ["| claim | PC-Dance or full | other row | holds here |", "| --- | ---: | ---: | --- |"]
-    for claim, a, b, metric, lower in CLAIMS:
+def _claims(results: dict, estimates: dict, draws: dict) -> list[str]:
+    """Each claim with both rows' figures, the paired difference and its interval, and the verdict."""
+    lines = [
+        "| claim | PC-Dance or full | other row | difference [90 % interval] | holds here |",
+        "| --- | ---: | ---: | ---: | --- |",
+    ]
+    for claim, a, b, metric, lower, *kind in CLAIMS:
         # A pair of metrics compares two columns of one row (a score against its chance).
         metric_a, metric_b = metric if isinstance(metric, tuple) else (metric, metric)
-        va = [r[metric_a] for r in results.get(a, []) if np.isfinite(r[metric_a])]
-        vb = [r[metric_b] for r in results.get(b, []) if np.isfinite(r[metric_b])]
-        ia, ib = intervals.get(a, {}).get(metric_a), intervals.get(b, {}).get(metric_b)
-        if not va or not vb or ia is None or ib is None:
-            lines.append(f"| {claim} | - | - | not measurable here |")
+        if a not in estimates or b not in estimates:
+            lines.append(f"| {claim} | - | - | - | not measurable here |")
             continue
-        ma, mb = np.mean(va), np.mean(vb)
-        verdict = claim_verdict(ma, mb, ia, ib, lower)
-        lines.append(f"| {claim} | {_cell(va, ia)} | {_cell(vb, ib)} | {verdict} |")
+        ea, eb = estimates[a][metric_a], estimates[b][metric_b]
+        difference, span = difference_interval(ea, eb, draws[a], draws[b], metric_a, metric_b)
+        verdict = claim_verdict(difference, span, lower, kind[0] if kind else BETTER, eb)
+        va = [r[metric_a] for r in results[a]]
+        vb = [r[metric_b] for r in results[b]]
+        lines.append(f"| {claim} | {_cell(va)} | {_cell(vb)} | {_cell([difference], span)} | {verdict} |")
     return lines
+
+
+def style_lines(baselines: dict, ceiling: tuple) -> list[str]:
+    """The Style acc column's baselines and ceiling."""
+    style, majority = baselines["majority"]
+    hits, windows = ceiling
+    return [
+        "",
+        "Style acc beside what needs no dance: always the database's most common style "
+        f"({style}) scores {majority:.3f}; the style whose training songs' tempo is nearest the song's "
+        f"(librosa's tracker, tempo only) scores {baselines['tempo']:.3f}. The style judge on the real test "
+        f"dances, the column's ceiling: {hits:.3f} over {windows} windows of 4 s. The judge is fit on the "
+        "database's own dances, which the generated rows replay, so their Style acc is flattered against "
+        "the real rows' (no cross-fitted judge yet: see the README).",
+    ]
 
 
 def unseen_lines(unseen: list[dict]) -> list[str]:
@@ -135,7 +181,10 @@ def metric_lines(h: Harness) -> list[str]:
         "mean joint speed), sigma 0.05 s. *BAS*: the beats of the add-on's default tracker (BeatNet), which "
         "PC-Dance dances to. *BAS madmom*, *BAS librosa*: madmom's beats and librosa's own tracker on librosa's "
         "own decoding, neither what the dance was timed to; *shifted*: the same beats moved by half their "
-        "median interval, the score of a dance that ignores the beat. The claims use BAS madmom.",
+        "median interval, the score of a dance that ignores the beat. *BAS rule*: the beat rule's medoid of "
+        "three trackers independent of the add-on's (tools/eval/reference_beats.py), a song where the medoid "
+        "agrees with neither other tracker (F < 0.6) left out. *Beat F*: precision and recall of the motion "
+        "beats against the rule's beats within 70 ms, their harmonic mean.",
         "- Style acc: the independent style judge (tools/eval/style_judge.py): logistic regression on the kinetic "
         "and geometric features of 4-s windows of the real training dances, which shares no weights or "
         "features with the encoders. Each window of a dance is judged against the song's style. *Style "
@@ -149,12 +198,11 @@ def metric_lines(h: Harness) -> list[str]:
         "",
         "## Reading the table",
         "",
-        "- The intervals come from drawing the songs with replacement. A draw repeats dances, which narrows "
-        "a row's spread of windows, so a bootstrap FID tends to sit above the FID of all songs: read an "
-        "interval as how much a figure depends on which songs are in the set. A claim holds only where the "
-        "two rows' intervals do not overlap.",
-        '- For the beat-sync claims that say "no higher", a tie is what is claimed: no difference these songs '
-        "can show.",
+        "- The intervals come from drawing the songs with replacement, and a seed per drawn song. A draw "
+        "repeats dances, which narrows a row's spread of windows, so a bootstrap FID sits above the FID of all "
+        "songs; the intervals are moved by that bias, and KID, which has none, stands beside FID. Read an "
+        "interval as how much a figure depends on which songs (and seeds) are in the set. Claims are judged on "
+        "the paired difference's interval, not on two rows' intervals side by side.",
         "- The reference set of both FIDs is the training dances, which are also the database. Rows built from "
         "database units (random walk, PC-Dance) reuse that very motion, so they can score below the real test "
         "dances, which are other dances: the real row is the distance between two sets of real dances, not a "
@@ -171,6 +219,12 @@ def metric_lines(h: Harness) -> list[str]:
     return lines
 
 
+def _ambiguous(h: Harness) -> str:
+    """Which test songs the beat rule leaves out, in words."""
+    left = [s.name for s in h.songs if s.beats_rule is None]
+    return ", ".join(left) if left else "none of these songs"
+
+
 def write_report(
     h: Harness,
     results: dict,
@@ -180,6 +234,9 @@ def write_report(
     elapsed: float,
     tiny: bool,
     unseen: list[dict] | None = None,
+    estimates: dict | None = None,
+    draws: dict | None = None,
+    baselines: dict | None = None,
 ) -> None:
     lines = [
         "# Evaluation on Dance with Melody (held-out dances)",
@@ -190,7 +247,13 @@ def write_report(
         f"{sum(s.n_units for s in h.songs) * 2} s of music in all. Database: the {len(h.db.sources)} training "
         f"dances, {h.db.n_units} units, graph of {h.graph.n_edges} edges. Seeds: {len(h.seeds)} for the rows "
         "with randomness. A cell is the mean over seeds (± their standard deviation where it exceeds 1 % of the "
-        "mean) and [the 90 % bootstrap interval over the songs].",
+        "mean) and [its 90 % bootstrap interval]: one bootstrap for every row, drawing the songs with replacement "
+        "and then, per drawn song, one of the row's seeds for each seed slot, with the same draws for every row, "
+        "so a difference between two rows is paired; each interval is moved by the bootstrap's own bias (a "
+        "draw repeats songs, which raises FID), so it is centred where the estimate is. KID is FID's unbiased "
+        'companion (Binkowski et al. 2018). *BAS rule* is BAS by the beat rule of the issue "A dance, not a '
+        "loop\" (the medoid of librosa's, essentia's and madmom's beats; songs where they disagree are left "
+        f"out: {_ambiguous(h)}); *Beat F* the F-measure of the motion beats against the same beats (70 ms).",
         "",
         "| row | " + " | ".join(COLUMNS) + " |",
         "| --- |" + " ---: |" * len(COLUMNS),
@@ -209,12 +272,16 @@ def write_report(
         ]
     real_judged = [s.style for s in h.songs], [h.judge.predict(s.real.positions()) for s in h.songs]
     hits = [w == style for style, windows in zip(*real_judged, strict=True) for w in windows]
+    if baselines:
+        lines += style_lines(baselines, (float(np.mean(hits)), len(hits)))
+    lines += ["", "## The paper's claims, and PC-Dance's own, on this data", ""]
     lines += [
+        "Each claim is judged on the paired difference of the two rows (same song and seed draws). *Better* "
+        "holds when the difference's whole interval is on the claimed side of 0; *no worse* when its worse end "
+        f"stays within {NO_WORSE_MARGIN:.0%} of the other row's figure (a tie alone is not enough).",
         "",
-        f"The style judge's accuracy on the real test dances, the ceiling of the Style acc column: "
-        f"{np.mean(hits):.3f} over {len(hits)} windows of 4 s.",
     ]
-    lines += ["", "## The paper's claims, and PC-Dance's own, on this data", ""] + _claims(results, intervals)
+    lines += _claims(results, estimates, draws)
     if unseen:
         lines += unseen_lines(unseen)
     lines += metric_lines(h)

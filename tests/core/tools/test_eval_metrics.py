@@ -6,10 +6,12 @@ import pytest
 
 from pcdance_addon.motion.skeleton import JOINT_INDEX, forward_kinematics
 from tools.eval.eval_metrics import (
+    beat_f_measure,
     diversity,
     frechet_distance,
     geometric_features,
     jerk,
+    kernel_distance,
     kinetic_features,
     normalise,
     pfc,
@@ -30,6 +32,33 @@ def test_fid_is_zero_for_the_same_set_and_the_squared_shift_for_a_shifted_one():
     assert frechet_distance(a, a + shift) == pytest.approx(5.0, rel=1e-6)
     # Scaled by 2: the covariance term is (1 + 4 - 2 * 2) = 1 per dimension, about 3 in all.
     assert frechet_distance(a, 2 * a) == pytest.approx(3.0, rel=0.05)
+
+
+def test_kid_is_unbiased_where_fid_grows_with_fewer_samples():
+    """Two sets from one Gaussian: KID's mean over many small draws is 0 within its spread, while FID on
+    the same draws sits clearly above 0 (its small-sample bias, which the bootstrap's repeats feed). A
+    shifted set's KID is clearly positive. A biased estimate (the diagonal kept) fails the first."""
+    rng = np.random.default_rng(1)
+    kid, fid = [], []
+    for _ in range(200):
+        a, b = rng.normal(size=(40, 4)), rng.normal(size=(40, 4))
+        kid.append(kernel_distance(a, b))
+        fid.append(frechet_distance(a, b))
+    assert abs(np.mean(kid)) < 3 * np.std(kid) / np.sqrt(len(kid))
+    assert np.mean(fid) > 0.3
+    shifted = [kernel_distance(rng.normal(size=(40, 4)), rng.normal(size=(40, 4)) + 1.0) for _ in range(20)]
+    assert np.mean(shifted) > 10 * np.std(kid)
+    assert np.isnan(kernel_distance(np.zeros((1, 4)), np.zeros((5, 4))))
+
+
+def test_beat_f_measure_counts_each_beat_once_within_70_ms():
+    music = np.array([1.0, 2.0, 3.0, 4.0])
+    # 1.05 and 2.06 hit; 2.02 is a second motion beat near the same music beat, which counts once.
+    score = beat_f_measure(music, np.array([1.05, 2.02, 2.06, 3.5]))
+    assert score["precision"] == pytest.approx(2 / 4) and score["recall"] == pytest.approx(2 / 4)
+    assert score["f"] == pytest.approx(0.5)
+    assert beat_f_measure(music, music)["f"] == 1.0
+    assert np.isnan(beat_f_measure(music, np.zeros(0))["f"])
 
 
 def test_diversity_and_normalisation():
@@ -75,10 +104,48 @@ def test_jerk_is_zero_for_a_parabola_and_constant_for_a_cubic():
     assert np.allclose(jerk(pos + (t**3)[:, None, None] * [1.0, 0, 0], 30.0), 6.0, atol=1e-6)
 
 
-def test_a_claim_holds_only_when_the_intervals_part():
-    from tools.eval.report import claim_verdict
+def test_a_claim_is_judged_on_the_paired_difference_and_a_tie_does_not_pass_a_no_worse_claim():
+    """Better: the whole interval of a - b on the claimed side. No worse: its worse end within 10 % of
+    the other row. Two rows whose own intervals overlap can still differ, paired, and a tie (an
+    interval holding 0 but reaching past the margin) no longer passes "no worse"."""
+    from tools.eval.report import NO_WORSE, claim_verdict
 
-    assert claim_verdict(1.0, 2.0, (0.8, 1.2), (1.5, 2.5), lower=True) == "holds"
-    assert claim_verdict(1.0, 2.0, (0.8, 1.6), (1.5, 2.5), lower=True).startswith("tie")
-    assert claim_verdict(1.0, 2.0, (0.8, 1.2), (1.5, 2.5), lower=False) == "no"
-    assert claim_verdict(2.0, 1.0, (1.5, 2.5), (0.8, 1.2), lower=False) == "holds"
+    assert claim_verdict(-1.0, (-1.5, -0.5), lower=True) == "holds"
+    assert claim_verdict(-1.0, (-1.5, -0.5), lower=False) == "no"
+    assert claim_verdict(0.2, (-0.3, 0.7), lower=False).startswith("not shown")
+    assert claim_verdict(1.0, (0.4, 1.6), lower=False) == "holds"
+    # No worse than b (= 10): lower is better, a - b up to +1 allowed.
+    assert claim_verdict(0.2, (-0.5, 0.9), lower=True, kind=NO_WORSE, other=10.0).startswith("holds")
+    assert claim_verdict(0.5, (-0.5, 1.5), lower=True, kind=NO_WORSE, other=10.0).startswith("not shown")
+    assert claim_verdict(3.0, (2.0, 4.0), lower=True, kind=NO_WORSE, other=10.0) == "no"
+
+
+def test_the_bootstrap_draws_every_seed_pairs_the_rows_and_centres_a_biased_figure():
+    """Rows whose dances differ only by seed: a row's interval reflects its seeds' spread (a draw over
+    seed 0 alone would be a single point), two rows of the same records differ by exactly 0 in every
+    draw (paired), and a figure the resampling biases (a maximum here) is moved back around its
+    estimate."""
+    from tools.eval.harness import COLUMNS, bootstrap_draws, difference_interval, interval
+
+    class Flat:
+        """A reference whose aggregate is a row's mean BAS (the rest constant)."""
+
+    records = {
+        "a": [[{"bas": v} for v in (0.1, 0.2, 0.3)], [{"bas": v} for v in (0.5, 0.6, 0.7)]],
+        "b": [[{"bas": v} for v in (0.1, 0.2, 0.3)], [{"bas": v} for v in (0.5, 0.6, 0.7)]],
+    }
+    import tools.eval.harness as harness
+
+    original = harness.aggregate
+    harness.aggregate = lambda recs, ref: {c: float(np.mean([r["bas"] for r in recs])) for c in COLUMNS}
+    try:
+        draws = bootstrap_draws(records, Flat(), resamples=200)
+    finally:
+        harness.aggregate = original
+    values = [d["BAS"] for d in draws["a"]]
+    assert np.std(values) > 0.02 and min(values) < 0.4 < max(values)
+    difference, span = difference_interval(0.4, 0.4, draws["a"], draws["b"], "BAS")
+    assert difference == 0.0 and span == (0.0, 0.0)
+    biased = np.random.default_rng(0).normal(1.0, 0.1, 500) + 0.5  # draws that sit 0.5 above the estimate
+    low, high = interval(1.0, biased)
+    assert low < 1.0 < high and abs((low + high) / 2 - 1.0) < 0.05
