@@ -16,7 +16,12 @@ def test_the_harness_runs_every_row_and_writes_the_report(tmp_path):
     for name, per_seed in results.items():
         r = per_seed[0]
         assert np.isfinite([r["FID_k"], r["FID_g"], r["KID_k"], r["KID_g"], r["Div_k"], r["BAS"], r["PFC"]]).all(), name
-        assert 0.0 <= r["Style acc"] <= 1.0 and 0.0 <= r["BAS"] <= 1.0
+        assert 0.0 <= r["BAS"] <= 1.0 and 0.0 <= r["Style (in-sample judge)"] <= 1.0
+        # The cross-fitted judges judge only windows of one fold's material: on 12-s excerpts a cut
+        # dance may have none (NaN); a real dance has every window judged, by each judge that could be fit.
+        assert 0.0 <= r["Style acc"] <= 1.0 or (np.isnan(r["Style acc"]) and r["Judged windows"] == 0), name
+        if name.startswith("Real dances"):
+            assert r["Judged windows"] >= 1.0  # twice where both folds have two styles or more
         assert 0.0 <= r["Pose recurrence"] <= 1.0 and r["Energy (m/s)"] > 0.0, name
     # The real dances are the same whatever the seed; anchors are hit.
     before, after = results["PC-Dance with 3 anchors"][0]["Anchor cm (before / after)"]

@@ -12,6 +12,7 @@ import numpy as np
 from pcdance_addon import MODELS_DIR
 from pcdance_addon.motion.beats import beat_alignment_score, motion_beats
 from pcdance_addon.motion.features import foot_skating
+from pcdance_addon.motion.mirror import clip_name
 from pcdance_addon.music.features import unit_intensity
 from pcdance_addon.music.structure import unit_repeats
 from pcdance_addon.synthesis.anchors import Anchor
@@ -36,7 +37,7 @@ from tools.eval.eval_metrics import (
     pfc,
     reference_kernel_mean,
 )
-from tools.eval.style_judge import StyleJudge
+from tools.eval.style_judge import StyleJudge, window_features
 from tools.train.train_seeds import run_dir
 
 WINDOW_FRAMES = 120  # features per 4-s window: 8 test dances are too few for a whole-dance covariance
@@ -99,10 +100,12 @@ class Dance:
     positions: np.ndarray  # [T, 22, 3] at 30 fps
     cuts: np.ndarray
     predicted_styles: np.ndarray | None = None  # per 2-s unit, by the shipped dance encoder's centroids
-    judged_styles: np.ndarray | None = None  # per 4-s window, by the independent style judge
+    judged_styles: np.ndarray | None = None  # per 4-s window judged, by the cross-fitted style judges
+    in_sample_styles: np.ndarray | None = None  # per 4-s window, by the judge fit on the whole database
     terms: dict | None = None
     anchor_error: list = field(default_factory=list)
-    path: np.ndarray | None = None
+    path: np.ndarray | None = None  # database unit per song unit (None: a real dance)
+    unit_starts: np.ndarray | None = None  # song second at which each unit of path starts playing
 
 
 class Harness:
@@ -130,6 +133,18 @@ class Harness:
         dances = [self.db.positions[self.db.source_index == k].reshape(-1, 22, 3) for k in range(len(self.db.sources))]
         styles = [Path(s["name"]).name.split("_")[1] for s in self.db.sources]
         self.judge = StyleJudge().fit(dances, styles)
+        # The cross-fitted judges: the database's dances in two folds, alternating in (style, name)
+        # order; judge f is fit on the other fold only, so it never saw a dance of fold f, and judges
+        # only windows whose material all comes from fold f (see cross_fitted_styles).
+        names = [clip_name(Path(src["name"]).name) for src in self.db.sources]
+        order = sorted(set(names), key=lambda n: (n.split("_")[1], n))
+        self.fold_of = {name: k % 2 for k, name in enumerate(order)}
+        self.fold_judges = []
+        for fold in (0, 1):
+            kept = [k for k, n in enumerate(names) if self.fold_of[n] != fold]
+            fit_styles = [styles[k] for k in kept]
+            judge = StyleJudge().fit([dances[k] for k in kept], fit_styles) if len(set(fit_styles)) > 1 else None
+            self.fold_judges.append(judge)
 
     def mirrored(self):
         """The training database with every dance's mirror image, its graph and its units' styles."""
@@ -164,10 +179,35 @@ class Harness:
         style = style / np.linalg.norm(style, axis=1, keepdims=True)
         return np.array(self.classes)[np.argmax(style @ self.centroids.T, axis=1)]
 
+    def cross_fitted_styles(self, dance: "Dance", db) -> np.ndarray:
+        """The style of each 4-s window of ``dance`` by a judge that never saw the material in it: a
+        generated window whose units all come from database dances of one fold is judged by that
+        fold's judge (fit on the other fold), a window mixing folds is left out; a real dance, which
+        holds no database material, is judged by both judges, each window twice."""
+        x = window_features(dance.positions)
+        if not len(x):
+            return np.zeros(0, dtype=str)
+        if dance.path is None:
+            return np.concatenate([j.model.predict(x) for j in self.fold_judges if j is not None])
+        starts = np.round(np.asarray(dance.unit_starts) * FPS).astype(int)
+        ends = np.r_[starts[1:], len(dance.positions)]
+        folds = np.array(
+            [self.fold_of[clip_name(Path(db.sources[int(db.source_index[u])]["name"]).name)] for u in dance.path]
+        )
+        judged = []
+        for w in range(len(x)):
+            first, last = w * WINDOW_FRAMES, (w + 1) * WINDOW_FRAMES
+            inside = set(folds[(starts < last) & (ends > first)].tolist())
+            judge = self.fold_judges[inside.pop()] if len(inside) == 1 else None
+            if judge is not None:
+                judged.append(judge.model.predict(x[w : w + 1])[0])
+        return np.array(judged, dtype=str)
+
     def run_row(self, row: Row, seed: int) -> list[Dance]:
         out = []
         rng = np.random.default_rng(seed)
         for song in self.songs:
+            source_db = self.db  # the database the dance's units come from
             if row.kind == "real":
                 motion, cuts, extra = song.real, np.zeros(0, int), {}
             elif row.kind == "real_untuned":
@@ -179,7 +219,8 @@ class Harness:
                     options = self.graph.dst[succ]
                     path.append(int(rng.choice(options)) if len(options) else int(rng.integers(self.db.n_units)))
                 composed = compose(self.db, path)
-                motion, cuts, extra = composed.motion, composed.cuts, {"path": np.array(path)}
+                extra = {"path": np.array(path), "unit_starts": np.arange(len(path)) * float(UNIT_SECONDS)}
+                motion, cuts = composed.motion, composed.cuts
             elif row.kind == "retrieval":
                 music_style, _ = embed_music(song.logmel, song.rhythm, self.encoder_dir("full"))
                 dance_style, _ = self.db_embeddings("full")
@@ -187,7 +228,8 @@ class Harness:
                 d = dance_style / np.linalg.norm(dance_style, axis=1, keepdims=True)
                 path = np.argmax(m @ d.T, axis=1)
                 composed = compose(self.db, path)
-                motion, cuts, extra = composed.motion, composed.cuts, {"path": path}
+                extra = {"path": path, "unit_starts": np.arange(len(path)) * float(UNIT_SECONDS)}
+                motion, cuts = composed.motion, composed.cuts
             else:
                 training_seed = seed if row.training_seeds else None
                 enc = self.encoder_dir(row.encoders, training_seed)
@@ -195,6 +237,7 @@ class Harness:
                 db, graph = self.db, self.graph
                 if row.mirrored:
                     db, graph, _ = self.mirrored()
+                    source_db = db
                     dance_style, dance_rhythm = embed_dance(db.rot6d, db.rhythm, enc)
                 else:
                     dance_style, dance_rhythm = self.db_embeddings(row.encoders, training_seed)
@@ -218,11 +261,17 @@ class Harness:
                     music_repeats=unit_repeats(song.logmel),
                 )
                 motion, cuts = result.motion, result.cuts
-                extra = {"terms": result.terms, "anchor_error": result.anchor_error_cm, "path": result.path}
+                extra = {
+                    "terms": result.terms,
+                    "anchor_error": result.anchor_error_cm,
+                    "path": result.path,
+                    "unit_starts": result.unit_starts,
+                }
             units = _units_of(motion)
             dance = Dance(song.name, motion.positions(), np.asarray(cuts), **extra)
             dance.predicted_styles = self.classify(*units) if units is not None else None
-            dance.judged_styles = self.judge.predict(dance.positions)
+            dance.in_sample_styles = self.judge.predict(dance.positions)
+            dance.judged_styles = self.cross_fitted_styles(dance, source_db)
             out.append(dance)
         return out
 
@@ -276,6 +325,8 @@ def dance_record(h: Harness, d: Dance) -> dict:
         **{f"beat_{k}": v for k, v in _rule_f_measure(song.beats_rule, dance_beats).items()},
         "correct": correct,
         "judged": list(d.judged_styles == song.style) if d.judged_styles is not None else [],
+        "in_sample": list(d.in_sample_styles == song.style) if d.in_sample_styles is not None else [],
+        "windows": len(d.positions) // WINDOW_FRAMES,
         "skating": float(foot_skating(d.positions, FPS).mean()),
         "pfc": pfc(d.positions, FPS),
         "jerk_cut": float(j[near].mean()) if near.any() else None,
@@ -326,6 +377,7 @@ def aggregate(records: list[dict], reference: Reference) -> dict:
     rg, g = normalise(reference.geo, np.concatenate([r["geo"] for r in records]))
     correct = [c for r in records for c in r["correct"]]
     judged = [c for r in records for c in r["judged"]]
+    in_sample = [c for r in records for c in r["in_sample"]]
     jerk_cut = [r["jerk_cut"] for r in records if r["jerk_cut"] is not None]
     out = {
         "FID_k": frechet_distance(rk, k),
@@ -345,6 +397,9 @@ def aggregate(records: list[dict], reference: Reference) -> dict:
         "rule shifted": finite_mean([r["bas_rule_shifted"] for r in records]),
         "Beat F": finite_mean([r["beat_f"] for r in records]),
         "Style acc": float(np.mean(judged)) if judged else float("nan"),
+        "Style (in-sample judge)": float(np.mean(in_sample)) if in_sample else float("nan"),
+        # Window judgments of the cross-fitted judges per 4-s window (a real dance's windows count twice).
+        "Judged windows": len(judged) / max(sum(r["windows"] for r in records), 1),
         "Style (encoder)": float(np.mean(correct)) if correct else float("nan"),
         "Skating (cm/s)": 100 * float(np.mean([r["skating"] for r in records])),
         "PFC": float(np.mean([r["pfc"] for r in records])),
@@ -392,6 +447,7 @@ COLUMNS = [
     "rule shifted",
     "Beat F",
     "Style acc",
+    "Style (in-sample judge)",
     "Style (encoder)",
     "Skating (cm/s)",
     "PFC",

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from tools.eval.harness import COLUMNS, FULL_SEEDS, REAL, Harness, difference_interval
+from tools.eval.harness import COLUMNS, FULL_SEEDS, REAL, Dance, Harness, difference_interval
 
 
 def _cell(values, interval=None) -> str:
@@ -126,18 +126,21 @@ def _claims(results: dict, estimates: dict, draws: dict) -> list[str]:
     return lines
 
 
-def style_lines(baselines: dict, ceiling: tuple) -> list[str]:
-    """The Style acc column's baselines and ceiling."""
+def style_lines(baselines: dict, ceiling: tuple, judged_share: float) -> list[str]:
+    """The Style acc column's baselines, its ceiling and how much of the generated dances it judges."""
     style, majority = baselines["majority"]
     hits, windows = ceiling
     return [
         "",
         "Style acc beside what needs no dance: always the database's most common style "
         f"({style}) scores {majority:.3f}; the style whose training songs' tempo is nearest the song's "
-        f"(librosa's tracker, tempo only) scores {baselines['tempo']:.3f}. The style judge on the real test "
-        f"dances, the column's ceiling: {hits:.3f} over {windows} windows of 4 s. The judge is fit on the "
-        "database's own dances, which the generated rows replay, so their Style acc is flattered against "
-        "the real rows' (no cross-fitted judge yet: see the README).",
+        f"(librosa's tracker, tempo only) scores {baselines['tempo']:.3f}. Style acc is cross-fitted: the "
+        "database's dances are split in two folds, each fold's judge is fit on the other fold only, and a "
+        "generated window is judged only by the judge that never saw any dance its units come from (a window "
+        f"mixing folds is left out: {judged_share:.0%} of PC-Dance (full)'s windows were judged). The real "
+        f"test dances, the column's ceiling, score {hits:.3f} over {windows} window judgments (each window by "
+        "both judges). *Style (in-sample judge)* is the earlier judge, fit on the whole database, which the "
+        "generated rows replay.",
     ]
 
 
@@ -186,10 +189,11 @@ def metric_lines(h: Harness) -> list[str]:
         "agrees with neither other tracker (F < 0.6) left out. *Beat F*: precision and recall of the motion "
         "beats against the rule's beats within 70 ms, their harmonic mean.",
         "- Style acc: the independent style judge (tools/eval/style_judge.py): logistic regression on the kinetic "
-        "and geometric features of 4-s windows of the real training dances, which shares no weights or "
-        "features with the encoders. Each window of a dance is judged against the song's style. *Style "
-        "(encoder)*: the earlier measure, each 2-s unit by the nearest style centroid in the shipped dance "
-        "encoder's space, which PC-Dance optimises: not independent.",
+        "and geometric features of 4-s windows of real dances, which shares no weights or features with the "
+        "encoders, cross-fitted over two folds of the database's dances so that no window is judged by a judge "
+        "that saw its material. Each window of a dance is judged against the song's style. *Style (in-sample "
+        "judge)*: the same judge fit on the whole database. *Style (encoder)*: each 2-s unit by the nearest "
+        "style centroid in the shipped dance encoder's space, which PC-Dance optimises: not independent.",
         "- Real rows: *BAS-tuned offsets* read each test dance with the per-dance offset that maximised BAS "
         "against its song (tools/checks/check_dance_alignment.py); *start position and clock only* uses the "
         "pairing's start position and the set's clock correction, nothing chosen on BAS.",
@@ -217,6 +221,18 @@ def metric_lines(h: Harness) -> list[str]:
         "accuracy is mostly about waltz songs.",
     ]
     return lines
+
+
+def _real_dance(song) -> Dance:
+    """A test song's real dance as the harness holds a dance (no database material)."""
+    return Dance(song.name, song.real.positions(), np.zeros(0, int))
+
+
+def judged_share(h: Harness, results: dict) -> float:
+    """The share of PC-Dance (full)'s 4-s windows the cross-fitted judges judged (NaN when not run)."""
+    judged = [r.get("Judged windows") for r in results.get("PC-Dance (full)", [])]
+    judged = [j for j in judged if j is not None]
+    return float(np.mean(judged)) if judged else float("nan")
 
 
 def _ambiguous(h: Harness) -> str:
@@ -270,10 +286,10 @@ def write_report(
             f"Anchor fidelity (3 anchors per song, poses of the real dance): mean joint error {before:.2f} cm "
             f"before the blend, {after:.2g} cm after.",
         ]
-    real_judged = [s.style for s in h.songs], [h.judge.predict(s.real.positions()) for s in h.songs]
+    real_judged = [s.style for s in h.songs], [h.cross_fitted_styles(_real_dance(s), h.db) for s in h.songs]
     hits = [w == style for style, windows in zip(*real_judged, strict=True) for w in windows]
     if baselines:
-        lines += style_lines(baselines, (float(np.mean(hits)), len(hits)))
+        lines += style_lines(baselines, (float(np.mean(hits)), len(hits)), judged_share(h, results))
     lines += ["", "## The paper's claims, and PC-Dance's own, on this data", ""]
     lines += [
         "Each claim is judged on the paired difference of the two rows (same song and seed draws). *Better* "

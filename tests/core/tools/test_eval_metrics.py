@@ -149,3 +149,30 @@ def test_the_bootstrap_draws_every_seed_pairs_the_rows_and_centres_a_biased_figu
     biased = np.random.default_rng(0).normal(1.0, 0.1, 500) + 0.5  # draws that sit 0.5 above the estimate
     low, high = interval(1.0, biased)
     assert low < 1.0 < high and abs((low + high) / 2 - 1.0) < 0.05
+
+
+def test_the_cross_fitted_judge_only_judges_windows_of_material_it_never_saw():
+    """Two folds of database dances: a window whose units all come from one fold is judged by that
+    fold's judge (fit on the other), a window mixing folds by none, and a real dance (no database
+    material) by both. A judge that saw its window's material would be the in-sample judge again."""
+    from types import SimpleNamespace
+
+    from tools.eval.harness import Dance, Harness
+
+    class Fixed:
+        def __init__(self, letter):
+            self.model = SimpleNamespace(predict=lambda x: np.array([letter] * len(x)))
+
+    h = Harness.__new__(Harness)
+    h.fold_of = {"DANCE_W_1": 0, "DANCE_W_2": 1}
+    h.fold_judges = [Fixed("A"), Fixed("B")]
+    db = SimpleNamespace(
+        sources=[{"name": "DANCE_W_1"}, {"name": "DANCE_W_2 (mirrored)"}],
+        source_index=np.array([0, 0, 0, 1, 1, 1]),
+    )
+    positions = _standing(360)  # three 4-s windows
+    generated = Dance("song", positions, np.zeros(0, int), path=np.arange(6), unit_starts=np.arange(6) * 2.0)
+    # Windows: units 0-1 (fold 0), units 2-3 (folds 0 and 1: left out), units 4-5 (fold 1).
+    assert h.cross_fitted_styles(generated, db).tolist() == ["A", "B"]
+    real = Dance("song", positions, np.zeros(0, int))
+    assert sorted(h.cross_fitted_styles(real, db).tolist()) == ["A"] * 3 + ["B"] * 3
