@@ -575,7 +575,8 @@ def style_baselines(h: Harness) -> dict:
     centres = {style: float(np.mean(v)) for style, v in by_style.items()}
     windows = [len(_windows(song.real.positions())) for song in h.songs]
     hits_majority = sum(n for n, song in zip(windows, h.songs, strict=True) if song.style == majority)
-    guesses = [min(centres, key=lambda c: abs(centres[c] - np.log2(eval_data.song_tempo(s.name)))) for s in h.songs]
+    song_tempi = [np.log2(eval_data.song_tempo(song.name)) for song in h.songs]
+    guesses = [min(centres, key=lambda c, t=t: abs(centres[c] - t)) for t in song_tempi]
     hits_tempo = sum(n for n, g, song in zip(windows, guesses, h.songs, strict=True) if g == song.style)
     total = max(sum(windows), 1)
     return {"majority": (majority, hits_majority / total), "tempo": hits_tempo / total}
