@@ -70,8 +70,9 @@ def build_core(request: BuildRequest, progress=None, cancel=None):
     """The core's part of a build, on the worker (no bpy): canonicalise, cut and embed. Returns the
     database; saving it is the main thread's (``finish_build``), so a cancel leaves no file."""
     from ..pcdance_addon.errors import Cancelled
-    from ..pcdance_addon.formats.database import build_database, embed_units
+    from ..pcdance_addon.formats.database import build_database
     from ..pcdance_addon.rig.canonicalize import canonicalize
+    from ..pcdance_addon.synthesis.encoders import embed_units
 
     progress = progress or (lambda stage, fraction: None)
     motions = []

@@ -159,8 +159,9 @@ def _db_summary(args) -> None:
 def _build_db(args) -> None:
     """build-db: a database from motion files, embedded with the shipped encoders."""
     from .files import check_output
-    from .formats.database import build_database, embed_units, save_database
+    from .formats.database import build_database, save_database
     from .rig.motion_files import load_clip
+    from .synthesis.encoders import embed_units
 
     check_output(args.out, "output database")
     if args.hop < 1:

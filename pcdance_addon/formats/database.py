@@ -281,25 +281,3 @@ def load_database(path) -> MotionDatabase:
     # A file written before the hash was stored gets it computed once, here.
     db.content_sha256 = str(content["content_sha256"]) if "content_sha256" in content else content_hash(db)
     return db
-
-
-def embed_units(db: MotionDatabase, models_dir=None) -> MotionDatabase:
-    """The database with every unit's dance embeddings from the encoders in ``models_dir``."""
-    from ..synthesis.encoders import embed_dance, encoder_hash
-
-    db.style_embedding, db.rhythm_embedding = embed_dance(db.rot6d, db.rhythm, models_dir)
-    db.encoder_sha256 = encoder_hash(models_dir)
-    return db
-
-
-def checked_embeddings(db: MotionDatabase, path="motion database", models_dir=None) -> tuple[np.ndarray, np.ndarray]:
-    """The units' embeddings, refusing a database whose embeddings came from other encoder files."""
-    from ..synthesis.encoders import encoder_hash
-
-    if db.style_embedding is None:
-        raise InputFileError(path, "has no dance embeddings: rebuild it with the encoders (make models)")
-    if db.encoder_sha256 != encoder_hash(models_dir):
-        raise InputFileError(
-            path, "its embeddings come from other encoder files than the installed ones: rebuild it (make models)"
-        )
-    return db.style_embedding, db.rhythm_embedding

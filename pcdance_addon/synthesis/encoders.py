@@ -13,6 +13,7 @@ import numpy as np
 
 from .. import MODELS_DIR
 from ..errors import InputFileError
+from ..formats.database import MotionDatabase
 
 INPUT_SHAPES = {
     "music_encoder.onnx": {"logmel": (1, 96, 200), "rhythm": (2, 200)},
@@ -78,3 +79,21 @@ def encoder_hash(models_dir=None) -> str:
     for name in sorted(INPUT_SHAPES):
         digest.update((Path(models_dir or MODELS_DIR) / name).read_bytes())
     return digest.hexdigest()
+
+
+def embed_units(db: MotionDatabase, models_dir=None) -> MotionDatabase:
+    """The database with every unit's dance embeddings from the encoders in ``models_dir``."""
+    db.style_embedding, db.rhythm_embedding = embed_dance(db.rot6d, db.rhythm, models_dir)
+    db.encoder_sha256 = encoder_hash(models_dir)
+    return db
+
+
+def checked_embeddings(db: MotionDatabase, path="motion database", models_dir=None) -> tuple[np.ndarray, np.ndarray]:
+    """The units' embeddings, refusing a database whose embeddings came from other encoder files."""
+    if db.style_embedding is None:
+        raise InputFileError(path, "has no dance embeddings: rebuild it with the encoders (make models)")
+    if db.encoder_sha256 != encoder_hash(models_dir):
+        raise InputFileError(
+            path, "its embeddings come from other encoder files than the installed ones: rebuild it (make models)"
+        )
+    return db.style_embedding, db.rhythm_embedding

@@ -9,7 +9,7 @@ import numpy as np
 
 from .. import DEFAULT_DATABASE
 from ..formats.anchor_file import load_anchor_file
-from ..formats.database import checked_embeddings, load_database
+from ..formats.database import load_database
 from ..jobs import cancellable
 from ..motion.skeleton import JOINT_INDEX, JOINT_NAMES, N_JOINTS
 from ..music.analysis import MusicAnalysis, analyze_cached
@@ -18,7 +18,7 @@ from ..music.structure import unit_repeats
 from ..rig.rig_pose import matrix_from_wxyz
 from ..timing import TARGET_FPS
 from .anchors import Anchor
-from .encoders import embed_music
+from .encoders import checked_embeddings, embed_music
 from .search.graph import cached_graph
 from .settings import SynthesisSettings
 from .synthesize import SynthesisResult, synthesize

@@ -80,7 +80,7 @@ def load_default_motions(progress=print):
 def build(progress=print):
     """The default database (with dance embeddings when the encoders exist) and the round-trip errors."""
     from pcdance_addon import MODELS_DIR
-    from pcdance_addon.formats.database import embed_units
+    from pcdance_addon.synthesis.encoders import embed_units
 
     motions, errors = load_default_motions(progress)
     # Every clip also left-right mirrored: twice the material for the search and the beat warp.

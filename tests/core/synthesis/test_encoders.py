@@ -77,7 +77,8 @@ def test_the_encoder_hash_is_the_files_sha256_and_changes_with_either_file(tmp_p
 
 def test_shipped_database_carries_embeddings_of_the_shipped_encoders(tmp_path):
     from pcdance_addon import DEFAULT_DATABASE
-    from pcdance_addon.formats.database import checked_embeddings, embed_units, load_database, save_database
+    from pcdance_addon.formats.database import load_database, save_database
+    from pcdance_addon.synthesis.encoders import checked_embeddings, embed_units
 
     db = load_database(DEFAULT_DATABASE)
     style, rhythm = checked_embeddings(db, DEFAULT_DATABASE)
