@@ -15,12 +15,13 @@ from ..motion.skeleton import JOINT_INDEX, JOINT_NAMES, N_JOINTS
 from ..music.analysis import MusicAnalysis, analyze_cached
 from ..music.features import unit_intensity
 from ..music.structure import unit_repeats
+from ..music.trackers import DEFAULT_TRACKER
 from ..rig.rig_pose import matrix_from_wxyz
 from ..timing import TARGET_FPS
 from .anchors import Anchor
 from .encoders import checked_embeddings, embed_music
 from .search.graph import cached_graph
-from .settings import SynthesisSettings
+from .settings import DELTA, SynthesisSettings
 from .synthesize import SynthesisResult, synthesize
 
 
@@ -93,7 +94,7 @@ class SongSetup:
 
 
 def prepare(
-    song, db_path=None, delta: float = 20.0, report=None, cache_dir=None, tracker: str = "beatnet"
+    song, db_path=None, delta: float = DELTA, report=None, cache_dir=None, tracker: str = DEFAULT_TRACKER
 ) -> SongSetup:
     """Load the database, analyse and embed ``song``, and get the motion graph (cached on disk)."""
     report = report or cancellable()

@@ -13,6 +13,8 @@ from ..errors import SettingError
 from ..music.trackers import DEFAULT_TRACKER, check_tracker
 from .style_choice import FROM_MUSIC, check_style_choice
 
+# Eq. 2's delta, the paper's (its section 5.1): the largest transition gap (cm) that makes an edge.
+DELTA = 20.0
 # The warp plays the dance between 1/RATE_LIMIT and RATE_LIMIT times as fast as recorded: sqrt(2),
 # the narrowest limit with no tempo a unit's pulse cannot reach (beat_sync.py), not tuned.
 RATE_LIMIT = math.sqrt(2.0)
@@ -137,7 +139,7 @@ class SynthesisSettings:
 
     theta: float = 0.95  # eq. 10: how close to the song a unit must be to stay in the graph (paper: 0.95)
     general_fraction: float = 0.1  # share of well-connected units always kept (I^0; paper: 10 %)
-    delta: float = 20.0  # eq. 2: the largest transition gap (cm) that makes an edge (paper: 20)
+    delta: float = DELTA  # eq. 2: the largest transition gap (cm) that makes an edge (paper: 20)
     cost: CostWeights = field(default_factory=CostWeights)
     search: SearchWeights = field(default_factory=SearchWeights)
     blend_frames: int = BLEND_FRAMES  # chosen on the validation songs (above)

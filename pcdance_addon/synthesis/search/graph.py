@@ -23,6 +23,7 @@ import numpy as np
 
 from ...formats.database import MotionDatabase, content_hash
 from ...timing import FRAME_SECONDS
+from ..settings import DELTA
 
 log = logging.getLogger(__name__)
 
@@ -70,7 +71,7 @@ def transition_gaps(last: np.ndarray, first: np.ndarray) -> np.ndarray:
     return np.sqrt(np.maximum(sq, 0.0) / n_joints)
 
 
-def build_graph(db: MotionDatabase, delta: float = 20.0, max_out_degree: int = 64) -> MotionGraph:
+def build_graph(db: MotionDatabase, delta: float = DELTA, max_out_degree: int = 64) -> MotionGraph:
     """All edges with gap <= ``delta`` (cm), plus every natural edge, built in blocks of rows."""
     if db.n_units == 0:
         raise ValueError("the motion database has no units")
@@ -171,7 +172,7 @@ def graph_code_version(source: Path = Path(__file__)) -> str:
     return hashlib.sha256(__version__.encode() + b"\0" + Path(source).read_bytes()).hexdigest()[:12]
 
 
-def cached_graph(db: MotionDatabase, delta: float = 20.0, max_out_degree: int = 64, cache_dir=None):
+def cached_graph(db: MotionDatabase, delta: float = DELTA, max_out_degree: int = 64, cache_dir=None):
     """The motion graph of ``db``, built once and kept on disk.
 
     The cache key is the database's content hash (stored in it at build time, see
