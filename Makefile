@@ -22,7 +22,7 @@ PY42 := $(VENV42)/bin/python
 EXT_TEST_DIR := build/ext-test
 export PYTHON313
 
-.PHONY: setup demo test lint format test-core test-core-all test-blender extension extension-test models train eval bench check-musicality check-beats beat-model check-wheels need-python313 clean
+.PHONY: setup demo test lint format test-core test-core-all test-blender extension extension-test models train eval bench figures check-musicality check-beats beat-model check-wheels need-python313 clean
 
 setup: $(VENV)/.installed $(VENV313)/.installed $(VENV53)/.installed $(VENV45)/.installed $(VENV42)/.installed
 
@@ -137,6 +137,14 @@ eval: $(VENV)/.installed
 
 bench: $(VENV)/.installed
 	$(PY) -m tools.checks.bench
+
+# The README's marked figures, measured again by their tools and written between their markers
+# (tools/figures/registry.py lists each tool; about an hour here; a card's figure is measured by
+# make train, with the model it describes).
+# Without measuring: python -m tools.figures.write_figures; the check: --check (make test runs it).
+figures: $(VENV)/.installed
+	$(PY) -m pip install --quiet --disable-pip-version-check --no-deps -r requirements-check.txt
+	$(PY) -m tools.figures.write_figures --run
 
 # Does the music drive the dance? BAS on the get-music.sh songs against three beat trackers.
 check-musicality: $(VENV)/.installed

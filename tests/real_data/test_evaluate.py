@@ -11,7 +11,7 @@ def test_the_harness_runs_every_row_and_writes_the_report(tmp_path):
     from tools.eval.evaluate import run
     from tools.eval.harness import ROWS
 
-    results = run(tmp_path, seeds=1, tiny=True)
+    results = run(tmp_path, seeds=1, tiny=True, record=tmp_path / "record.json")
     assert list(results) == [row.name for row in ROWS]
     for name, per_seed in results.items():
         r = per_seed[0]
@@ -56,3 +56,17 @@ def test_the_harness_runs_every_row_and_writes_the_report(tmp_path):
     real = results["Real dances (BAS-tuned offsets)"][0]
     untuned = results["Real dances (start position and clock only)"][0]
     assert real["BAS madmom"] != untuned["BAS madmom"] or real["FID_k"] != untuned["FID_k"]
+
+    # What make figures keeps of the run: the same rows and estimates as the report, each claim's
+    # verdict as the report gives it, and a figure that renders from it.
+    from tools.figures.measurements import read_measurement
+    from tools.figures.render import evaluation
+
+    data = read_measurement(tmp_path / "record.json")
+    assert list(data["rows"]) == list(results) and data["songs"] and data["seeds"] == 1
+    fid = data["rows"]["PC-Dance (full)"]["FID_k"]
+    assert fid[0] == results["PC-Dance (full)"][0]["FID_k"] and fid[1] < fid[2]
+    for claim in data["claims"]:
+        assert f"| {claim['claim']} |" in report and f"| {claim['verdict']} |" in report
+    figure = evaluation({"figure": "eval-untrained", "command": "c", "date": "d", "data": data})
+    assert "| PC-Dance (full) |" in figure and "| claim |" in figure

@@ -160,7 +160,10 @@ def main(argv=None):
     parser.add_argument("--analyse-one", help=argparse.SUPPRESS)
     parser.add_argument("--crowd-one", type=int, help=argparse.SUPPRESS)
     parser.add_argument("--search-one", help=argparse.SUPPRESS)
+    parser.add_argument("--record", type=Path, help="with --only search: also write its figures as JSON there")
     args = parser.parse_args(argv)
+    if args.record and args.only != "search":
+        parser.error("--record: give --only search too (only the search's figures are recorded)")
     if args.analyse_one:
         analyse_once(args.analyse_one)
         return
@@ -175,7 +178,11 @@ def main(argv=None):
     if args.only in (None, "keyframes"):
         bench_keyframes()
     if args.only in (None, "search"):
-        bench_search()
+        search = bench_search()
+        if args.record:
+            from tools.figures.measurements import write_measurement
+
+            write_measurement(args.record, search)
     if args.only in (None, "beatsync"):
         bench_beat_sync()
     if args.only in (None, "crowd"):
@@ -225,7 +232,9 @@ def python_loop_viterbi(graph, node_cost, w):
     return min(acc)
 
 
-def bench_search() -> None:
+def bench_search() -> dict:
+    """The search grid (see the module's docstring), printed; returns its figures: each graph's row,
+    the default database's graph and search, and the compiled search against a per-edge Python loop."""
     import numpy as np
 
     from pcdance_addon.synthesis.search.viterbi import STATES_PER_NODE, viterbi
@@ -277,6 +286,7 @@ def bench_search() -> None:
         f"  default database: graph of {real.n_nodes} units and {real.n_edges:,} edges built in {t1 - t0:.3f} s; "
         f"a 300-s song searched in {t3 - t2:.3f} s"
     )
+    default_db = {"units": real.n_nodes, "edges": real.n_edges, "graph_s": t1 - t0, "search_300s_song_s": t3 - t2}
     graph = random_graph(100_000)
     rng = np.random.default_rng(1)
     node_cost = rng.uniform(0, 50, (30, graph.n_nodes))
@@ -291,6 +301,12 @@ def bench_search() -> None:
         f"  100k edges / 60 s, first-order terms: compiled search {t1 - t0:.3f} s, per-edge Python loop "
         f"{t2 - t1:.2f} s: {(t2 - t1) / (t1 - t0):.0f}x (same optimum {slow:.2f})"
     )
+    return {
+        "states_per_node": STATES_PER_NODE,
+        "grid": [{"edges": e, "seconds": s, "paper": PAPER_TABLE4.get((e, s))} | r for (e, s), r in measured.items()],
+        "default_database": default_db,
+        "python_loop": {"compiled_s": t1 - t0, "python_s": t2 - t1},
+    }
 
 
 def bench_beat_sync(seconds: float = 300.0) -> None:

@@ -3,7 +3,7 @@
 
     python -m tools.checks.check_variety [--songs SONG ...] [--seeds N] [--no-validation | --validation-only]
                                   [--db DB] [--preset NAME] [--window UNITS] [--alpha A] [--energy W]
-                                  [--leave-out TAGS] [--no-foot-lock] [--blend-frames N]
+                                  [--leave-out TAGS] [--no-foot-lock] [--blend-frames N] [--record JSON]
 
 For the 7 songs that ``../shared/data/get-music.sh`` unpacks and the Dance with Melody validation
 songs (``tools/data/split.json``; not the test split), with seeds 0 .. N-1 (default 5), a dance with the
@@ -47,6 +47,7 @@ from tools.checks.check_musicality import jerk_near_and_away, judged_pass, rule_
 from tools.data.shared_data import needs_data
 from tools.eval import variety_metrics as vm
 from tools.eval.reference_beats import librosa_beats, medoid_beats
+from tools.figures.measurements import write_measurement
 
 LIMITS = {  # the "done when", per dance
     "pose_recurrence": ("<=", 0.25),
@@ -158,6 +159,7 @@ def main(argv=None) -> int:
     parser.add_argument("--leave-out", default=None, help="sources left out: comma-separated tags or names")
     parser.add_argument("--no-foot-lock", action="store_true", help="the feet as the material has them")
     parser.add_argument("--blend-frames", type=int, default=None, help="frames each side of a cut it is smoothed over")
+    parser.add_argument("--record", type=Path, help="also write every dance's figures as JSON there (make figures)")
     args = parser.parse_args(argv)
     if args.seeds < 1:
         parser.error(f"--seeds {args.seeds}: give a number of seeds, 1 or more")
@@ -170,6 +172,7 @@ def main(argv=None) -> int:
         if value is not None and not (np.isfinite(value) and value >= 0):
             parser.error(f"--{name} {value}: give a finite weight of 0 or more")
     songs = args.songs or songs_to_check(not args.no_validation, not args.validation_only)
+    validation = set(songs_to_check(True, False)) if args.record else set()
     try:
         from pcdance_addon import DEFAULT_DATABASE
 
@@ -202,6 +205,8 @@ def main(argv=None) -> int:
                 print(f"error: {exc}", file=sys.stderr)
                 return 2
             row["energy_ratio"] = row["speed"] / db_speed
+            row["set"] = "validation" if song in validation else "get-music.sh"
+            row["passes"] = {name: passes(row, name) for name in [*LIMITS, "beat"]}
             rows.append(row)
             print_row(row)
     judged = [r for r in rows if r["judged"]]
@@ -216,6 +221,8 @@ def main(argv=None) -> int:
     for name in ("phrase_recurrence", "structure", "skating_cm_s", "jerk_at_cuts", "jerk_elsewhere"):
         values = np.array([r[name] for r in rows])
         print(f"  {name}: mean {values.mean():.3f}, range {values.min():.3f} to {values.max():.3f}")
+    if args.record:
+        write_measurement(args.record, {"db_speed": db_speed, "seeds": args.seeds, "limits": LIMITS, "rows": rows})
     return 0
 
 

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """`make eval`: the paper's comparison (its Tables 2 and 3) on Dance with Melody's held-out dances.
 
-    python -m tools.eval.evaluate [--out reports] [--seeds 3] [--tiny] [--untrained-only]
+    python -m tools.eval.evaluate [--out reports] [--seeds 3] [--tiny] [--untrained-only] [--record JSON]
 
 Every row dances the same held-out songs from the same database (the training split's dances);
 rows with randomness run with several seeds and report mean and spread. The encoder rows (full,
@@ -34,12 +34,14 @@ from tools.eval.harness import (
     songs_without_dances,
     style_baselines,
 )
-from tools.eval.report import write_report
+from tools.eval.report import eval_record, write_report
+from tools.figures.measurements import write_measurement
 
 
-def run(out_dir: Path, seeds: int, tiny: bool, untrained_only: bool = False) -> dict:
+def run(out_dir: Path, seeds: int, tiny: bool, untrained_only: bool = False, record: Path | None = None) -> dict:
     """Every row of ROWS (with ``untrained_only``, those that need no encoders of make train's seeds)
-    on the held-out songs; writes eval.md and the figures into ``out_dir``."""
+    on the held-out songs; writes eval.md and the figures into ``out_dir``, and with ``record`` what
+    `make figures` keeps of the run (``report.eval_record``) as JSON there."""
     start = time.perf_counter()
     h = Harness(tiny, seeds)
     ref = reference_features(h)
@@ -66,6 +68,8 @@ def run(out_dir: Path, seeds: int, tiny: bool, untrained_only: bool = False) -> 
     figures = write_figures(h, dances_by_row, results, out_dir)
     baselines = style_baselines(h)
     write_report(h, results, intervals, figures, out_dir, elapsed, tiny, unseen, estimates, draws, baselines)
+    if record is not None:
+        write_measurement(record, eval_record(h, results, intervals, estimates, draws, baselines))
     return results
 
 
@@ -79,8 +83,9 @@ def main(argv=None) -> int:
         action="store_true",
         help="only the rows that use the shipped encoders (no make train needed; the encoder ablation is left out)",
     )
+    parser.add_argument("--record", type=Path, help="also write the run's figures as JSON there (make figures)")
     args = parser.parse_args(argv)
-    run(args.out, args.seeds, args.tiny, args.untrained_only)
+    run(args.out, args.seeds, args.tiny, args.untrained_only, args.record)
     print(f"wrote {args.out / 'eval.md'}")
     return 0
 

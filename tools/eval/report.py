@@ -105,24 +105,44 @@ def claim_verdict(difference: float, interval: tuple, lower: bool, kind: str = B
     return "not shown (the difference's interval holds 0)"
 
 
+def claim_results(results: dict, estimates: dict, draws: dict) -> list[dict]:
+    """Each claim of CLAIMS judged here: its rows, both rows' per-seed figures, the paired difference
+    and its interval, and the verdict ("not measurable here" where a row did not run)."""
+    judged = []
+    for claim, a, b, metric, lower, *kind in CLAIMS:
+        # A pair of metrics compares two columns of one row (a score against its chance).
+        metric_a, metric_b = metric if isinstance(metric, tuple) else (metric, metric)
+        entry = {"claim": claim, "a": a, "b": b, "metric": [metric_a, metric_b]}
+        if a not in estimates or b not in estimates:
+            judged.append(entry | {"verdict": "not measurable here"})
+            continue
+        ea, eb = estimates[a][metric_a], estimates[b][metric_b]
+        difference, span = difference_interval(ea, eb, draws[a], draws[b], metric_a, metric_b)
+        judged.append(
+            entry
+            | {
+                "a_values": [r[metric_a] for r in results[a]],
+                "b_values": [r[metric_b] for r in results[b]],
+                "difference": difference,
+                "interval": list(span),
+                "verdict": claim_verdict(difference, span, lower, kind[0] if kind else BETTER, eb),
+            }
+        )
+    return judged
+
+
 def _claims(results: dict, estimates: dict, draws: dict) -> list[str]:
     """Each claim with both rows' figures, the paired difference and its interval, and the verdict."""
     lines = [
         "| claim | PC-Dance or full | other row | difference [90 % interval] | holds here |",
         "| --- | ---: | ---: | ---: | --- |",
     ]
-    for claim, a, b, metric, lower, *kind in CLAIMS:
-        # A pair of metrics compares two columns of one row (a score against its chance).
-        metric_a, metric_b = metric if isinstance(metric, tuple) else (metric, metric)
-        if a not in estimates or b not in estimates:
-            lines.append(f"| {claim} | - | - | - | not measurable here |")
+    for c in claim_results(results, estimates, draws):
+        if "difference" not in c:
+            lines.append(f"| {c['claim']} | - | - | - | {c['verdict']} |")
             continue
-        ea, eb = estimates[a][metric_a], estimates[b][metric_b]
-        difference, span = difference_interval(ea, eb, draws[a], draws[b], metric_a, metric_b)
-        verdict = claim_verdict(difference, span, lower, kind[0] if kind else BETTER, eb)
-        va = [r[metric_a] for r in results[a]]
-        vb = [r[metric_b] for r in results[b]]
-        lines.append(f"| {claim} | {_cell(va)} | {_cell(vb)} | {_cell([difference], span)} | {verdict} |")
+        cells = [_cell(c["a_values"]), _cell(c["b_values"]), _cell([c["difference"]], c["interval"])]
+        lines.append(f"| {c['claim']} | " + " | ".join(cells) + f" | {c['verdict']} |")
     return lines
 
 
@@ -235,6 +255,30 @@ def judged_share(h: Harness, results: dict) -> float:
     return float(np.mean(judged)) if judged else float("nan")
 
 
+def real_ceiling(h: Harness) -> tuple[float, int]:
+    """The cross-fitted judges' accuracy on the real test dances (Style acc's ceiling) and the number
+    of window judgments it is over (each window by both judges)."""
+    real_judged = [s.style for s in h.songs], [h.cross_fitted_styles(_real_dance(s), h.db) for s in h.songs]
+    hits = [w == style for style, windows in zip(*real_judged, strict=True) for w in windows]
+    return float(np.mean(hits)), len(hits)
+
+
+def eval_record(h: Harness, results: dict, intervals: dict, estimates: dict, draws: dict, baselines: dict) -> dict:
+    """What `make figures` keeps of a run (``tools/figures``): every row's estimate and interval per
+    column, the style baselines and ceiling, the share judged and every claim's verdict."""
+    ceiling = real_ceiling(h)
+    return {
+        "songs": [s.name for s in h.songs],
+        "seeds": len(h.seeds),
+        "draws": len(next(iter(draws.values()))),
+        "rows": {name: {c: [estimates[name][c], *intervals[name][c]] for c in COLUMNS} for name in results},
+        "baselines": {"majority": list(baselines["majority"]), "tempo": baselines["tempo"]},
+        "ceiling": {"accuracy": ceiling[0], "judgments": ceiling[1]},
+        "judged_share": judged_share(h, results),
+        "claims": claim_results(results, estimates, draws),
+    }
+
+
 def _ambiguous(h: Harness) -> str:
     """Which test songs the beat rule leaves out, in words."""
     left = [s.name for s in h.songs if s.beats_rule is None]
@@ -286,10 +330,8 @@ def write_report(
             f"Anchor fidelity (3 anchors per song, poses of the real dance): mean joint error {before:.2f} cm "
             f"before the blend, {after:.2g} cm after.",
         ]
-    real_judged = [s.style for s in h.songs], [h.cross_fitted_styles(_real_dance(s), h.db) for s in h.songs]
-    hits = [w == style for style, windows in zip(*real_judged, strict=True) for w in windows]
     if baselines:
-        lines += style_lines(baselines, (float(np.mean(hits)), len(hits)), judged_share(h, results))
+        lines += style_lines(baselines, real_ceiling(h), judged_share(h, results))
     lines += ["", "## The paper's claims, and PC-Dance's own, on this data", ""]
     lines += [
         "Each claim is judged on the paired difference of the two rows (same song and seed draws). *Better* "

@@ -27,6 +27,9 @@ import numpy as np
 from pcdance_addon.files import atomic_write, write_text_atomic
 from pcdance_addon.synthesis import song_style
 from tools.data.shared_data import REPO, SPLIT_FILE, needs_data
+from tools.figures.markers import CLOSE, OPEN, block_text
+from tools.figures.registry import figure_named
+from tools.figures.write_figures import keep_record
 from tools.train.cross_validate_style import (
     LETTERS,
     UNIT_C,
@@ -90,7 +93,8 @@ def held_out_rows(features, test: np.ndarray, models_dir: Path) -> list[dict]:
     return rows
 
 
-def card(arrays: dict, cv_text: str, rows: list[dict], train_count: int, head_path: Path) -> str:
+def card(arrays: dict, cv_block: str, rows: list[dict], train_count: int, head_path: Path) -> str:
+    """The card's text; ``cv_block`` is the cross-validation's marked figure (``tools/figures``)."""
     import hashlib
 
     right = sum(r["found"].style == r["truth"] for r in rows)
@@ -117,7 +121,7 @@ def card(arrays: dict, cv_text: str, rows: list[dict], train_count: int, head_pa
         "  the panel then shows the two likeliest styles.",
         "- Tango has one song in the data. The classifier can name it, but nothing here measures how well.",
         "",
-        cv_text.rstrip(),
+        cv_block,
         "",
         f"## Test songs (read once, for this card, through the add-on's code): {right} of {len(rows)} right",
         "",
@@ -142,13 +146,18 @@ def main(argv=None) -> int:
     test_names = test_split_songs(args.split)
     test = np.array([str(n) in test_names for n in features["names"]])
     cv_text, threshold = run(features, sorted(test_names))
+    # The cross-validation is the card's marked figure: kept as its record, so that `make figures`
+    # and its check read the same figure make train wrote.
+    figure = figure_named("style-cross-validation")
+    record = keep_record(figure, {"report": cv_text, "unsure_below": threshold})
+    cv_block = OPEN.format(name=figure.name) + block_text(figure.render(record)) + CLOSE.format(name=figure.name)
     arrays = fit(features, ~test)
     arrays["unsure_below"] = np.float64(threshold)
     head_path = args.out / song_style.HEAD_FILE
     with atomic_write(head_path) as tmp:
         np.savez(tmp, **arrays)
     rows = held_out_rows(features, test, args.out)
-    text = card(arrays, cv_text, rows, int((~test).sum()), head_path)
+    text = card(arrays, cv_block, rows, int((~test).sum()), head_path)
     write_text_atomic(args.out / "music_style_head.md", text)
     print(text)
     return 0

@@ -1,0 +1,200 @@
+# SPDX-License-Identifier: GPL-3.0-or-later
+"""Each marked figure's Markdown, from the measurements its tool recorded. Rendering only formats:
+every pass, verdict and interval was decided by the tool that measured it."""
+
+import numpy as np
+
+
+def provenance(record: dict) -> str:
+    """The line that opens every figure: its command and date, and that `make figures` wrote it."""
+    return (
+        f"*Measured by `{record['command']}` on {record['date']}; written by `make figures` from "
+        f"`tools/figures/measured/{record['figure']}.json` (edit the tool, not this text).*"
+    )
+
+
+def _number(value, digits: int = 3) -> str:
+    return "-" if value is None else f"{value:.{digits}g}"
+
+
+def _mean_range(values, fmt: str = "{:.3g}") -> str:
+    values = [v for v in values if v is not None]
+    if not values:
+        return "-"
+    return f"{fmt.format(np.mean(values))} ({_span(values, fmt)})"
+
+
+def _span(values, fmt: str = "{:.2f}") -> str:
+    values = [v for v in values if v is not None]
+    if not values:
+        return "-"
+    low, high = fmt.format(min(values)), fmt.format(max(values))
+    return low if low == high else f"{low} to {high}"
+
+
+VARIETY_SETS = {"get-music.sh": "get-music.sh songs", "validation": "Dance with Melody validation songs"}
+
+
+def variety(record: dict) -> str:
+    """`check_variety`'s dances per song set: how many meet each limit of "A dance, not a loop", the
+    figures' ranges, and on which songs the beat rule failed."""
+    data = record["data"]
+    rows, limits = data["rows"], data["limits"]
+    heads = {
+        "pose_recurrence": "pose rec.",
+        "energy_ratio": "energy",
+        "largest_source": "largest source",
+        "distinct": "distinct",
+    }
+    lines = [
+        provenance(record),
+        "",
+        "| songs | dances | "
+        + " | ".join(f"{heads[k]} {op} {limit:g}" for k, (op, limit) in limits.items())
+        + " | beat rule (judged) | skating cm/s | jerk at cuts | jerk elsewhere |",
+        "| --- | ---: |" + " ---: |" * (len(limits) + 4),
+    ]
+    sets = [s for s in VARIETY_SETS if any(r["set"] == s for r in rows)]
+    for name in sets:
+        group = [r for r in rows if r["set"] == name]
+        judged = [r for r in group if r["judged"]]
+        counts = [str(sum(r["passes"][k] for r in group)) for k in limits]
+        cells = [
+            f"{len({r['song'] for r in group})} {VARIETY_SETS[name]}",
+            str(len(group)),
+            *counts,
+            f"{sum(r['passes']['beat'] for r in judged)} of {len(judged)}",
+            _mean_range([r["skating_cm_s"] for r in group]),
+            _mean_range([r["jerk_at_cuts"] for r in group]),
+            _mean_range([r["jerk_elsewhere"] for r in group]),
+        ]
+        lines.append("| " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "| songs | pose rec. | energy (of the database's) | largest source | distinct | 3-unit phrases recurring "
+        "| structure agreement |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for name in sets:
+        group = [r for r in rows if r["set"] == name]
+        cells = [
+            _span([r["pose_recurrence"] for r in group]),
+            _span([r["energy_ratio"] for r in group]),
+            _span([r["largest_source"] for r in group], "{:.0%}"),
+            _span([r["distinct"] for r in group], "{:.0%}"),
+            f"{np.mean([r['phrase_recurrence'] for r in group]):.1%} mean",
+            _mean_range([r["structure"] for r in group], "{:.2f}"),
+        ]
+        lines.append(f"| {len({r['song'] for r in group})} {VARIETY_SETS[name]} | " + " | ".join(cells) + " |")
+    failed = {}
+    for r in rows:
+        if r["judged"] and not r["passes"]["beat"]:
+            failed.setdefault(r["song"], []).append(r)
+    seeds = data["seeds"]
+    if failed:
+        parts = [
+            f"{song} in {len(f)} of {seeds} seeds (BAS {_span([r['bas_medoid'] for r in f], '{:.3f}')} against "
+            f"{_span([r['bas_medoid_shifted'] for r in f], '{:.3f}')} shifted, by {f[0]['medoid']}'s beats)"
+            for song, f in failed.items()
+        ]
+        lines += ["", "The beat rule fails on " + "; on ".join(parts) + "."]
+    else:
+        lines += ["", "The beat rule passes on every judged song and seed."]
+    unjudged = sorted({r["song"] for r in rows if not r["judged"]})
+    if unjudged:
+        lines.append(f"Not judged (the trackers disagree): {', '.join(unjudged)}.")
+    return "\n".join(lines)
+
+
+EVAL_TABLES = [  # realism and variety; then the beat, the style and the motion itself
+    ["FID_k", "FID_g", "KID_k", "KID_g", "Div_k", "Div_g", "Pose recurrence", "Energy (m/s)"],
+    ["BAS rule", "rule shifted", "Beat F", "Style acc", "Style (in-sample judge)", "Skating (cm/s)", "PFC",
+     "Jerk at cuts"],
+]  # fmt: skip
+
+
+def _cell(figure) -> str:
+    """An estimate with its interval, where it has one."""
+    if figure is None or figure[0] is None:
+        return "-"
+    estimate, low, high = figure
+    text = f"{estimate:.3g}"
+    return text if low is None or high is None else text + f" [{low:.3g}, {high:.3g}]"
+
+
+def evaluation(record: dict) -> str:
+    """`make eval`'s rows with their intervals over songs and seeds, Style acc's baselines and
+    ceiling, and every claim measurable in the run with its paired difference and verdict."""
+    data = record["data"]
+    lines = [
+        provenance(record),
+        "",
+        f"Test split, {len(data['songs'])} songs, seeds 0 to {data['seeds'] - 1}, {data['draws']} bootstrap draws; "
+        "a cell is the estimate and [its 90 % interval].",
+    ]
+    for columns in EVAL_TABLES:
+        lines += ["", "| row | " + " | ".join(columns) + " |", "| --- |" + " ---: |" * len(columns)]
+        for name, figures in data["rows"].items():
+            lines.append(f"| {name} | " + " | ".join(_cell(figures.get(c)) for c in columns) + " |")
+    style, majority = data["baselines"]["majority"]
+    ceiling = data["ceiling"]
+    lines += [
+        "",
+        f"Style acc's baselines on the same windows: always {style} (the database's most common style) "
+        f"{majority:.3f}, tempo only {data['baselines']['tempo']:.3f}. The cross-fitted judges judged "
+        f"{_number(data['judged_share'] and 100 * data['judged_share'], 2)} % of PC-Dance (full)'s windows (the "
+        f"rest mix material of both folds); the real test dances score {ceiling['accuracy']:.3f} over "
+        f"{ceiling['judgments']} window judgments.",
+        "",
+        "| claim | difference [90 % interval] | holds here |",
+        "| --- | ---: | --- |",
+    ]
+    for claim in data["claims"]:
+        if "difference" in claim:
+            low, high = claim["interval"]
+            span = "" if low is None or high is None else f" [{low:.3g}, {high:.3g}]"
+            lines.append(f"| {claim['claim']} | {_number(claim['difference'])}{span} | {claim['verdict']} |")
+    return "\n".join(lines)
+
+
+def search_bench(record: dict) -> str:
+    """`make bench`'s search grid: each graph's time and peak memory beside the paper's Table 4, the
+    two targets of "A dance, not a loop", the default database's search, and the Python loop's ratio."""
+    data = record["data"]
+    lines = [
+        provenance(record),
+        "",
+        f"All eq. 17 path terms on, {data['states_per_node']} path states per node; random graphs of out-degree "
+        "50, each in a fresh process (first run, and the best of 5 up to 1M edges).",
+        "",
+        "| edges | song | nodes | first (s) | best of 5 (s) | peak MB | paper (s) | paper / ours |",
+        "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    rows = {(r["edges"], r["seconds"]): r for r in data["grid"]}
+    for r in data["grid"]:
+        best = f"{r['best']:.3f}" if r["edges"] <= 1_000_000 else "-"
+        paper = "-" if r["paper"] is None else f"{r['paper']:.2f}"
+        ratio = "-" if r["paper"] is None else f"{r['paper'] / r['best']:.0f}x"
+        lines.append(
+            f"| {r['edges']:,} | {r['seconds']} s | {r['nodes']:,} | {r['time']:.3f} | {best} | "
+            f"{r['peak_mb']:.0f} | {paper} | {ratio} |"
+        )
+    small, large = rows[(100_000, 60)], rows[(10_000_000, 300)]
+    small_met = "met" if small["best"] < 0.030 else "**not met**"
+    large_met = "met" if large["time"] < 30 and large["peak_mb"] < 2048 else "**not met**"
+    db, loop = data["default_database"], data["python_loop"]
+    lines += [
+        "",
+        f"Targets: 100k edges / 60 s under 0.030 s: {small_met} ({small['best']:.3f} s). 10M edges / 300 s under "
+        f"30 s in 2 GB: {large_met} ({large['time']:.1f} s, {large['peak_mb']:.0f} MB). The default database's "
+        f"graph ({db['units']} units, {db['edges']:,} edges) is built in {db['graph_s']:.2f} s and a 300-s song "
+        f"searched on it in {db['search_300s_song_s']:.3f} s. At 100k edges / 60 s with first-order terms only, "
+        f"the compiled search takes {loop['compiled_s']:.3f} s and a per-edge Python loop "
+        f"{loop['python_s']:.1f} s ({loop['python_s'] / loop['compiled_s']:.0f}x).",
+    ]
+    return "\n".join(lines)
+
+
+def style_cross_validation(record: dict) -> str:
+    """The song-style classifier's leave-one-dance-out cross-validation, as the tool reports it."""
+    return provenance(record) + "\n\n" + record["data"]["report"].strip("\n")
