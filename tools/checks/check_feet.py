@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Do the feet stay planted? The foot lock measured on real songs, lock on against lock off.
 
-    python -m tools.checks.check_feet [--songs SONG ...] [--seed N]
+    python -m tools.checks.check_feet [--songs SONG ...] [--seed N] [--record JSON]
 
 For the 7 songs that ``../shared/data/get-music.sh`` unpacks (or the given ones), the default dance
 (seed 0 unless told) with the foot lock on and off; the two dances have the same path, so every
@@ -39,6 +39,7 @@ from pcdance_addon.synthesis.settings import SynthesisSettings
 from tools.checks.check_musicality import jerk_near_and_away, judged_pass, rule_scores, speed_minima
 from tools.data.shared_data import needs_data
 from tools.eval.reference_beats import librosa_beats, medoid_beats
+from tools.figures.measurements import write_measurement
 
 SLIDING_CM_S = 15.0  # a planted foot moving faster than this over the floor slides visibly
 # The knee limit allows 0.01 degrees, the figure's printed precision: the lock bends a knee past its
@@ -128,6 +129,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--songs", nargs="*", type=Path, help="songs (default: get-music.sh's 7)")
     parser.add_argument("--seed", type=int, default=0, help="the dance's seed (default 0, the best dance)")
+    parser.add_argument("--record", type=Path, help="also write every song's figures as JSON there (make figures)")
     args = parser.parse_args(argv)
     if args.seed < 0:
         parser.error(f"--seed {args.seed}: must be 0 (the best dance) or more")
@@ -148,6 +150,7 @@ def main(argv=None) -> int:
         except PCDanceError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
+        row["verdicts"] = verdicts(row)
         rows.append(row)
         print_row(row)
     print(f"{len(rows)} songs; each limit of the issue 'Animator-ready keys', songs that meet it:")
@@ -155,6 +158,8 @@ def main(argv=None) -> int:
         met = [verdicts(r)[name] for r in rows]
         judged = [m for m in met if m is not None]
         print(f"  {name}: {sum(judged)} of {len(judged)}" + (" judged" if len(judged) < len(met) else ""))
+    if args.record:
+        write_measurement(args.record, {"rows": rows})
     return 0
 
 

@@ -39,6 +39,13 @@ FIGURES = [
         "../shared (Dance with Melody), essentia, madmom, mir_eval",
     ),
     Figure(
+        "feet",
+        "README.md",
+        ("python", "-m", "tools.checks.check_feet"),
+        render.feet,
+        "../shared (the get-music.sh songs), essentia, madmom, mir_eval",
+    ),
+    Figure(
         "bench-search",
         "README.md",
         ("python", "-m", "tools.checks.bench", "--only", "search"),

@@ -198,3 +198,31 @@ def search_bench(record: dict) -> str:
 def style_cross_validation(record: dict) -> str:
     """The song-style classifier's leave-one-dance-out cross-validation, as the tool reports it."""
     return provenance(record) + "\n\n" + record["data"]["report"].strip("\n")
+
+
+def feet(record: dict) -> str:
+    """`check_feet`'s songs, lock on against off, and how many meet each limit of "Animator-ready keys"."""
+    rows = record["data"]["rows"]
+
+    def bas(value):
+        return "-" if value is None else f"{value:.3f}"
+
+    lines = [
+        provenance(record),
+        "",
+        "| song | contact speed cm/s, on / off | contact frames sliding > 15 cm/s, on / off | least knee bend from "
+        "rest, deg, on / off | BAS on / off | jerk at contact edges on / off / at cuts |",
+        "| --- | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['song']} | {r['contact_speed_on']:.2f} / {r['contact_speed_off']:.2f} | {r['sliding_on']:.1%} / "
+            f"{r['sliding_off']:.1%} | {r['knee_min_on']:.1f} / {r['knee_min_off']:.1f} | {bas(r['bas_on'])} / "
+            f"{bas(r['bas_off'])} | {r['jerk_contacts_on']:.0f} / {r['jerk_contacts_off']:.0f} / {r['jerk_cuts']:.0f} |"
+        )
+    counts = []
+    for name in rows[0]["verdicts"]:
+        met = [r["verdicts"][name] for r in rows if r["verdicts"][name] is not None]
+        counts.append(f"{name}: {sum(met)} of {len(met)}")
+    lines += ["", f"Songs that meet each limit, seed {rows[0]['seed']}: " + "; ".join(counts) + "."]
+    return "\n".join(lines)
