@@ -23,6 +23,7 @@ import time
 from pathlib import Path
 
 from tools.data.shared_data import REPO, shared_dir
+from tools.figures.measurements import record_argument
 
 
 def peak_mb() -> float:
@@ -160,7 +161,9 @@ def main(argv=None):
     parser.add_argument("--analyse-one", help=argparse.SUPPRESS)
     parser.add_argument("--crowd-one", type=int, help=argparse.SUPPRESS)
     parser.add_argument("--search-one", help=argparse.SUPPRESS)
-    parser.add_argument("--record", type=Path, help="with --only search: also write its figures as JSON there")
+    parser.add_argument(
+        "--record", type=record_argument, help="with --only search: also write its figures as JSON there"
+    )
     args = parser.parse_args(argv)
     if args.record and args.only != "search":
         parser.error("--record: give --only search too (only the search's figures are recorded)")

@@ -39,7 +39,7 @@ from pcdance_addon.synthesis.settings import SynthesisSettings
 from tools.checks.check_musicality import jerk_near_and_away, judged_pass, rule_scores, speed_minima
 from tools.data.shared_data import needs_data
 from tools.eval.reference_beats import librosa_beats, medoid_beats
-from tools.figures.measurements import write_measurement
+from tools.figures.measurements import record_argument, write_measurement
 
 SLIDING_CM_S = 15.0  # a planted foot moving faster than this over the floor slides visibly
 # The knee limit allows 0.01 degrees, the figure's printed precision: the lock bends a knee past its
@@ -129,7 +129,9 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--songs", nargs="*", type=Path, help="songs (default: get-music.sh's 7)")
     parser.add_argument("--seed", type=int, default=0, help="the dance's seed (default 0, the best dance)")
-    parser.add_argument("--record", type=Path, help="also write every song's figures as JSON there (make figures)")
+    parser.add_argument(
+        "--record", type=record_argument, help="also write every song's figures as JSON there (make figures)"
+    )
     args = parser.parse_args(argv)
     if args.seed < 0:
         parser.error(f"--seed {args.seed}: must be 0 (the best dance) or more")

@@ -47,7 +47,7 @@ from tools.checks.check_musicality import jerk_near_and_away, judged_pass, rule_
 from tools.data.shared_data import needs_data
 from tools.eval import variety_metrics as vm
 from tools.eval.reference_beats import librosa_beats, medoid_beats
-from tools.figures.measurements import write_measurement
+from tools.figures.measurements import record_argument, write_measurement
 
 LIMITS = {  # the "done when", per dance
     "pose_recurrence": ("<=", 0.25),
@@ -159,7 +159,9 @@ def main(argv=None) -> int:
     parser.add_argument("--leave-out", default=None, help="sources left out: comma-separated tags or names")
     parser.add_argument("--no-foot-lock", action="store_true", help="the feet as the material has them")
     parser.add_argument("--blend-frames", type=int, default=None, help="frames each side of a cut it is smoothed over")
-    parser.add_argument("--record", type=Path, help="also write every dance's figures as JSON there (make figures)")
+    parser.add_argument(
+        "--record", type=record_argument, help="also write every dance's figures as JSON there (make figures)"
+    )
     args = parser.parse_args(argv)
     if args.seeds < 1:
         parser.error(f"--seeds {args.seeds}: give a number of seeds, 1 or more")

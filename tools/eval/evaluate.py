@@ -35,7 +35,7 @@ from tools.eval.harness import (
     style_baselines,
 )
 from tools.eval.report import eval_record, write_report
-from tools.figures.measurements import write_measurement
+from tools.figures.measurements import record_argument, write_measurement
 
 
 def run(out_dir: Path, seeds: int, tiny: bool, untrained_only: bool = False, record: Path | None = None) -> dict:
@@ -83,7 +83,9 @@ def main(argv=None) -> int:
         action="store_true",
         help="only the rows that use the shipped encoders (no make train needed; the encoder ablation is left out)",
     )
-    parser.add_argument("--record", type=Path, help="also write the run's figures as JSON there (make figures)")
+    parser.add_argument(
+        "--record", type=record_argument, help="also write the run's figures as JSON there (make figures)"
+    )
     args = parser.parse_args(argv)
     run(args.out, args.seeds, args.tiny, args.untrained_only, args.record)
     print(f"wrote {args.out / 'eval.md'}")

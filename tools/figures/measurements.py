@@ -25,6 +25,19 @@ def plain(value):
     return value
 
 
+def record_argument(value: str) -> Path:
+    """argparse's type for a tool's ``--record PATH``: refused at once, before the measuring, where
+    the file could not be written at the end (a folder, or a folder that does not exist)."""
+    import argparse
+
+    path = Path(value)
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{value} is a folder: give the name of the JSON file to write")
+    if not path.parent.is_dir():
+        raise argparse.ArgumentTypeError(f"{value}: the folder {path.parent} does not exist")
+    return path
+
+
 def write_measurement(path: Path, data: dict) -> None:
     """Write a tool's measurements to ``path`` (atomically, so an interrupted run leaves none)."""
     write_text_atomic(Path(path), json.dumps(plain(data), indent=1) + "\n")

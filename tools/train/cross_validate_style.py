@@ -39,7 +39,7 @@ import numpy as np
 from pcdance_addon.files import write_text_atomic
 from pcdance_addon.synthesis.song_style import STYLE_NAMES, bars_of_three, song_inputs, tempo_angle
 from tools.data.shared_data import REPO, needs_data
-from tools.figures.measurements import write_measurement
+from tools.figures.measurements import record_argument, write_measurement
 from tools.train.style_song_features import DEFAULT_OUT as DEFAULT_FEATURES
 from tools.train.style_song_features import load_features, test_split_songs
 
@@ -358,7 +358,9 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--features", type=Path, default=DEFAULT_FEATURES)
     parser.add_argument("--out", type=Path, default=REPO / "build" / "style_cv.md")
-    parser.add_argument("--record", type=Path, help="also write the report and threshold as JSON there (make figures)")
+    parser.add_argument(
+        "--record", type=record_argument, help="also write the report and threshold as JSON there (make figures)"
+    )
     args = parser.parse_args(argv)
     features = load_features(args.features)
     text, threshold = run(features, sorted(test_split_songs()))

@@ -95,3 +95,15 @@ def test_an_unknown_figure_is_refused_by_name(capsys):
     assert main(["--run", "varieties"]) == 2
     err = capsys.readouterr().err
     assert "no figure named 'varieties'" in err and "variety" in err and "Traceback" not in err
+
+
+def test_a_record_path_that_cannot_be_written_is_refused_before_measuring(tmp_path):
+    import argparse
+
+    from tools.figures.measurements import record_argument
+
+    with pytest.raises(argparse.ArgumentTypeError, match="is a folder"):
+        record_argument(str(tmp_path))
+    with pytest.raises(argparse.ArgumentTypeError, match="does not exist"):
+        record_argument(str(tmp_path / "missing" / "r.json"))
+    assert record_argument(str(tmp_path / "r.json")) == tmp_path / "r.json"
