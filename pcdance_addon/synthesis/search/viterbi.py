@@ -298,49 +298,70 @@ def _backtrack(back: np.ndarray, acc: np.ndarray) -> np.ndarray:
     return path
 
 
-def edge_gap(graph: MotionGraph, a: int, b: int) -> float:
-    """Gap of the edge a -> b: found by binary search for b's run in the destination-sorted edge
-    list, then among that run's sources (in any order)."""
-    lo, hi = np.searchsorted(graph.dst, b, side="left"), np.searchsorted(graph.dst, b, side="right")
-    hit = np.flatnonzero(graph.src[lo:hi] == a)
-    if not len(hit):
-        raise ValueError(f"no edge {a} -> {b} in the motion graph")
-    return float(graph.gap[lo + hit[0]])
+def edge_gaps(graph: MotionGraph, a, b) -> np.ndarray:
+    """Gaps of the edges a[k] -> b[k], all at once: each b's run in the destination-sorted edge list
+    by binary search, then the first of that run's sources (in any order) equal to a[k]. Raises
+    ValueError naming the first pair that has no edge."""
+    a, b = np.asarray(a, dtype=np.int64), np.asarray(b, dtype=np.int64)
+    lo = np.searchsorted(graph.dst, b, side="left")
+    lengths = np.searchsorted(graph.dst, b, side="right") - lo
+    # Every edge of every pair's run, flat, beside the pair it is read for.
+    pair = np.repeat(np.arange(len(b)), lengths)
+    edge = lo[pair] + np.arange(int(lengths.sum())) - np.repeat(np.cumsum(lengths) - lengths, lengths)
+    match = np.asarray(graph.src)[edge] == a[pair]
+    found, first = np.unique(pair[match], return_index=True)  # a run's edges are in order: its first match
+    chosen = np.full(len(b), -1, dtype=np.int64)
+    chosen[found] = edge[match][first]
+    if (chosen < 0).any():
+        k = int(np.flatnonzero(chosen < 0)[0])
+        raise ValueError(f"no edge {int(a[k])} -> {int(b[k])} in the motion graph")
+    return np.asarray(graph.gap, dtype=np.float64)[chosen]
+
+
+# Rows of the repetition term's (step x earlier step) table made at once: 512 x a 1-hour song's
+# 1800 units is 7 MB a temporary.
+REPEAT_ROWS = 512
 
 
 def path_cost(
     graph, path, node_cost, displacement, turn, weights: SearchWeights | None = None, twin=None, music_repeats=None
 ):
     """The exact eq. 17 cost of ``path`` and its per-step terms (raises if an edge is missing);
-    ``twin`` and ``music_repeats`` as for :func:`viterbi`."""
+    ``twin`` and ``music_repeats`` as for :func:`viterbi`. Every term is computed for all steps at
+    once; only the carry (lambda3) runs step by step, as the search accumulates it."""
     w = weights or SearchWeights()
-    p = history_length(w.window, len(path))
+    path = np.asarray(path, dtype=np.int64)
+    n = len(path)
+    p = history_length(w.window, n)
     twin = _twins(twin, graph.n_nodes)
-    repeats_of = _music_repeats(music_repeats, len(path))
-    path = np.asarray(path)
-    pos, head, total = np.zeros(2), 0.0, 0.0
-    terms = {k: np.zeros(len(path)) for k in ("transition", "node", "range", "repetition")}
-    for t, j in enumerate(path):
-        j = int(j)
-        c, s = np.cos(head), np.sin(head)
-        dx, dz = displacement[j]
-        pos = pos + np.array([c * dx + s * dz, -s * dx + c * dz])
-        head += turn[j]
-        if t:
-            terms["transition"][t] = w.lambda4 * edge_gap(graph, int(path[t - 1]), j)
-            # Each earlier play of j counts as a repeat once inside the window and song_repeat times
-            # anywhere; its mirror image (mate -2 where none: never on a path) mirror_repeat as much;
-            # nothing where the music now repeats the music it was played to.
-            earlier = path[:t]
-            same = (earlier == j) + w.mirror_repeat * (earlier == int(twin[j]))
-            weight = (np.arange(t) >= t - p) * (p > 0) + w.song_repeat
-            if repeats_of is not None:
-                weight = weight * ~repeats_of[t, :t]
-            terms["repetition"][t] = w.lambda7 * w.alpha * float(np.sum(same * weight))
-        terms["node"][t] = node_cost[t, j]
-        terms["range"][t] = w.lambda6 * float(np.linalg.norm(pos))
-        step = sum(terms[k][t] for k in terms)
-        total = w.lambda3 * total + step
+    repeats_of = _music_repeats(music_repeats, n)
+    terms = {k: np.zeros(n) for k in ("transition", "node", "range", "repetition")}
+    if n == 0:
+        return 0.0, terms
+    # The floor position after each unit: its displacement turned by the heading before it.
+    heading = np.r_[0.0, np.cumsum(np.asarray(turn, dtype=np.float64)[path])[:-1]]
+    c, s = np.cos(heading), np.sin(heading)
+    dx, dz = np.asarray(displacement, dtype=np.float64)[path].T
+    position = np.cumsum(np.stack([c * dx + s * dz, -s * dx + c * dz], axis=1), axis=0)
+    terms["range"] = w.lambda6 * np.linalg.norm(position, axis=1)
+    terms["node"] = np.asarray(node_cost, dtype=np.float64)[np.arange(n), path]
+    terms["transition"][1:] = w.lambda4 * edge_gaps(graph, path[:-1], path[1:])
+    # Each earlier play of j counts as a repeat once inside the window and song_repeat times
+    # anywhere; its mirror image (mate -2 where none: never on a path) mirror_repeat as much;
+    # nothing where the music now repeats the music it was played to.
+    earlier = np.arange(n)
+    for lo in range(0, n, REPEAT_ROWS):
+        t = np.arange(lo, min(lo + REPEAT_ROWS, n))[:, None]
+        same = (path[None, :] == path[t]) + w.mirror_repeat * (path[None, :] == twin[path[t]])
+        weight = ((earlier >= t - p) & (p > 0)) + w.song_repeat
+        weight = np.where(earlier < t, weight, 0.0)
+        if repeats_of is not None:
+            weight = weight * ~repeats_of[t[:, 0]]
+        terms["repetition"][t[:, 0]] = w.lambda7 * w.alpha * np.sum(same * weight, axis=1)
+    step = terms["transition"] + terms["node"] + terms["range"] + terms["repetition"]
+    total = 0.0
+    for cost in step.tolist():
+        total = w.lambda3 * total + cost
     return float(total), terms
 
 

@@ -468,3 +468,55 @@ def test_the_path_signature_changes_nothing(monkeypatch, weights, memory_entries
     assert with_it.step_costs["repetition"].sum() > 0  # the term had repeats to count
     if memory_entries is not None:
         assert not with_it.exact_repetition and with_it.looked_back == memory_entries
+
+
+def loop_path_cost(graph, path, node_cost, displacement, turn, w, twin, music_repeats):
+    """eq. 17 along ``path`` one step at a time, as written before path_cost was vectorised: the
+    reference it is checked against."""
+    p = max(len(path) - 1, 0) if w.window == 0 else max(w.window - 1, 0)
+    mates = np.where(np.asarray(twin) < 0, -2, twin)
+    pos, head, total = np.zeros(2), 0.0, 0.0
+    for t, j in enumerate(path):
+        c, s = np.cos(head), np.sin(head)
+        dx, dz = displacement[j]
+        pos = pos + np.array([c * dx + s * dz, -s * dx + c * dz])
+        head += turn[j]
+        step = node_cost[t, j] + w.lambda6 * float(np.linalg.norm(pos))
+        if t:
+            lo, hi = np.searchsorted(graph.dst, j, "left"), np.searchsorted(graph.dst, j, "right")
+            step += w.lambda4 * graph.gap[lo + np.flatnonzero(graph.src[lo:hi] == path[t - 1])[0]]
+            same = (path[:t] == j) + w.mirror_repeat * (path[:t] == mates[j])
+            weight = (np.arange(t) >= t - p) * (p > 0) + w.song_repeat
+            weight = weight * ~music_repeats[t, :t]
+            step += w.lambda7 * w.alpha * float(np.sum(same * weight))
+        total = w.lambda3 * total + step
+    return total
+
+
+@pytest.mark.parametrize("window", [0, 3, 8])
+def test_path_cost_is_the_step_by_step_sum(window):
+    """Planted defect it catches: the window's edge off by one (t - p + 1) or the carry applied
+    to the step's own cost moves the vectorised cost away from the loop's."""
+    rng = np.random.default_rng(window)
+    graph = random_graph(rng, 12, 0.6)
+    edges = {}
+    for a, b in zip(graph.src.tolist(), graph.dst.tolist(), strict=True):
+        edges.setdefault(a, []).append(b)
+    path = [0]
+    for _ in range(39):
+        path.append(int(rng.choice(edges[path[-1]])))
+    path = np.array(path)
+    node_cost = rng.uniform(0, 50, (len(path), 12))
+    displacement, turn = rng.normal(0, 1.0, (12, 2)), rng.uniform(-np.pi, np.pi, 12)
+    twin = np.where(rng.random(12) < 0.5, rng.integers(0, 12, 12), -1)
+    repeats = rng.random((len(path), len(path))) < 0.2
+    w = SearchWeights(window=window, lambda3=0.9, song_repeat=0.3, mirror_repeat=0.5)
+    cost, terms = path_cost(graph, path, node_cost, displacement, turn, w, twin, repeats)
+    assert cost == pytest.approx(loop_path_cost(graph, path, node_cost, displacement, turn, w, twin, repeats))
+    assert terms["repetition"].max() > 0 and terms["transition"][0] == 0
+
+
+def test_path_cost_names_a_missing_edge():
+    graph = random_graph(np.random.default_rng(0), 6, 0.0)  # the ring only: i -> i + 1
+    with pytest.raises(ValueError, match="no edge 1 -> 3"):
+        path_cost(graph, np.array([0, 1, 3, 4]), np.zeros((4, 6)), np.zeros((6, 2)), np.zeros(6))
