@@ -34,7 +34,7 @@ from tools.eval.harness import (
     songs_without_dances,
     style_baselines,
 )
-from tools.eval.report import eval_record, write_report
+from tools.eval.report import claim_results, eval_record, real_ceiling, write_report
 from tools.figures.measurements import record_argument, write_measurement
 
 
@@ -67,9 +67,11 @@ def run(out_dir: Path, seeds: int, tiny: bool, untrained_only: bool = False, rec
     out_dir.mkdir(parents=True, exist_ok=True)
     figures = write_figures(h, dances_by_row, results, out_dir)
     baselines = style_baselines(h)
-    write_report(h, results, intervals, figures, out_dir, elapsed, tiny, unseen, estimates, draws, baselines)
+    # Judged once, for the report and the record alike.
+    claims, ceiling = claim_results(results, estimates, draws), real_ceiling(h)
+    write_report(h, results, intervals, figures, out_dir, elapsed, tiny, unseen, claims, baselines, ceiling)
     if record is not None:
-        write_measurement(record, eval_record(h, results, intervals, estimates, draws, baselines))
+        write_measurement(record, eval_record(h, results, intervals, estimates, draws, baselines, claims, ceiling))
     return results
 
 

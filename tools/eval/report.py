@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pcdance_addon.files import write_text_atomic
 from tools.eval.harness import COLUMNS, FULL_SEEDS, REAL, Dance, Harness, difference_interval
 
 
@@ -131,13 +132,14 @@ def claim_results(results: dict, estimates: dict, draws: dict) -> list[dict]:
     return judged
 
 
-def _claims(results: dict, estimates: dict, draws: dict) -> list[str]:
-    """Each claim with both rows' figures, the paired difference and its interval, and the verdict."""
+def _claims(claims: list[dict]) -> list[str]:
+    """Each claim (``claim_results``) with both rows' figures, the paired difference and its interval,
+    and the verdict."""
     lines = [
         "| claim | PC-Dance or full | other row | difference [90 % interval] | holds here |",
         "| --- | ---: | ---: | ---: | --- |",
     ]
-    for c in claim_results(results, estimates, draws):
+    for c in claims:
         if "difference" not in c:
             lines.append(f"| {c['claim']} | - | - | - | {c['verdict']} |")
             continue
@@ -263,10 +265,19 @@ def real_ceiling(h: Harness) -> tuple[float, int]:
     return float(np.mean(hits)), len(hits)
 
 
-def eval_record(h: Harness, results: dict, intervals: dict, estimates: dict, draws: dict, baselines: dict) -> dict:
+def eval_record(
+    h: Harness,
+    results: dict,
+    intervals: dict,
+    estimates: dict,
+    draws: dict,
+    baselines: dict,
+    claims: list[dict],
+    ceiling: tuple[float, int],
+) -> dict:
     """What `make figures` keeps of a run (``tools/figures``): every row's estimate and interval per
-    column, the style baselines and ceiling, the share judged and every claim's verdict."""
-    ceiling = real_ceiling(h)
+    column, the style baselines and ``ceiling`` (``real_ceiling``), the share judged and every claim's
+    verdict (``claims``, from ``claim_results``), as the report printed them."""
     return {
         "songs": [s.name for s in h.songs],
         "seeds": len(h.seeds),
@@ -275,7 +286,7 @@ def eval_record(h: Harness, results: dict, intervals: dict, estimates: dict, dra
         "baselines": {"majority": list(baselines["majority"]), "tempo": baselines["tempo"]},
         "ceiling": {"accuracy": ceiling[0], "judgments": ceiling[1]},
         "judged_share": judged_share(h, results),
-        "claims": claim_results(results, estimates, draws),
+        "claims": claims,
     }
 
 
@@ -293,11 +304,13 @@ def write_report(
     out: Path,
     elapsed: float,
     tiny: bool,
-    unseen: list[dict] | None = None,
-    estimates: dict | None = None,
-    draws: dict | None = None,
-    baselines: dict | None = None,
+    unseen: list[dict],
+    claims: list[dict],
+    baselines: dict,
+    ceiling: tuple[float, int],
 ) -> None:
+    """eval.md into ``out``: every row with its intervals, the style baselines and ``ceiling``
+    (``real_ceiling``), the ``claims`` (``claim_results``), the songs without dances and the figures."""
     lines = [
         "# Evaluation on Dance with Melody (held-out dances)",
         "",
@@ -330,8 +343,7 @@ def write_report(
             f"Anchor fidelity (3 anchors per song, poses of the real dance): mean joint error {before:.2f} cm "
             f"before the blend, {after:.2g} cm after.",
         ]
-    if baselines:
-        lines += style_lines(baselines, real_ceiling(h), judged_share(h, results))
+    lines += style_lines(baselines, ceiling, judged_share(h, results))
     lines += ["", "## The paper's claims, and PC-Dance's own, on this data", ""]
     lines += [
         "Each claim is judged on the paired difference of the two rows (same song and seed draws). *Better* "
@@ -339,7 +351,7 @@ def write_report(
         f"stays within {NO_WORSE_MARGIN:.0%} of the other row's figure (a tie alone is not enough).",
         "",
     ]
-    lines += _claims(results, estimates, draws)
+    lines += _claims(claims)
     if unseen:
         lines += unseen_lines(unseen)
     lines += metric_lines(h)
@@ -351,4 +363,4 @@ def write_report(
     lines += [f"![{f}]({f})" for f in figures]
     if h.notes:
         lines += ["", "## Notes", ""] + [f"- {n}" for n in h.notes]
-    (out / "eval.md").write_text("\n".join(lines) + "\n")
+    write_text_atomic(out / "eval.md", "\n".join(lines) + "\n")

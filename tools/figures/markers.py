@@ -38,6 +38,11 @@ def block_text(body: str) -> str:
     return "\n" + body.strip("\n") + "\n"
 
 
+def marked(name: str, body: str) -> str:
+    """The figure ``name`` with its markers: what a tool writes where it makes the whole document."""
+    return OPEN.format(name=name) + block_text(body) + CLOSE.format(name=name)
+
+
 def replace_block(text: str, name: str, body: str, document: str = "the document") -> str:
     """``text`` with the figure ``name``'s marked text replaced by ``body``."""
     if name not in marked_blocks(text, document):

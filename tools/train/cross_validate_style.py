@@ -2,7 +2,6 @@
 """Leave-one-dance-out cross-validation of the song-style classifier, with its baselines.
 
     python -m tools.train.cross_validate_style [--features build/style_songs.npz] [--out build/style_cv.md]
-        [--record JSON]
 
 Reads ``tools.train.style_song_features``'s file (all 39 Dance with Melody songs). Each song is held out
 in turn; every choice (the regularisation C of the song-level models) is made by a second
@@ -39,7 +38,6 @@ import numpy as np
 from pcdance_addon.files import write_text_atomic
 from pcdance_addon.synthesis.song_style import STYLE_NAMES, bars_of_three, song_inputs, tempo_angle
 from tools.data.shared_data import REPO, needs_data
-from tools.figures.measurements import record_argument, write_measurement
 from tools.train.style_song_features import DEFAULT_OUT as DEFAULT_FEATURES
 from tools.train.style_song_features import load_features, test_split_songs
 
@@ -358,16 +356,11 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--features", type=Path, default=DEFAULT_FEATURES)
     parser.add_argument("--out", type=Path, default=REPO / "build" / "style_cv.md")
-    parser.add_argument(
-        "--record", type=record_argument, help="also write the report and threshold as JSON there (make figures)"
-    )
     args = parser.parse_args(argv)
     features = load_features(args.features)
-    text, threshold = run(features, sorted(test_split_songs()))
+    text, _ = run(features, sorted(test_split_songs()))
     args.out.parent.mkdir(parents=True, exist_ok=True)
     write_text_atomic(args.out, text)
-    if args.record:
-        write_measurement(args.record, {"report": text, "unsure_below": threshold})
     print(text)
     return 0
 

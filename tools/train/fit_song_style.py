@@ -27,7 +27,7 @@ import numpy as np
 from pcdance_addon.files import atomic_write, write_text_atomic
 from pcdance_addon.synthesis import song_style
 from tools.data.shared_data import REPO, SPLIT_FILE, needs_data
-from tools.figures.markers import CLOSE, OPEN, block_text
+from tools.figures.markers import marked
 from tools.figures.registry import figure_named
 from tools.figures.write_figures import keep_record
 from tools.train.cross_validate_style import (
@@ -150,7 +150,7 @@ def main(argv=None) -> int:
     # and its check read the same figure make train wrote.
     figure = figure_named("style-cross-validation")
     record = keep_record(figure, {"report": cv_text, "unsure_below": threshold})
-    cv_block = OPEN.format(name=figure.name) + block_text(figure.render(record)) + CLOSE.format(name=figure.name)
+    cv_block = marked(figure.name, figure.render(record))
     arrays = fit(features, ~test)
     arrays["unsure_below"] = np.float64(threshold)
     head_path = args.out / song_style.HEAD_FILE
