@@ -11,7 +11,7 @@ from ..ui.properties import PRESET_SETTINGS, PRESET_SUBDIR
 
 
 def _plain(name: str) -> str:
-    """A name without its parenthesis, case, spaces or punctuation: "On the Beat (validated)" is "onthebeat"."""
+    """A name without its parenthesis, case, spaces or punctuation: "On the Beat (not validated)" is "onthebeat"."""
     return re.sub(r"[^a-z0-9]", "", name.split("(")[0].lower())
 
 

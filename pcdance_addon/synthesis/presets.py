@@ -4,7 +4,8 @@
 Every preset says where its values come from. "default" is the paper's weights (section 5.1) with
 PC-Dance's own untuned terms beside them (tempo, energy, song-wide repeats, mirror images). A
 tuned preset is chosen by a tool on the validation split of Dance with Melody's training dances,
-never on the test split; its evidence is in the README.
+never on the test split; its evidence is in the README. "on-the-beat" was so chosen, and lost that
+standing when the tool's rule became paired (its label says so).
 "varied" is not tuned: it makes eq. 15's window the whole song. "paper" switches PC-Dance's own
 search terms off, for comparison.
 """
@@ -25,14 +26,13 @@ PRESETS = {
         "search": {},
     },
     "on-the-beat": {
-        "label": "On the Beat (validated)",
+        "label": "On the Beat (not validated)",
         "about": (
-            "Tempo Fit 100: the weight python -m tools.train.choose_tempo_weight picked on the validation split over "
-            "seeds 0-2 (BAS 0.472 against 0.424 for 10, FID_g 13.7 against 21.4, FID_k 32.3 against 29.5, "
-            "skating 1.39 cm/s against its bound 1.41). More steps on the beat, more foot sliding: on the 7 "
-            "check songs (no weight was chosen on them; README, What was tuned on what), 18 of 35 dances pass "
-            "the musicality check against 10 at the default, and the feet slide 2 to 4 cm/s more than with "
-            "Beat Sync off (README, On the beat)"
+            "Tempo Fit 100, for more steps on the beat at the cost of more foot sliding. python -m "
+            "tools.train.choose_tempo_weight picked it on the validation split on 2026-12-15, by a rule that "
+            "compared each weight's figure with the far end of Beat Sync off's interval. By its paired rule "
+            "(2026-12-22) no weight, this one included, is shown no worse than Beat Sync off on those 6 songs: "
+            "it has the highest beat-rule BAS there and the most foot sliding (README, On the beat)"
         ),
         "cost": {"tempo": 100.0},
         "search": {},

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """`make check-beats`: how close the default tracker (BeatNet) comes to madmom's beats.
 
-    python -m tools.checks.check_beat_tracker [--out reports/beat_tracker.md]
+    python -m tools.checks.check_beat_tracker [--out reports/beat_tracker.md] [--record JSON]
 
 On every real song here: the 7 GPL songs of ``../shared/data/get-music.sh`` and the Dance with
 Melody songs (each once; split named, since BeatNet's delay was measured on the training split).
@@ -10,7 +10,8 @@ matching, the first 5 s trimmed as mir_eval does), an implementation independent
 Beside it: both tempi and their ratio, which names octave errors (BeatNet at half or double
 madmom's tempo), and the F-measure against madmom's beats at the tempo BeatNet chose (every other
 madmom beat, both phases) so an octave error is told apart from a wrong phase. Then the click
-tracks of ``tests/core/music/test_beats.py`` against their true beats.
+tracks of ``tests/core/music/test_beats.py`` against their true beats. ``--record`` also writes the
+figures as JSON (`make figures` renders the README's table from it).
 """
 
 import argparse
@@ -23,6 +24,40 @@ from pcdance_addon.files import write_text_atomic
 from pcdance_addon.music.analysis import analyze
 from tools.checks.check_music import music_dir
 from tools.data.shared_data import REPO, SPLIT_FILE, data_set
+from tools.figures.measurements import record_argument, write_measurement
+
+GOOD_F = 0.85  # a song "reaches" this F-measure against madmom's beats
+
+
+def is_octave_apart(ratio: float) -> bool:
+    """BeatNet's tempo over madmom's is outside 0.8 to 1.25: one heard half or double the other."""
+    return not 0.8 < ratio < 1.25
+
+
+def summary(rows: list[dict], clicks: list[dict]) -> dict:
+    """Per song group: songs, mean F, how many reach GOOD_F, how many an octave apart, and the songs
+    short of GOOD_F (name, F, both tempi); the click tracks' F range."""
+    groups = []
+    for group in sorted({r["group"] for r in rows}):
+        g = [r for r in rows if r["group"] == group]
+        groups.append(
+            {
+                "group": group,
+                "songs": len(g),
+                "mean_f": float(np.mean([r["f"] for r in g])),
+                "good": sum(r["f"] >= GOOD_F for r in g),
+                "octave_apart": sum(is_octave_apart(r["ratio"]) for r in g),
+                "mean_f_at_its_tempo": float(np.mean([r["f_at_its_tempo"] for r in g])),
+                "short": [
+                    {k: r[k] for k in ("song", "f", "bpm_beatnet", "bpm_madmom", "f_at_its_tempo")}
+                    | {"octave_apart": is_octave_apart(r["ratio"])}
+                    for r in g
+                    if r["f"] < GOOD_F
+                ],
+            }
+        )
+    f_clicks = [c["f"] for c in clicks]
+    return {"good_f": GOOD_F, "groups": groups, "clicks": clicks, "clicks_f": [min(f_clicks), max(f_clicks)]}
 
 
 def f_measure(reference: np.ndarray, estimate: np.ndarray) -> float:
@@ -116,9 +151,9 @@ def report(rows: list[dict], clicks: list[dict]) -> str:
     ]
     for group in sorted({r["group"] for r in rows}):
         g = [r for r in rows if r["group"] == group]
-        octave = sum(not 0.8 < r["ratio"] < 1.25 for r in g)
+        octave = sum(is_octave_apart(r["ratio"]) for r in g)
         lines.append(
-            f"| {group} | {len(g)} | {np.mean([r['f'] for r in g]):.3f} | {sum(r['f'] >= 0.85 for r in g)} | "
+            f"| {group} | {len(g)} | {np.mean([r['f'] for r in g]):.3f} | {sum(r['f'] >= GOOD_F for r in g)} | "
             f"{octave} | {np.mean([r['f_at_its_tempo'] for r in g]):.3f} |"
         )
     lines += ["", "| click track | F |", "| --- | ---: |"]
@@ -131,12 +166,15 @@ def main(argv=None) -> int:
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, default=REPO / "reports" / "beat_tracker.md")
+    parser.add_argument("--record", type=record_argument, help="also write the figures as JSON there (make figures)")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         clicks = check_clicks(Path(tmp))
     rows = check_songs()
     write_text_atomic(args.out, report(rows, clicks))
     print(f"wrote {args.out}")
+    if args.record:
+        write_measurement(args.record, summary(rows, clicks) | {"rows": rows})
     return 0
 
 

@@ -12,6 +12,7 @@ printed beside it.
     python -m tools.checks.check_musicality --seeds N    (the same over seeds 0 .. N-1, with their spread)
     python -m tools.checks.check_musicality --crowd N    (a crowd of N per song, every dancer checked)
     python -m tools.checks.check_musicality --preset on-the-beat    (any of these with a weight preset)
+    python -m tools.checks.check_musicality --record JSON    (the first form, its figures also as JSON)
 
 For every song that ``../shared/data/get-music.sh`` unpacks (or the ``--songs`` given), a dance is
 generated with the default database, with beat sync on and off. The check is independent of the
@@ -52,6 +53,7 @@ from pcdance_addon.synthesis.presets import PRESETS, preset_settings
 from pcdance_addon.synthesis.settings import SynthesisSettings
 from tools.eval.eval_metrics import jerk
 from tools.eval.reference_beats import essentia_beats, librosa_beats, librosa_click_lag, medoid_beats
+from tools.figures.measurements import record_argument, write_measurement
 
 SIGMA = 0.05  # s, Bailando's BAS
 SPEED_SMOOTH_FRAMES = 2.5  # at 30 fps
@@ -335,7 +337,12 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--seeds", type=int, default=0, help="instead: seeds 0 .. N-1 per song, each song's figures with their spread"
     )
+    parser.add_argument(
+        "--record", type=record_argument, help="also write the dances' figures as JSON there (make figures)"
+    )
     args = parser.parse_args(argv)
+    if args.record and (args.seeds or args.crowd):
+        parser.error("--record: only the one-seed check is recorded (leave out --seeds and --crowd)")
     if args.seeds < 0:
         parser.error(f"--seeds {args.seeds}: give a number of seeds, 1 or more")
     if args.songs:
@@ -395,6 +402,19 @@ def main(argv=None) -> int:
         + ", ".join(f"{r['song']} {r['bas_unlagged']:.3f}/{r['bas_unlagged_shifted']:.3f}" for r in on)
         + ")"
     )
+    if args.record:
+        verdicts = {
+            r["song"]: {
+                "librosa": on_the_beat(r),
+                "essentia": on_the_beat(r, "bas_essentia") if r["bas_essentia"] is not None else None,
+                "rule": judged_pass(r),
+                "ceiling": on_the_beat(r, "ceiling"),
+            }
+            for r in on
+        }
+        write_measurement(
+            args.record, {"seed": args.seed, "preset": args.preset, "lag_s": lag, "rows": rows, "verdicts": verdicts}
+        )
     return 0
 
 

@@ -9,8 +9,8 @@ which touches the test split or the songs of ``tools.checks.check_musicality``:
 
 1. The validation split of ``tools.train.choose_tempo_weight`` (25 training dances of Dance with Melody as
    the database, 6 others as songs): FID_k, FID_g, BAS, style accuracy and skating over the seeds,
-   with 90 % bootstrap intervals over the songs, and that tool's admissibility rule against beat
-   sync off.
+   with `make eval`'s 90 % bootstrap intervals over songs and seeds, and that tool's admissibility
+   rule against beat sync off (no worse on the paired difference).
 2. The shipped database on every Dance with Melody song outside the test split that has its audio
    (a minute of each, from 20 s in), danced with each limit over the seeds and measured as
    ``tools.checks.check_musicality`` measures (librosa's beats): per song the mean over the seeds of the
@@ -37,21 +37,24 @@ PAIRED = ("bas", "bas_shifted", "bas_own", "skating_cm_s", "jerk_at_cuts")
 
 def validation_split(seeds: int, resamples: int) -> None:
     """Part 1 of the module docstring."""
-    from tools.eval.harness import Harness, Row, reference_features
-    from tools.train.choose_tempo_weight import METRICS, admissible, cells, figures
+    from tools.eval.harness import Harness, Row, dance_record, reference_features
+    from tools.train.choose_tempo_weight import BASELINE, TABLE, admissible, compare, why_not
 
     h = Harness(tiny=False, seeds=seeds, validation=True)
     reference = reference_features(h)
     print(f"1. validation split: songs {', '.join(s.name for s in h.songs)}; database of {h.db.n_units} units")
-    print("row                     " + "".join(f"{m:>24s}" for m in METRICS) + "  admissible")
-    rows = {"beat sync off": {"beat_sync": False}, **{f"limit {k}": {"rate_limit": v} for k, v in LIMITS.items()}}
-    results = {}
-    for name, settings in rows.items():
-        per_seed = [h.run_row(Row(name, "pcdance", settings=settings), k) for k in range(seeds)]
-        results[name] = figures(h, per_seed, reference, resamples)
-        baseline = results["beat sync off"]
-        ok = "-" if name == "beat sync off" else ("yes" if admissible(results[name], baseline) else "no")
-        print(f"{name:24s}{cells(results[name])}  {ok}", flush=True)
+    rows = {BASELINE: {"beat_sync": False}, **{f"limit {k}": {"rate_limit": v} for k, v in LIMITS.items()}}
+    records = {
+        name: [
+            [dance_record(h, d) for d in h.run_row(Row(name, "pcdance", settings=settings), k)] for k in range(seeds)
+        ]
+        for name, settings in rows.items()
+    }
+    print("row                     " + "".join(f"{m:>24s}" for m in TABLE) + "  admissible")
+    for name, row in compare(records, reference, resamples).items():
+        ok = "-" if name == BASELINE else "yes" if admissible(row) else f"no ({why_not(row)})"
+        cells = "".join(f"{v:9.3g} [{lo:5.3g}, {hi:5.3g}]" for v, lo, hi in row["figures"].values())
+        print(f"{name:24s}{cells}  {ok}", flush=True)
 
 
 def excerpts(folder: Path) -> list[Path]:

@@ -71,7 +71,7 @@ ROWS = [
     Row("beat sync off (the paper's plain 2-s units)", "pcdance", settings={"beat_sync": False}),
     Row("beat sync without its tempo term", "pcdance", settings={"cost": CostWeights(tempo=0.0)}),
     Row(
-        "On the Beat preset (Tempo Fit 100, validated)",
+        "On the Beat preset (Tempo Fit 100)",
         "pcdance",
         settings={"cost": preset_settings("on-the-beat").cost, "search": preset_settings("on-the-beat").search},
     ),

@@ -46,6 +46,29 @@ FIGURES = [
         "../shared (the get-music.sh songs), essentia, madmom, mir_eval",
     ),
     Figure(
+        "beat-tracker",
+        "README.md",
+        ("python", "-m", "tools.checks.check_beat_tracker"),
+        render.beat_tracker,
+        "../shared (the get-music.sh songs and Dance with Melody), madmom, mir_eval",
+    ),
+    Figure(
+        "musicality",
+        "README.md",
+        ("python", "-m", "tools.checks.check_musicality"),
+        render.musicality,
+        "../shared (the get-music.sh songs), essentia, madmom, mir_eval",
+    ),
+    # The On the Beat preset's Tempo Fit is this tool's choice: measured again, it may name another
+    # weight, and then presets.py must follow (the preset test reads this record).
+    Figure(
+        "tempo-weight",
+        "README.md",
+        ("python", "-m", "tools.train.choose_tempo_weight"),
+        render.tempo_weight,
+        "../shared (Dance with Melody), essentia, madmom, mir_eval",
+    ),
+    Figure(
         "bench-search",
         "README.md",
         ("python", "-m", "tools.checks.bench", "--only", "search"),

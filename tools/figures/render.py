@@ -17,6 +17,10 @@ def _number(value, digits: int = 3) -> str:
     return "-" if value is None else f"{value:.{digits}g}"
 
 
+def _fixed(value, digits: int = 3) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
 def _mean_range(values, fmt: str = "{:.3g}") -> str:
     values = [v for v in values if v is not None]
     if not values:
@@ -225,4 +229,129 @@ def feet(record: dict) -> str:
         met = [r["verdicts"][name] for r in rows if r["verdicts"][name] is not None]
         counts.append(f"{name}: {sum(met)} of {len(met)}")
     lines += ["", f"Songs that meet each limit, seed {rows[0]['seed']}: " + "; ".join(counts) + "."]
+    return "\n".join(lines)
+
+
+BEAT_GROUPS = {
+    "DwM test": "Dance with Melody, test split",
+    "DwM train": "Dance with Melody, training split",
+    "DwM validation": "Dance with Melody, validation split",
+    "GPL": "GPL songs (`get-music.sh`)",
+}
+
+
+SHORT_GROUPS = {"DwM test": "test split", "DwM train": "training split", "DwM validation": "validation split"}
+SHORT_GROUPS["GPL"] = "GPL"
+
+
+def beat_tracker(record: dict) -> str:
+    """`make check-beats`: BeatNet's beats against madmom's per song group, the songs short of the
+    good F-measure and why (an octave apart or not), and the click tracks."""
+    data = record["data"]
+    good = data["good_f"]
+    lines = [
+        provenance(record),
+        "",
+        f"| songs | n | mean F | F >= {good:g} | an octave apart |",
+        "| --- | ---: | ---: | ---: | ---: |",
+    ]
+    for g in data["groups"]:
+        name = BEAT_GROUPS.get(g["group"], g["group"])
+        lines.append(f"| {name} | {g['songs']} | {g['mean_f']:.3f} | {g['good']} | {g['octave_apart']} |")
+    total = sum(g["songs"] for g in data["groups"])
+    lines += ["", f"- In all, {sum(g['good'] for g in data['groups'])} of {total} songs reach {good:g}."]
+    for g in data["groups"]:
+        for s in g["short"]:
+            kind = (
+                f"an octave apart (F {s['f_at_its_tempo']:.3f} against madmom's beats at BeatNet's tempo)"
+                if s["octave_apart"]
+                else "the same tempo octave"
+            )
+            lines.append(
+                f"- Short of {good:g}: {s['song']} ({SHORT_GROUPS.get(g['group'], g['group'])}), F {s['f']:.3f}, "
+                f"BeatNet {s['bpm_beatnet']:.0f} bpm against madmom's {s['bpm_madmom']:.0f}: {kind}."
+            )
+    low, high = data["clicks_f"]
+    names = ", ".join(c["click track"] for c in data["clicks"])
+    lines.append(f"- Click tracks ({names}): F {_span([low, high], '{:.3f}')}.")
+    return "\n".join(lines)
+
+
+def musicality(record: dict) -> str:
+    """`make check-musicality`: each song's dance with beat sync on (off in brackets) against librosa's,
+    essentia's and the medoid's beats, and how many songs pass the rule by each."""
+    data = record["data"]
+    rows, verdicts = data["rows"], data["verdicts"]
+    off = {r["song"]: r for r in rows if not r["beat_sync"]}
+    on = [r for r in rows if r["beat_sync"]]
+
+    def pair(value, other):
+        return f"{value:.3f} ({other:.3f})"
+
+    lines = [
+        provenance(record),
+        "",
+        "| song | BAS librosa | shifted | BAS essentia | shifted | rule: medoid, BAS / shifted | skating cm/s | "
+        "jerk at cuts | trackers agree (F, librosa vs ours) |",
+        "| --- | ---: | ---: | ---: | ---: | --- | ---: | ---: | ---: |",
+    ]
+    for r in on:
+        o = off[r["song"]]
+        rule = (
+            "not judged"
+            if r.get("bas_medoid") is None
+            else f"{r['medoid']}, {r['bas_medoid']:.3f} / {r['bas_medoid_shifted']:.3f}"
+            + ("" if r["judged"] else " (not judged)")
+        )
+        lines.append(
+            f"| {r['song']} | {pair(r['bas'], o.get('bas'))} | {r['bas_shifted']:.3f} | "
+            f"{_fixed(r['bas_essentia'])} | {_fixed(r['bas_essentia_shifted'])} | {rule} | "
+            f"{r['skating_cm_s']:.2f} ({o['skating_cm_s']:.2f}) | {r['jerk_at_cuts']:.0f} ({o['jerk_at_cuts']:.0f}) | "
+            f"{r['tracker_f']:.2f} |"
+        )
+    counted = []
+    trackers = (("librosa", "librosa's beats"), ("essentia", "essentia's"), ("rule", "the medoid's (judged songs)"))
+    for name, what in trackers:
+        met = [v[name] for v in verdicts.values() if v[name] is not None]
+        passed = [song for song, v in verdicts.items() if v[name]]
+        counted.append(f"against {what} {len(passed)} of {len(met)}" + (f" ({', '.join(passed)})" if passed else ""))
+    lines += [
+        "",
+        f"Beat sync on (off in brackets), seed {data['seed']}, preset {data['preset']}. Songs that pass the rule "
+        "(BAS at least 0.30 and twice the shifted score): " + "; ".join(counted) + ".",
+    ]
+    return "\n".join(lines)
+
+
+def tempo_weight(record: dict) -> str:
+    """`choose_tempo_weight`'s table on the validation split: each row's figures with their intervals,
+    whether it is no worse than beat sync off (and where not), and the weight chosen."""
+    data = record["data"]
+    rows = data["rows"]
+    metrics = list(next(iter(rows.values()))["figures"])
+    lines = [
+        provenance(record),
+        "",
+        "| row | " + " | ".join(metrics) + " | no worse than beat sync off |",
+        "| --- |" + " ---: |" * len(metrics) + " --- |",
+    ]
+    for name, row in rows.items():
+        cells = [f"{v:.3g} [{lo:.3g}, {hi:.3g}]" for v, lo, hi in row["figures"].values()]
+        if "against" not in row:
+            verdict = "-"
+        elif row["admissible"]:
+            verdict = "yes"
+        else:
+            verdict = "no: " + ", ".join(
+                f"{m} {v['difference']:+.3g} [{v['interval'][0]:+.3g}, {v['interval'][1]:+.3g}]"
+                for m, v in row["against"].items()
+                if not v["verdict"].startswith("holds")
+            )
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {verdict} |")
+    chosen = (
+        f"**{data['chosen']}**, the highest BAS rule of the admissible weights"
+        if data["chosen"]
+        else "**none**: no weight is admissible"
+    )
+    lines += ["", f"Songs: {', '.join(data['songs'])}; seeds 0 to {data['seeds'] - 1}. Chosen: {chosen}."]
     return "\n".join(lines)

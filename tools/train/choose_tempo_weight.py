@@ -2,18 +2,24 @@
 """Choose beat sync's tempo weight on the validation split, never the test split.
 
     python -m tools.train.choose_tempo_weight [--weights 0 3 10 30 100] [--seeds 3] [--resamples 200]
+                                              [--record JSON]
 
 Dance with Melody's training dances are split once more (``eval_data.validation_split``): the
 database is made of 25 of them, and the other 6 are the songs. Every weight is run with beat sync
 on, beside beat sync off (the paper's plain units), with synthesis seeds 0 .. seeds-1 (seed 0 is the
-best dance, the others variations near it): each figure is the mean over the seeds, and bootstrap
-over the songs of the seed-averaged dances gives it a 90 % interval. One seed was the default until
-2026-12-15; with three the rule picked another weight (README, On the beat).
+best dance, the others variations near it). Each figure is the mean over the seeds, with the 90 %
+interval of `make eval`'s bootstrap (``harness.bootstrap_draws``: songs with replacement, then seeds
+within each song, the same draws for every row), so that a weight is compared with beat sync off
+draw by draw: on the paired difference.
 
-The rule, fixed before any run: a weight is admissible when its FID_k, FID_g and foot skating are
-no worse than the upper end of beat sync off's interval, and its style accuracy no lower than beat
-sync off's minus 0.02. The admissible weight with the highest BAS is chosen; the table and the
-choice are printed for the README.
+The rule (2026-12-22; it replaces the rule of 2026-12-15, which compared each weight's point figure
+with the upper end of beat sync off's own interval and so admitted a weight up to that interval's
+width worse): a weight is admissible when it is no worse than beat sync off on FID_k, FID_g, foot
+skating and style accuracy, each judged as `make eval` judges "no worse" (``report.claim_verdict``:
+the paired difference's worse end within ``NO_WORSE_MARGIN`` of beat sync off's figure). The
+admissible weight with the highest BAS by the beat rule (the medoid of three independent trackers)
+is chosen; the table and the choice are printed for the README, and with ``--record`` kept for
+`make figures`.
 """
 
 import argparse
@@ -23,14 +29,35 @@ import numpy as np
 
 from pcdance_addon.synthesis.settings import CostWeights
 from tools.data.shared_data import needs_data
-from tools.eval.harness import RESAMPLES, Harness, Row, reference_features, row_metrics, song_intervals
+from tools.eval.harness import (
+    RESAMPLES,
+    Harness,
+    Row,
+    aggregate,
+    bootstrap_draws,
+    dance_record,
+    difference_interval,
+    finite_mean,
+    interval,
+    reference_features,
+    row_metrics,
+    song_intervals,
+)
+from tools.eval.report import NO_WORSE, claim_verdict
+from tools.figures.measurements import record_argument, write_measurement
 
 METRICS = ("FID_k", "FID_g", "BAS", "Style acc", "Skating (cm/s)")
+BASELINE = "beat sync off"
+# What a weight must not be worse at than beat sync off, and whether lower is better there.
+KEPT = {"FID_k": True, "FID_g": True, "Skating (cm/s)": True, "Style acc": False}
+CHOSEN_BY = "BAS rule"  # the beat rule's BAS, against trackers independent of the add-on's
+TABLE = ("FID_k", "FID_g", "BAS rule", "BAS", "Style acc", "Skating (cm/s)")
 
 
 def figures(h: Harness, per_seed, reference, resamples: int) -> dict:
     """metric -> (its value over all songs averaged over the seeds, and its 5th and 95th percentile
-    over the songs' bootstrap). ``per_seed``: one list of dances per seed, the same songs in order."""
+    over the songs' bootstrap). ``per_seed``: one list of dances per seed, the same songs in order.
+    (For tools that judge one row at a time; this tool's rule is paired: ``compare``.)"""
     whole = [row_metrics(h, dances, reference) for dances in per_seed]
     spread = song_intervals(h, per_seed, reference, resamples)
     return {m: (float(np.mean([w[m] for w in whole])), *spread[m]) for m in METRICS}
@@ -41,19 +68,56 @@ def cells(result: dict) -> str:
     return "".join(f"{v:9.3g} [{lo:5.3g}, {hi:5.3g}]" for v, lo, hi in result.values())
 
 
-def admissible(row: dict, baseline: dict) -> bool:
-    """The rule of the module docstring."""
-    for metric in ("FID_k", "FID_g", "Skating (cm/s)"):
-        if row[metric][0] > baseline[metric][2]:
-            return False
-    return row["Style acc"][0] >= baseline["Style acc"][0] - 0.02
+def compare(records: dict, reference, resamples: int, baseline: str = BASELINE) -> dict:
+    """Every row's figures and intervals, and every other row against ``baseline`` on the paired
+    difference (``judge``). ``records``: {row: [per seed: [per song: dance_record]]}, the same songs in
+    order in every row."""
+    draws = bootstrap_draws(records, reference, resamples)
+    estimates = {
+        name: {m: finite_mean([f[m] for f in (aggregate(r, reference) for r in per_seed)]) for m in TABLE}
+        for name, per_seed in records.items()
+    }
+    return judge(estimates, draws, baseline)
 
 
-def choose(results: dict) -> str | None:
-    """The admissible row (beside "beat sync off", the baseline) with the highest BAS, or None."""
-    baseline = results["beat sync off"]
-    chosen = [n for n in results if n != "beat sync off" and admissible(results[n], baseline)]
-    return max(chosen, key=lambda n: results[n]["BAS"][0]) if chosen else None
+def judge(estimates: dict, draws: dict, baseline: str = BASELINE) -> dict:
+    """The rule of the module docstring. ``estimates``: {row: {metric: figure}}; ``draws``: {row: [per
+    bootstrap draw: {metric: figure}]}, the same draws for every row (paired).
+
+    Returns {row: {"figures": {metric: [value, low, high]}, "against": {metric: {"difference",
+    "interval", "verdict"}} and "admissible" (not for the baseline)}}."""
+    out = {}
+    for name, estimate in estimates.items():
+        out[name] = {"figures": {m: [estimate[m], *interval(estimate[m], [d[m] for d in draws[name]])] for m in TABLE}}
+    base = estimates[baseline]
+    for name, row in out.items():
+        if name == baseline:
+            continue
+        row["against"] = {}
+        for metric, lower in KEPT.items():
+            difference, span = difference_interval(
+                estimates[name][metric], base[metric], draws[name], draws[baseline], metric
+            )
+            verdict = claim_verdict(difference, span, lower, NO_WORSE, base[metric])
+            row["against"][metric] = {"difference": difference, "interval": list(span), "verdict": verdict}
+        row["admissible"] = all(v["verdict"].startswith("holds") for v in row["against"].values())
+    return out
+
+
+def admissible(row: dict) -> bool:
+    """The rule of the module docstring, on a row of ``compare``."""
+    return bool(row.get("admissible"))
+
+
+def choose(compared: dict) -> str | None:
+    """The admissible row of ``compare`` with the highest BAS by the beat rule, or None."""
+    chosen = [n for n, row in compared.items() if admissible(row)]
+    return max(chosen, key=lambda n: compared[n]["figures"][CHOSEN_BY][0]) if chosen else None
+
+
+def why_not(row: dict) -> str:
+    """The metrics a row is not shown no worse at, for the table."""
+    return ", ".join(m for m, v in row["against"].items() if not v["verdict"].startswith("holds"))
 
 
 @needs_data
@@ -62,6 +126,7 @@ def main(argv=None) -> int:
     parser.add_argument("--weights", type=float, nargs="+", default=[0.0, 3.0, 10.0, 30.0, 100.0])
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--resamples", type=int, default=RESAMPLES)
+    parser.add_argument("--record", type=record_argument, help="also write the table as JSON there (make figures)")
     args = parser.parse_args(argv)
     bad = [w for w in args.weights if not (np.isfinite(w) and w >= 0)]
     if bad or args.resamples < 1 or args.seeds < 1:
@@ -72,20 +137,27 @@ def main(argv=None) -> int:
         f"validation songs: {', '.join(s.name for s in h.songs)}; database of {h.db.n_units} units; "
         f"seeds 0-{args.seeds - 1}"
     )
-    rows = {"beat sync off": Row("beat sync off", "pcdance", settings={"beat_sync": False})}
+    rows = {BASELINE: Row(BASELINE, "pcdance", settings={"beat_sync": False})}
     for w in args.weights:
         rows[f"tempo {w:g}"] = Row(f"tempo {w:g}", "pcdance", settings={"cost": CostWeights(tempo=w)})
-    results = {}
-    print("row            " + "".join(f"{m:>24s}" for m in METRICS) + "  admissible")
+    records = {}
     for name, row in rows.items():
-        results[name] = figures(h, [h.run_row(row, k) for k in range(args.seeds)], reference, args.resamples)
-        ok = (
-            "-" if name == "beat sync off" else ("yes" if admissible(results[name], results["beat sync off"]) else "no")
+        records[name] = [[dance_record(h, d) for d in h.run_row(row, k)] for k in range(args.seeds)]
+        print(f"  {name}: danced", flush=True)
+    compared = compare(records, reference, args.resamples)
+    print("row            " + "".join(f"{m:>24s}" for m in TABLE) + "  admissible")
+    for name, row in compared.items():
+        ok = "-" if name == BASELINE else "yes" if admissible(row) else f"no ({why_not(row)})"
+        print(
+            f"{name:15s}"
+            + "".join(f"{v:9.3g} [{lo:5.3g}, {hi:5.3g}]" for v, lo, hi in row["figures"].values())
+            + f"  {ok}"
         )
-        print(f"{name:15s}{cells(results[name])}  {ok}")
-        sys.stdout.flush()
-    best = choose(results)
-    print(f"chosen: {best} (highest BAS of the admissible weights)" if best else "chosen: none admissible")
+    best = choose(compared)
+    print(f"chosen: {best} (highest {CHOSEN_BY} of the admissible weights)" if best else "chosen: none admissible")
+    if args.record:
+        songs = [s.name for s in h.songs]
+        write_measurement(args.record, {"songs": songs, "seeds": args.seeds, "rows": compared, "chosen": best})
     return 0
 
 

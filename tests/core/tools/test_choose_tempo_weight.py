@@ -1,49 +1,65 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
-"""The tempo weight's selection rule (tools/train/choose_tempo_weight.py), on figures made up to sit on
-either side of each of its bounds; the run itself needs ../shared and takes minutes."""
+"""The tempo weight's selection rule (tools/train/choose_tempo_weight.py), on bootstrap draws made up to
+sit on either side of its bounds; the run itself needs ../shared and takes minutes."""
 
+import numpy as np
 import pytest
 
-from tools.train.choose_tempo_weight import admissible, choose, main
+from tools.train.choose_tempo_weight import BASELINE, TABLE, choose, judge, main, why_not
 
-# metric -> (value, 5th, 95th percentile)
-BASELINE = {
-    "FID_k": (10.0, 8.0, 12.0),
-    "FID_g": (5.0, 4.0, 6.0),
-    "BAS": (0.20, 0.15, 0.25),
-    "Style acc": (0.50, 0.40, 0.60),
-    "Skating (cm/s)": (3.0, 2.5, 3.5),
-}
+BASE = {"FID_k": 10.0, "FID_g": 5.0, "BAS rule": 0.20, "BAS": 0.20, "Style acc": 0.50, "Skating (cm/s)": 3.0}
+N_DRAWS = 200
 
 
-def _row(**changes):
-    row = dict(BASELINE)
-    for metric, value in changes.items():
-        row[metric.replace("_", " ") if metric == "Style_acc" else metric] = (value, value, value)
-    return row
+def _draws(estimate: dict, noise: float, seed: int) -> list[dict]:
+    """Draws around ``estimate``: the baseline's own song noise (shared by every row: paired) plus
+    ``noise`` of the row's own, relative to each figure."""
+    shared = np.random.default_rng(0).normal(0, 0.05, N_DRAWS)
+    own = np.random.default_rng(seed).normal(0, noise, N_DRAWS)
+    return [{m: estimate[m] * (1 + shared[d] + own[d]) for m in TABLE} for d in range(N_DRAWS)]
 
 
-def test_a_weight_is_admissible_up_to_the_upper_end_of_the_baseline_interval():
-    assert admissible(_row(FID_k=12.0, FID_g=6.0), BASELINE)
-    assert not admissible(_row(FID_k=12.01), BASELINE)
-    assert not admissible(_row(FID_g=6.01), BASELINE)
-    assert not admissible({**BASELINE, "Skating (cm/s)": (3.6, 3.6, 3.6)}, BASELINE)
+def _rows(**rows):
+    """{name: (changes to the baseline's figures, own noise)} -> estimates and draws, baseline included."""
+    estimates, draws = {BASELINE: BASE}, {BASELINE: _draws(BASE, 0.0, 1)}
+    for seed, (name, (changes, noise)) in enumerate(rows.items(), start=2):
+        estimates[name] = BASE | changes
+        draws[name] = _draws(estimates[name], noise, seed)
+    return estimates, draws
 
 
-def test_style_accuracy_may_drop_by_at_most_two_points():
-    assert admissible(_row(Style_acc=0.48), BASELINE)
-    assert not admissible(_row(Style_acc=0.479), BASELINE)
+def test_a_weight_within_the_margin_on_every_draw_is_admissible():
+    judged = judge(*_rows(tempo_3=({"FID_k": 10.5, "Skating (cm/s)": 3.1, "BAS rule": 0.3}, 0.0)))
+    assert judged["tempo_3"]["admissible"], judged["tempo_3"]["against"]
 
 
-def test_the_admissible_weight_with_the_highest_bas_is_chosen():
-    results = {
-        "beat sync off": BASELINE,
-        "tempo 3": _row(BAS=0.30),
-        "tempo 30": _row(BAS=0.40),
-        "tempo 100": _row(BAS=0.50, FID_k=20.0),  # the highest BAS, but its FID_k is out
-    }
-    assert choose(results) == "tempo 30"
-    assert choose({"beat sync off": BASELINE, "tempo 100": results["tempo 100"]}) is None
+@pytest.mark.parametrize(
+    "metric, value", [("FID_k", 12.0), ("FID_g", 6.0), ("Skating (cm/s)", 3.6), ("Style acc", 0.4)]
+)
+def test_a_weight_worse_by_more_than_the_margin_is_out_and_says_where(metric, value):
+    judged = judge(*_rows(tempo_100=({metric: value}, 0.0)))["tempo_100"]
+    assert not judged["admissible"] and why_not(judged) == metric
+
+
+def test_a_tie_with_a_wide_paired_interval_is_not_enough():
+    """Planted defect: the rule of 2026-12-15 compared a weight's point figure with the upper end of the
+    baseline's own interval, so a weight tied with beat sync off passed however noisy its difference
+    was. On the paired difference, a tie whose worse end reaches past 10 % is not shown no worse."""
+    judged = judge(*_rows(tempo_30=({}, 0.3)))["tempo_30"]
+    assert not judged["admissible"]
+    assert judged["against"]["FID_k"]["difference"] == pytest.approx(0.0)
+    assert judged["against"]["FID_k"]["verdict"].startswith("not shown")
+
+
+def test_the_admissible_weight_with_the_highest_rule_bas_is_chosen():
+    estimates, draws = _rows(
+        tempo_3=({"BAS rule": 0.30}, 0.0),
+        tempo_30=({"BAS rule": 0.40, "BAS": 0.25}, 0.0),
+        tempo_100=({"BAS rule": 0.50, "FID_k": 20.0}, 0.0),  # the highest BAS, but its FID_k is out
+    )
+    assert choose(judge(estimates, draws)) == "tempo_30"
+    only = {k: v for k, v in estimates.items() if k in (BASELINE, "tempo_100")}
+    assert choose(judge(only, {k: draws[k] for k in only})) is None
 
 
 @pytest.mark.parametrize("args", [["--weights", "-1"], ["--weights", "nan"], ["--resamples", "0"], ["--seeds", "0"]])
@@ -63,3 +79,18 @@ def test_the_validation_tools_without_the_shared_data_say_so_without_a_traceback
     monkeypatch.setattr(shared_data, "cache_dir", lambda: tmp_path)
     assert importlib.import_module(f"tools.{tool}").main([]) == 2
     assert "data set 'dance-with-melody' needs ../shared/data" in capsys.readouterr().err
+
+
+def test_the_on_the_beat_preset_says_what_the_tools_last_run_chose():
+    """The preset's Tempo Fit is this tool's choice only while its record (make figures) names it; a run
+    that chose none, or another weight, must show in the preset. Planted defect it catches: the label
+    still saying "validated" after the paired rule admitted no weight."""
+    from pcdance_addon.synthesis.presets import PRESETS
+    from tools.figures.measurements import MEASURED, read_measurement
+
+    chosen = read_measurement(MEASURED / "tempo-weight.json")["data"]["chosen"]
+    preset = PRESETS["on-the-beat"]
+    if chosen is None:
+        assert "not validated" in preset["label"]
+    else:
+        assert chosen == f"tempo {preset['cost']['tempo']:g}" and "not validated" not in preset["label"]
