@@ -52,6 +52,15 @@ def test_the_harness_runs_every_row_and_writes_the_report(tmp_path):
     assert "## Songs without dances" in report
     unseen = report.split("## Songs without dances")[1]
     assert unseen.count("\n| ") >= 3  # header, rule and at least one song
+    # The held-out reference is the test songs' own real dances: the real row, which is that set, sits
+    # at its floor there (near 0), while against the training dances it does not; every generated row is
+    # measured against both. Planted defect it catches: the held-out FIDs computed on the training
+    # dances again (the real row would then score as against the training reference).
+    real = results["Real dances (BAS-tuned offsets)"][0]
+    assert abs(real["FID_k held-out"]) < 1e-3 and abs(real["FID_g held-out"]) < 1e-3 < real["FID_k"]
+    for name, per_seed in results.items():
+        if not name.startswith("Real dances"):
+            assert per_seed[0]["FID_k held-out"] > 1e-3 and np.isfinite(per_seed[0]["FID_g held-out"]), name
     # The untuned real row is the same dance as the tuned one, placed differently.
     real = results["Real dances (BAS-tuned offsets)"][0]
     untuned = results["Real dances (start position and clock only)"][0]

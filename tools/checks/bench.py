@@ -94,10 +94,11 @@ def _analyse_in_fresh_process(song: Path, env: dict | None = None) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def bench_analysis(hour: bool) -> None:
+def bench_analysis(hour: bool) -> dict:
     """Issue "Beats for every user": a 60-s song warm under 1 s, a 3-min one warm under 3 s and
     cold (a fresh process, numba's compiled code kept on disk as the add-on keeps it) under 8 s.
-    The 3-min song also runs once with an empty numba cache: the very first use."""
+    A 10-s song runs first with an empty numba cache: the very first use. Printed; returns the
+    figures: each song's stage times warm and cold, the first use and each target met or not."""
     from tools.checks.check_music import music_dir
 
     source = music_dir() / "batcave.ogg"
@@ -124,8 +125,11 @@ def bench_analysis(hour: bool) -> None:
     print(f"  tracker: {rows[60.0]['tracker']}")
     short, three, cold = rows[60.0]["warm"]["total"], rows[180.0]["warm"]["total"], rows[180.0]["cold"]["total"]
     print(f"  warm 3-min / 60-s time ratio: {three / short:.2f} (linear would be {rows[180.0]['duration'] / 60:.2f})")
+    targets = []
     for what, value, target in (("60-s warm", short, 1.0), ("3-min warm", three, 3.0), ("3-min cold", cold, 8.0)):
         print(f"  target: {what} under {target:.0f} s: {'met' if value < target else 'NOT met'} ({value:.2f} s)")
+        targets.append({"what": what, "seconds": value, "target": target, "met": value < target})
+    return {"songs": {f"{s:.0f}": r for s, r in rows.items()}, "first_use": first["cold"], "targets": targets}
 
 
 def bench_database() -> None:
@@ -162,11 +166,13 @@ def main(argv=None):
     parser.add_argument("--crowd-one", type=int, help=argparse.SUPPRESS)
     parser.add_argument("--search-one", help=argparse.SUPPRESS)
     parser.add_argument(
-        "--record", type=record_argument, help="with --only search: also write its figures as JSON there"
+        "--record",
+        type=record_argument,
+        help="with --only search, analysis or crowd: also write its figures as JSON there",
     )
     args = parser.parse_args(argv)
-    if args.record and args.only != "search":
-        parser.error("--record: give --only search too (only the search's figures are recorded)")
+    if args.record and args.only not in ("search", "analysis", "crowd"):
+        parser.error("--record: give --only search, analysis or crowd too (only their figures are recorded)")
     if args.analyse_one:
         analyse_once(args.analyse_one)
         return
@@ -189,14 +195,22 @@ def main(argv=None):
     if args.only in (None, "beatsync"):
         bench_beat_sync()
     if args.only in (None, "crowd"):
-        bench_crowd()
+        crowd = bench_crowd()
+        if args.record and crowd is not None:
+            from tools.figures.measurements import write_measurement
+
+            write_measurement(args.record, crowd)
     if args.only in ("search", "beatsync", "keyframes", "encoders", "crowd"):
         return
     if shared_dir() is None:
         print("../shared/data is not beside the repository: nothing to benchmark on")
         return
     if args.only in (None, "analysis"):
-        bench_analysis(args.hour)
+        analysis = bench_analysis(args.hour)
+        if args.record:
+            from tools.figures.measurements import write_measurement
+
+            write_measurement(args.record, analysis)
     if args.only in (None, "database"):
         bench_database()
 
@@ -375,9 +389,13 @@ def crowd_once(n: int) -> None:
     print(json.dumps({"time": elapsed, "peak_mb": peak_mb(), "closest_cm": crowd.closest_cm, "tries": crowd.tries}))
 
 
-def bench_crowd() -> None:
+LINEAR = 1.1  # a crowd of n within 1.1 times n single runs counts as linear (the machine's noise)
+
+
+def bench_crowd() -> dict | None:
     """Time and peak memory for crowds of 1, 10 and 50 on one song, each in a fresh process: the
-    analysis and graph are shared, so time grows with the dancers' searches only."""
+    analysis and graph are shared, so time grows with the dancers' searches only. Printed; returns
+    each crowd's figures and its time against that many single runs (None if a crowd failed)."""
     rows = {}
     for n in CROWD_SIZES:
         out = subprocess.run(
@@ -388,7 +406,7 @@ def bench_crowd() -> None:
         )
         if out.returncode:
             print(f"crowd of {n}: failed\n{out.stderr[-1000:]}")
-            return
+            return None
         rows[n] = json.loads(out.stdout.strip().splitlines()[-1])
         r = rows[n]
         print(
@@ -397,11 +415,13 @@ def bench_crowd() -> None:
             + (f", closest two {r['closest_cm']:.0f} cm apart" if n > 1 else "")
         )
     per_one = rows[1]["time"]
+    scaling = {}
     for n in CROWD_SIZES[1:]:
         ratio = rows[n]["time"] / (n * per_one)
-        verdict = "linear or better" if ratio <= 1.1 else "WORSE than linear"
+        verdict = "linear or better" if ratio <= LINEAR else "WORSE than linear"
         extra = (rows[n]["time"] - per_one) / (n - 1)
         per_search = (rows[n]["time"] - per_one) / max(sum(rows[n]["tries"]) - 1, 1)
+        scaling[n] = {"ratio": ratio, "linear": ratio <= LINEAR, "per_dancer_past_first": extra}
         print(
             f"  time for {n} / ({n} x time for 1): {ratio:.2f} ({verdict}); each dancer past the first {extra:.3f} s, "
             f"each search past the first {per_search:.3f} s"
@@ -409,6 +429,7 @@ def bench_crowd() -> None:
     last = CROWD_SIZES[-1]
     grow = rows[last]["peak_mb"] - rows[1]["peak_mb"]
     print(f"  peak memory grows {grow:.0f} MB from 1 to {last} dancers ({grow / (last - 1):.1f} MB per dancer)")
+    return {"rows": {str(n): r for n, r in rows.items()}, "scaling": {str(n): v for n, v in scaling.items()}}
 
 
 def search_once(spec: str) -> None:

@@ -12,7 +12,7 @@ printed beside it.
     python -m tools.checks.check_musicality --seeds N    (the same over seeds 0 .. N-1, with their spread)
     python -m tools.checks.check_musicality --crowd N    (a crowd of N per song, every dancer checked)
     python -m tools.checks.check_musicality --preset on-the-beat    (any of these with a weight preset)
-    python -m tools.checks.check_musicality --record JSON    (the first form, its figures also as JSON)
+    python -m tools.checks.check_musicality [--crowd N] --record JSON    (the figures also as JSON)
 
 For every song that ``../shared/data/get-music.sh`` unpacks (or the ``--songs`` given), a dance is
 generated with the default database, with beat sync on and off. The check is independent of the
@@ -217,12 +217,13 @@ def print_ceiling(out_of_reach: list[str], songs: int) -> None:
     )
 
 
-def check_crowds(songs, n: int, db=None, preset: str = "default") -> int:
-    """A crowd of ``n`` per song (``synthesis.crowd.dances``), every dancer measured as a single dance is."""
+def check_crowds(songs, n: int, db=None, preset: str = "default", record=None) -> int:
+    """A crowd of ``n`` per song (``synthesis.crowd.dances``), every dancer measured as a single dance is;
+    with ``record``, every song's crowd and every dancer's figures also as JSON there."""
     from pcdance_addon.synthesis.crowd.dances import generate_crowd
 
     passed = total = 0
-    every = []
+    every, crowds = [], []
     for song in songs:
         try:
             crowd = generate_crowd(song, n, db, settings=preset_settings(preset))
@@ -232,6 +233,16 @@ def check_crowds(songs, n: int, db=None, preset: str = "default") -> int:
         rows = [measure_dance(song, d) for d in crowd.dances]
         every += rows
         ok = [on_the_beat(r) for r in rows]
+        crowds.append(
+            {
+                "song": song.stem,
+                "seeds": list(crowd.seeds),
+                "closest_cm": crowd.closest_cm,
+                "passed": sum(ok),
+                "rule_passed": [judged_pass(r) for r in rows],
+                "dancers": rows,
+            }
+        )
         passed, total = passed + sum(ok), total + len(ok)
         essentia = " ".join(f"{r['bas_essentia']:.3f}" for r in rows if r["bas_essentia"] is not None)
         print(
@@ -244,6 +255,8 @@ def check_crowds(songs, n: int, db=None, preset: str = "default") -> int:
         sys.stdout.flush()
     print(f"crowds of {n}: {passed} of {total} dancers reach BAS >= 0.30 and >= 2x their shifted score (librosa)")
     print_rule(every, "dancers")
+    if record:
+        write_measurement(record, {"crowd": n, "preset": preset, "crowds": crowds})
     return 0
 
 
@@ -341,8 +354,8 @@ def main(argv=None) -> int:
         "--record", type=record_argument, help="also write the dances' figures as JSON there (make figures)"
     )
     args = parser.parse_args(argv)
-    if args.record and (args.seeds or args.crowd):
-        parser.error("--record: only the one-seed check is recorded (leave out --seeds and --crowd)")
+    if args.record and args.seeds:
+        parser.error("--record: the check over seeds is not recorded (leave out --seeds)")
     if args.seeds < 0:
         parser.error(f"--seeds {args.seeds}: give a number of seeds, 1 or more")
     if args.songs:
@@ -352,7 +365,7 @@ def main(argv=None) -> int:
 
         songs = xmoto_tracks()
     if args.crowd:
-        return check_crowds(songs, args.crowd, args.db, args.preset)
+        return check_crowds(songs, args.crowd, args.db, args.preset, args.record)
     if args.seeds:
         return check_seeds(songs, args.seeds, args.db, args.preset)
     lag = librosa_click_lag()

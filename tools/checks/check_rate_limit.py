@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """Does the warp's rate limit of sqrt(2) dance better than the earlier 1.25? Asked on validation songs only.
 
-    python -m tools.checks.check_rate_limit [--seeds 3] [--resamples 200]
+    python -m tools.checks.check_rate_limit [--seeds 3] [--resamples 200] [--record JSON]
 
 sqrt(2) is derived, not tuned (``pcdance_addon.synthesis.beat_sync``: the narrowest limit at which a
 unit of any pulse reaches a song of any tempo). This tool is its evidence, in two parts, neither of
@@ -29,14 +29,15 @@ import numpy as np
 
 from pcdance_addon.synthesis.settings import RATE_LIMIT
 from tools.data.shared_data import SPLIT_FILE, needs_data
+from tools.figures.measurements import record_argument, write_measurement
 
 LIMITS = {"1.25 (before)": 1.25, "sqrt(2) (shipped)": RATE_LIMIT}
 EXCERPT = (20.0, 60.0)  # s: where each song's minute starts, and how long it is
 PAIRED = ("bas", "bas_shifted", "bas_own", "skating_cm_s", "jerk_at_cuts")
 
 
-def validation_split(seeds: int, resamples: int) -> None:
-    """Part 1 of the module docstring."""
+def validation_split(seeds: int, resamples: int) -> dict:
+    """Part 1 of the module docstring, printed; returns its rows as ``choose_tempo_weight.compare`` does."""
     from tools.eval.harness import Harness, Row, dance_record, reference_features
     from tools.train.choose_tempo_weight import BASELINE, TABLE, admissible, compare, why_not
 
@@ -51,10 +52,12 @@ def validation_split(seeds: int, resamples: int) -> None:
         for name, settings in rows.items()
     }
     print("row                     " + "".join(f"{m:>24s}" for m in TABLE) + "  admissible")
-    for name, row in compare(records, reference, resamples).items():
+    compared = compare(records, reference, resamples)
+    for name, row in compared.items():
         ok = "-" if name == BASELINE else "yes" if admissible(row) else f"no ({why_not(row)})"
         cells = "".join(f"{v:9.3g} [{lo:5.3g}, {hi:5.3g}]" for v, lo, hi in row["figures"].values())
         print(f"{name:24s}{cells}  {ok}", flush=True)
+    return {"songs": [s.name for s in h.songs], "seeds": seeds, "rows": compared}
 
 
 def excerpts(folder: Path) -> list[Path]:
@@ -83,8 +86,9 @@ def paired_interval(differences: np.ndarray, resamples: int) -> tuple[float, flo
     return tuple(float(v) for v in np.percentile(means, [5, 95]))
 
 
-def shipped_database(seeds: int, resamples: int) -> None:
-    """Part 2 of the module docstring."""
+def shipped_database(seeds: int, resamples: int) -> dict:
+    """Part 2 of the module docstring, printed; returns per limit the passes, the means and the clock's
+    swing, and per figure the paired difference with its interval."""
     from pcdance_addon.synthesis.generate import generate
     from pcdance_addon.synthesis.settings import SynthesisSettings
     from tools.checks import check_musicality
@@ -102,19 +106,30 @@ def shipped_database(seeds: int, resamples: int) -> None:
                     rows[name, song.stem, seed] = row
     before, after = LIMITS
     names = sorted({song for _, song, _ in rows})
+    out = {"songs": len(names), "seeds": seeds, "limits": {}, "differences": {}}
     for name in LIMITS:
         mine = [r for (n, _, _), r in rows.items() if n == name]
         passed = sum(check_musicality.on_the_beat(r) for r in mine)
-        means = ", ".join(f"{m} {np.mean([r[m] for r in mine]):.3f}" for m in PAIRED)
+        means = {m: float(np.mean([r[m] for r in mine])) for m in PAIRED}
         swing = np.array([r["swing"] for r in mine])
+        out["limits"][name] = {
+            "passed": passed,
+            "dances": len(mine),
+            "means": means,
+            "swing": {"median": np.median(swing), "p95": np.percentile(swing, 95), "most": swing.max()},
+        }
         print(
-            f"limit {name}: pass {passed}/{len(mine)}; {means}; fastest over slowest rate within 2 s: median "
-            f"{np.median(swing):.2f}, 95th percentile {np.percentile(swing, 95):.2f}, most {swing.max():.2f}"
+            f"limit {name}: pass {passed}/{len(mine)}; "
+            + ", ".join(f"{m} {v:.3f}" for m, v in means.items())
+            + f"; fastest over slowest rate within 2 s: median {np.median(swing):.2f}, 95th percentile "
+            f"{np.percentile(swing, 95):.2f}, most {swing.max():.2f}"
         )
     for m in PAIRED:
         d = np.array([np.mean([rows[after, s, k][m] - rows[before, s, k][m] for k in range(seeds)]) for s in names])
         lo, hi = paired_interval(d, resamples)
+        out["differences"][m] = {"difference": float(d.mean()), "interval": [lo, hi]}
         print(f"  {m}: {after} - {before} = {d.mean():+.3f} [{lo:+.3f}, {hi:+.3f}]")
+    return out
 
 
 @needs_data
@@ -122,11 +137,14 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--resamples", type=int, default=200)
+    parser.add_argument("--record", type=record_argument, help="also write both parts as JSON there (make figures)")
     args = parser.parse_args(argv)
     if args.seeds < 1 or args.resamples < 1:
         parser.error("--seeds and --resamples must be at least 1")
-    validation_split(args.seeds, args.resamples)
-    shipped_database(args.seeds, args.resamples)
+    validation = validation_split(args.seeds, args.resamples)
+    shipped = shipped_database(args.seeds, args.resamples)
+    if args.record:
+        write_measurement(args.record, {"validation": validation, "shipped": shipped, "limits": list(LIMITS)})
     return 0
 
 

@@ -359,11 +359,18 @@ def bas_and_chance(music_beats, dance_beats, name: str) -> dict:
 @dataclass
 class Reference:
     """The real training dances' features in 4-s windows, the reference set of every FID and KID,
-    with KID's term of the reference set kept once it is computed (the costly third of the sum)."""
+    with KID's term of the reference set kept once it is computed (the costly third of the sum).
+
+    The training dances are also the motion database, so a dance that replays the database evenly
+    (the random walk) matches them best by construction. ``held_kin`` and ``held_geo`` are the
+    second reference: the held-out songs' own real dances, which no row's material comes from
+    (the "held-out" FIDs; a real-dance row measured against itself scores near 0 there)."""
 
     kin: np.ndarray
     geo: np.ndarray
     within: dict = field(default_factory=dict)
+    held_kin: np.ndarray | None = None
+    held_geo: np.ndarray | None = None
 
     def kid(self, name: str, normalised_ref: np.ndarray, normalised_set: np.ndarray) -> float:
         if name not in self.within:
@@ -373,15 +380,23 @@ class Reference:
 
 def aggregate(records: list[dict], reference: Reference) -> dict:
     """A row's figures over the dances whose records are given (repeats allowed)."""
-    rk, k = normalise(reference.kin, np.concatenate([r["kin"] for r in records]))
-    rg, g = normalise(reference.geo, np.concatenate([r["geo"] for r in records]))
+    kin, geo = np.concatenate([r["kin"] for r in records]), np.concatenate([r["geo"] for r in records])
+    rk, k = normalise(reference.kin, kin)
+    rg, g = normalise(reference.geo, geo)
     correct = [c for r in records for c in r["correct"]]
     judged = [c for r in records for c in r["judged"]]
     in_sample = [c for r in records for c in r["in_sample"]]
     jerk_cut = [r["jerk_cut"] for r in records if r["jerk_cut"] is not None]
+    held = {"FID_k held-out": float("nan"), "FID_g held-out": float("nan")}
+    if reference.held_kin is not None:
+        held = {
+            "FID_k held-out": frechet_distance(*normalise(reference.held_kin, kin)),
+            "FID_g held-out": frechet_distance(*normalise(reference.held_geo, geo)),
+        }
     out = {
         "FID_k": frechet_distance(rk, k),
         "FID_g": frechet_distance(rg, g),
+        **held,
         "KID_k": reference.kid("kin", rk, k),
         "KID_g": reference.kid("geo", rg, g),
         "Div_k": diversity(k),
@@ -432,6 +447,8 @@ RESAMPLES = 200  # bootstrap draws over songs
 COLUMNS = [
     "FID_k",
     "FID_g",
+    "FID_k held-out",
+    "FID_g held-out",
     "KID_k",
     "KID_g",
     "Div_k",
@@ -583,6 +600,8 @@ def style_baselines(h: Harness) -> dict:
 
 
 def reference_features(h: Harness):
-    """Features of the real training dances (the reference set), in 4-s windows of whole dances."""
+    """Features of the real training dances (the reference set), in 4-s windows of whole dances, and
+    of the held-out songs' own real dances (the second reference: see Reference)."""
     dances = (h.db.positions[h.db.source_index == k].reshape(-1, 22, 3) for k in range(len(h.db.sources)))
-    return Reference(*_features(dances))
+    held_kin, held_geo = _features(s.real.positions() for s in h.songs)
+    return Reference(*_features(dances), held_kin=held_kin, held_geo=held_geo)

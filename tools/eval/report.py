@@ -60,6 +60,11 @@ CLAIMS = [
     ("... and by the unbiased kernel distance (KID_k)", "PC-Dance (full)", "Random walk on the motion graph",
      "KID_k", True),
     ("... (KID_g)", "PC-Dance (full)", "Random walk on the motion graph", "KID_g", True),
+    # Against the held-out songs' own real dances, which no row's material comes from: the training
+    # dances are the database, which a random walk replays evenly (harness.Reference).
+    ("PC-Dance is closer than a random walk to the held-out songs' own real dances (FID_k held-out)",
+     "PC-Dance (full)", "Random walk on the motion graph", "FID_k held-out", True),
+    ("... (FID_g held-out)", "PC-Dance (full)", "Random walk on the motion graph", "FID_g held-out", True),
     ("PC-Dance is closer to real dances than style retrieval without transitions (FID_k)", "PC-Dance (full)",
      "Style retrieval, no transitions", "FID_k", True),
     ("PC-Dance matches the song's style better than a random walk", "PC-Dance (full)",

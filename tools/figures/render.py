@@ -111,7 +111,8 @@ def variety(record: dict) -> str:
 
 
 EVAL_TABLES = [  # realism and variety; then the beat, the style and the motion itself
-    ["FID_k", "FID_g", "KID_k", "KID_g", "Div_k", "Div_g", "Pose recurrence", "Energy (m/s)"],
+    ["FID_k", "FID_g", "FID_k held-out", "FID_g held-out", "KID_k", "KID_g", "Div_k", "Div_g", "Pose recurrence",
+     "Energy (m/s)"],
     ["BAS rule", "rule shifted", "Beat F", "Style acc", "Style (in-sample judge)", "Skating (cm/s)", "PFC",
      "Jerk at cuts"],
 ]  # fmt: skip
@@ -323,15 +324,11 @@ def musicality(record: dict) -> str:
     return "\n".join(lines)
 
 
-def tempo_weight(record: dict) -> str:
-    """`choose_tempo_weight`'s table on the validation split: each row's figures with their intervals,
-    whether it is no worse than beat sync off (and where not), and the weight chosen."""
-    data = record["data"]
-    rows = data["rows"]
+def _paired_rows(rows: dict) -> list[str]:
+    """The validation split's table of rows judged against beat sync off on the paired difference
+    (``choose_tempo_weight.compare``): figures with intervals, and where a row is not no worse."""
     metrics = list(next(iter(rows.values()))["figures"])
     lines = [
-        provenance(record),
-        "",
         "| row | " + " | ".join(metrics) + " | no worse than beat sync off |",
         "| --- |" + " ---: |" * len(metrics) + " --- |",
     ]
@@ -348,10 +345,148 @@ def tempo_weight(record: dict) -> str:
                 if not v["verdict"].startswith("holds")
             )
         lines.append(f"| {name} | " + " | ".join(cells) + f" | {verdict} |")
+    return lines
+
+
+def tempo_weight(record: dict) -> str:
+    """`choose_tempo_weight`'s table on the validation split: each row's figures with their intervals,
+    whether it is no worse than beat sync off (and where not), and the weight chosen."""
+    data = record["data"]
+    lines = [provenance(record), "", *_paired_rows(data["rows"])]
     chosen = (
         f"**{data['chosen']}**, the highest BAS rule of the admissible weights"
         if data["chosen"]
         else "**none**: no weight is admissible"
     )
     lines += ["", f"Songs: {', '.join(data['songs'])}; seeds 0 to {data['seeds'] - 1}. Chosen: {chosen}."]
+    return "\n".join(lines)
+
+
+RATE_FIGURES = {
+    "bas": "BAS (librosa)",
+    "bas_shifted": "its shifted score",
+    "bas_own": "BAS against the add-on's own beats",
+    "skating_cm_s": "foot skating (cm/s)",
+    "jerk_at_cuts": "jerk at cuts",
+}
+
+
+def rate_limit(record: dict) -> str:
+    """`check_rate_limit`: the validation split's rows against beat sync off, then the shipped database
+    on the Dance with Melody songs outside the test split, each limit's passes and clock, and the paired
+    differences."""
+    data = record["data"]
+    validation, shipped = data["validation"], data["shipped"]
+    before, after = data["limits"]
+    lines = [
+        provenance(record),
+        "",
+        f"**The validation split** (songs {', '.join(validation['songs'])}; seeds 0 to {validation['seeds'] - 1}):",
+        "",
+        *_paired_rows(validation["rows"]),
+        "",
+        f"**The shipped database** on {shipped['songs']} Dance with Melody songs outside the test split (a minute "
+        f"of each), seeds 0 to {shipped['seeds'] - 1}, measured as `make check-musicality` measures:",
+        "",
+    ]
+    for name, limit in shipped["limits"].items():
+        swing = limit["swing"]
+        lines.append(
+            f"- Limit {name}: {limit['passed']} of {limit['dances']} dances pass the check's rule (librosa); the "
+            f"fastest over the slowest rate within 2 s: median {swing['median']:.2f}, 95th percentile "
+            f"{swing['p95']:.2f}, at most {swing['most']:.2f}."
+        )
+    differences = "; ".join(
+        f"{RATE_FIGURES.get(m, m)} {v['difference']:+.3f} [{v['interval'][0]:+.3f}, {v['interval'][1]:+.3f}]"
+        for m, v in shipped["differences"].items()
+    )
+    lines.append(f"- {after} minus {before}, per song over the seeds, 90 % interval over the songs: {differences}.")
+    return "\n".join(lines)
+
+
+def analysis_bench(record: dict) -> str:
+    """`bench --only analysis`: each song's analysis warm and cold, the very first use, and the targets."""
+    data = record["data"]
+    lines = [
+        provenance(record),
+        "",
+        "| song | run | decode (s) | features (s) | beats (s) | total (s) | peak MB |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for seconds, r in data["songs"].items():
+        for kind, what in (("warm", "warm"), ("cold", "cold, fresh process (numba's cache kept)")):
+            t = r[kind]
+            lines.append(
+                f"| {seconds} s | {what} | {t['decode']:.2f} | {t['features']:.2f} | {t['beats']:.2f} | "
+                f"{t['total']:.2f} | {r['peak_mb']:.0f} |"
+            )
+    first = data["first_use"]
+    targets = "; ".join(
+        f"{t['what']} under {t['target']:g} s: {'met' if t['met'] else '**not met**'} ({t['seconds']:.2f} s)"
+        for t in data["targets"]
+    )
+    lines += [
+        "",
+        f"The very first use, a 10-s song with an empty numba cache: {first['total']:.2f} s (features "
+        f"{first['features']:.2f} s: numba compiling). Targets: {targets}.",
+    ]
+    return "\n".join(lines)
+
+
+def crowd_bench(record: dict) -> str:
+    """`bench --only crowd`: each crowd's time, searches, memory and closest two, and its time against
+    that many single runs."""
+    data = record["data"]
+    rows, scaling = data["rows"], data["scaling"]
+    one = rows["1"]["time"]
+    lines = [
+        provenance(record),
+        "",
+        "| dancers | time | per dancer past the first | searches per dancer | peak memory | closest two | "
+        "time / (dancers x one dancer) |",
+        "| ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for n, r in rows.items():
+        scale = scaling.get(n)
+        past = f"{scale['per_dancer_past_first']:.3f} s" if scale else ""
+        ratio = f"{scale['ratio']:.2f}" + ("" if scale["linear"] else " (worse than linear)") if scale else ""
+        closest = f"{r['closest_cm']:.0f} cm" if int(n) > 1 else ""
+        lines.append(
+            f"| {n} | {r['time']:.2f} s | {past} | {sum(r['tries']) / int(n):.2f} | {r['peak_mb']:.0f} MB | "
+            f"{closest} | {ratio} |"
+        )
+    lines += ["", f"One dancer alone: {one:.2f} s, on the 12-s fixture song with its analysis cached."]
+    return "\n".join(lines)
+
+
+def crowd_musicality(record: dict) -> str:
+    """`check_musicality --crowd N`: each song's crowd, its dancers' BAS against librosa's beats (and
+    shifted), how many pass the check's rule and the beat rule, and how close the closest two came."""
+    data = record["data"]
+    crowds = data["crowds"]
+    lines = [
+        provenance(record),
+        "",
+        "| song | seeds | closest two | BAS librosa / shifted, each dancer | pass (librosa) | pass (beat rule) | "
+        "exactly on the add-on's beats |",
+        "| --- | --- | ---: | --- | ---: | ---: | ---: |",
+    ]
+    for c in crowds:
+        dancers = c["dancers"]
+        scores = ", ".join(f"{d['bas']:.3f} / {d['bas_shifted']:.3f}" for d in dancers)
+        judged = [v for v in c["rule_passed"] if v is not None]
+        rule = f"{sum(judged)} of {len(judged)}" if judged else "not judged"
+        ceiling = f"{dancers[0]['ceiling']:.3f} / {dancers[0]['ceiling_shifted']:.3f}"
+        lines.append(
+            f"| {c['song']} | {', '.join(map(str, c['seeds']))} | {c['closest_cm']:.0f} cm | {scores} | "
+            f"{c['passed']} of {len(dancers)} | {rule} | {ceiling} |"
+        )
+    total = sum(len(c["dancers"]) for c in crowds)
+    judged = [v for c in crowds for v in c["rule_passed"] if v is not None]
+    lines += [
+        "",
+        f"Crowds of {data['crowd']}, preset {data['preset']}: {sum(c['passed'] for c in crowds)} of {total} dancers "
+        f"pass the check's rule against librosa's beats (BAS at least 0.30 and twice the shifted score); by the beat "
+        f"rule (the medoid's beats) {sum(judged)} of {len(judged)} judged dancers.",
+    ]
     return "\n".join(lines)
