@@ -241,8 +241,12 @@ BEAT_GROUPS = {
 }
 
 
-SHORT_GROUPS = {"DwM test": "test split", "DwM train": "training split", "DwM validation": "validation split"}
-SHORT_GROUPS["GPL"] = "GPL"
+SHORT_GROUPS = {
+    "DwM test": "test split",
+    "DwM train": "training split",
+    "DwM validation": "validation split",
+    "GPL": "GPL",
+}
 
 
 def beat_tracker(record: dict) -> str:
