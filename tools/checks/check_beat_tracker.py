@@ -146,15 +146,13 @@ def report(rows: list[dict], clicks: list[dict]) -> str:
         )
     lines += [
         "",
-        "| group | songs | mean F | F >= 0.85 | octave apart | mean F at its tempo |",
+        f"| group | songs | mean F | F >= {GOOD_F:g} | octave apart | mean F at its tempo |",
         "| --- | ---: | ---: | ---: | ---: | ---: |",
     ]
-    for group in sorted({r["group"] for r in rows}):
-        g = [r for r in rows if r["group"] == group]
-        octave = sum(is_octave_apart(r["ratio"]) for r in g)
+    for g in summary(rows, clicks)["groups"]:
         lines.append(
-            f"| {group} | {len(g)} | {np.mean([r['f'] for r in g]):.3f} | {sum(r['f'] >= GOOD_F for r in g)} | "
-            f"{octave} | {np.mean([r['f_at_its_tempo'] for r in g]):.3f} |"
+            f"| {g['group']} | {g['songs']} | {g['mean_f']:.3f} | {g['good']} | {g['octave_apart']} | "
+            f"{g['mean_f_at_its_tempo']:.3f} |"
         )
     lines += ["", "| click track | F |", "| --- | ---: |"]
     lines += [f"| {c['click track']} | {c['f']:.3f} |" for c in clicks]
