@@ -23,7 +23,7 @@ import time
 from pathlib import Path
 
 from tools.data.shared_data import REPO, shared_dir
-from tools.figures.measurements import record_argument
+from tools.figures.measurements import record_argument, write_measurement
 
 
 def peak_mb() -> float:
@@ -189,16 +189,12 @@ def main(argv=None):
     if args.only in (None, "search"):
         search = bench_search()
         if args.record:
-            from tools.figures.measurements import write_measurement
-
             write_measurement(args.record, search)
     if args.only in (None, "beatsync"):
         bench_beat_sync()
     if args.only in (None, "crowd"):
         crowd = bench_crowd()
         if args.record and crowd is not None:
-            from tools.figures.measurements import write_measurement
-
             write_measurement(args.record, crowd)
     if args.only in ("search", "beatsync", "keyframes", "encoders", "crowd"):
         return
@@ -208,8 +204,6 @@ def main(argv=None):
     if args.only in (None, "analysis"):
         analysis = bench_analysis(args.hour)
         if args.record:
-            from tools.figures.measurements import write_measurement
-
             write_measurement(args.record, analysis)
     if args.only in (None, "database"):
         bench_database()

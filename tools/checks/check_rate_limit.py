@@ -38,25 +38,18 @@ PAIRED = ("bas", "bas_shifted", "bas_own", "skating_cm_s", "jerk_at_cuts")
 
 def validation_split(seeds: int, resamples: int) -> dict:
     """Part 1 of the module docstring, printed; returns its rows as ``choose_tempo_weight.compare`` does."""
-    from tools.eval.harness import Harness, Row, dance_record, reference_features
-    from tools.train.choose_tempo_weight import BASELINE, TABLE, admissible, compare, why_not
+    from tools.eval.harness import Harness, Row, reference_features
+    from tools.train.choose_tempo_weight import BASELINE, compare, dance_records, print_compared
 
     h = Harness(tiny=False, seeds=seeds, validation=True)
     reference = reference_features(h)
     print(f"1. validation split: songs {', '.join(s.name for s in h.songs)}; database of {h.db.n_units} units")
     rows = {BASELINE: {"beat_sync": False}, **{f"limit {k}": {"rate_limit": v} for k, v in LIMITS.items()}}
     records = {
-        name: [
-            [dance_record(h, d) for d in h.run_row(Row(name, "pcdance", settings=settings), k)] for k in range(seeds)
-        ]
-        for name, settings in rows.items()
+        name: dance_records(h, Row(name, "pcdance", settings=settings), seeds) for name, settings in rows.items()
     }
-    print("row                     " + "".join(f"{m:>24s}" for m in TABLE) + "  admissible")
     compared = compare(records, reference, resamples)
-    for name, row in compared.items():
-        ok = "-" if name == BASELINE else "yes" if admissible(row) else f"no ({why_not(row)})"
-        cells = "".join(f"{v:9.3g} [{lo:5.3g}, {hi:5.3g}]" for v, lo, hi in row["figures"].values())
-        print(f"{name:24s}{cells}  {ok}", flush=True)
+    print_compared(compared, 24)
     return {"songs": [s.name for s in h.songs], "seeds": seeds, "rows": compared}
 
 

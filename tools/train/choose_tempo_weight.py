@@ -64,7 +64,7 @@ def figures(h: Harness, per_seed, reference, resamples: int) -> dict:
 
 
 def cells(result: dict) -> str:
-    """A row of ``figures`` as printed: each value with its interval."""
+    """A row of ``figures`` (or ``compare``'s figures) as printed: each value with its interval."""
     return "".join(f"{v:9.3g} [{lo:5.3g}, {hi:5.3g}]" for v, lo, hi in result.values())
 
 
@@ -120,6 +120,21 @@ def why_not(row: dict) -> str:
     return ", ".join(m for m, v in row["against"].items() if not v["verdict"].startswith("holds"))
 
 
+def dance_records(h: Harness, row: Row, seeds: int) -> list[list[dict]]:
+    """``row`` danced on every song with seeds 0 .. seeds-1: per seed, per song, its dance_record
+    (what ``compare`` takes for a row)."""
+    return [[dance_record(h, d) for d in h.run_row(row, k)] for k in range(seeds)]
+
+
+def print_compared(compared: dict, width: int) -> None:
+    """The table of ``compare``'s rows, each name in ``width`` characters: figures with their
+    intervals, and whether the row is admissible (and where not)."""
+    print(f"{'row':{width}s}" + "".join(f"{m:>24s}" for m in TABLE) + "  admissible")
+    for name, row in compared.items():
+        ok = "-" if name == BASELINE else "yes" if admissible(row) else f"no ({why_not(row)})"
+        print(f"{name:{width}s}{cells(row['figures'])}  {ok}", flush=True)
+
+
 @needs_data
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -142,17 +157,10 @@ def main(argv=None) -> int:
         rows[f"tempo {w:g}"] = Row(f"tempo {w:g}", "pcdance", settings={"cost": CostWeights(tempo=w)})
     records = {}
     for name, row in rows.items():
-        records[name] = [[dance_record(h, d) for d in h.run_row(row, k)] for k in range(args.seeds)]
+        records[name] = dance_records(h, row, args.seeds)
         print(f"  {name}: danced", flush=True)
     compared = compare(records, reference, args.resamples)
-    print("row            " + "".join(f"{m:>24s}" for m in TABLE) + "  admissible")
-    for name, row in compared.items():
-        ok = "-" if name == BASELINE else "yes" if admissible(row) else f"no ({why_not(row)})"
-        print(
-            f"{name:15s}"
-            + "".join(f"{v:9.3g} [{lo:5.3g}, {hi:5.3g}]" for v, lo, hi in row["figures"].values())
-            + f"  {ok}"
-        )
+    print_compared(compared, 15)
     best = choose(compared)
     print(f"chosen: {best} (highest {CHOSEN_BY} of the admissible weights)" if best else "chosen: none admissible")
     if args.record:
