@@ -261,6 +261,7 @@ def run(argv) -> int:
         settings.seed, settings.variation = args.seed, args.variation
         settings.preset = args.preset  # sets the weights, as the panel's preset menu does
         settings.dance_style, settings.leave_out = args.style, args.leave_out
+        settings.beat_grid = args.beat_grid
         settings.beat_sync, settings.foot_lock = not args.no_beat_sync, not args.no_foot_lock
         if args.speed_range is not None:
             settings.speed_range = args.speed_range

@@ -174,6 +174,7 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     opt-in.
     """
     from ..pcdance_addon.motion.foot_lock import describe_feet
+    from ..pcdance_addon.music.beat_grid import AS_TRACKED, describe_grid
     from ..pcdance_addon.rig.root_bone import root_bone
     from ..pcdance_addon.synthesis.beat_sync import describe_sync
     from ..scene.action_writer import push_to_nla
@@ -188,7 +189,7 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     obj = bpy.data.objects[request.armature]
     motion = dance.result.motion
     action, moved, keys, switched = write_dance(obj, request, dance, settings, f"Dance {Path(request.song).stem}")
-    add_take(obj, action, request.song, request.settings.seed, settings.preset, request.settings.style)
+    add_take(obj, action, request.song, request.settings, settings.preset)
     start = request.start_frame
     timed = fit_timing(scene, settings.scene_timing, song_end_frame(request.fps, motion.duration, start), start)
     r = dance.result
@@ -203,6 +204,8 @@ def apply_result(context, request: Request, dance, seconds: float) -> str:
     text += f", {seconds:.1f} s"
     if request.settings.style != "music":
         text += f"; danced as {request.settings.style} (chosen, not the music's style)"
+    if request.settings.beat_grid != AS_TRACKED:
+        text += f"; {describe_grid(request.settings.beat_grid, dance.analysis.beats, dance.analysis.tempo_bpm)}"
     if r.beat_sync:
         text += f"; beat sync: {describe_sync(r.beat_sync)}"
     if r.feet:

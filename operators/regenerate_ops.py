@@ -91,7 +91,7 @@ def finish_range(context, job_request: RangeRequest, job, started: float):
         )  # fmt: skip
     finally:
         bpy.data.actions.remove(fresh)
-    add_take(obj, spliced, request.song, request.settings.seed, settings.preset, request.settings.style)
+    add_take(obj, spliced, request.song, request.settings, settings.preset)
     play_take(obj, take_index(obj, spliced))
     seconds = time.perf_counter() - started
     text = (

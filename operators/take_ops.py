@@ -95,6 +95,8 @@ class PCDANCE_OT_take_next_seed(_TakeOperator, bpy.types.Operator):
                 self.report({"WARNING"}, f"Preset '{take.preset}' no longer exists: the current weights are used")
         if take.style:
             settings.dance_style = take.style
+        if take.beat_grid:
+            settings.beat_grid = take.beat_grid
         if not bpy.ops.pcdance.generate.poll():
             self.report({"ERROR"}, "Generate cannot run now (a dance is being generated, or no song is chosen)")
             return {"CANCELLED"}

@@ -113,6 +113,7 @@ def _generate(args) -> None:
     """generate: the whole pipeline, a dance for the song as BVH with its path summary beside it."""
     from .files import check_output
     from .motion.foot_lock import describe_feet
+    from .music.beat_grid import AS_TRACKED, describe_grid
     from .synthesis.beat_sync import describe_sync
     from .synthesis.generate import generate
     from .synthesis.song_style import analysis_style
@@ -127,6 +128,8 @@ def _generate(args) -> None:
     print(f"  song: {analysis_style(dance.analysis).describe()}")
     if settings.style != "music":
         print(f"  dance style: {settings.style} (chosen, instead of the music's)")
+    if settings.beat_grid != AS_TRACKED:
+        print(f"  beats: {describe_grid(settings.beat_grid, dance.analysis.beats, dance.analysis.tempo_bpm)}")
     for k, (before, after) in enumerate(r.anchor_error_cm):
         print(f"  anchor {k}: {before:.1f} cm before the blend, {after:.2g} cm after")
     sk = r.skating

@@ -12,6 +12,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from .music.beat_grid import BEAT_GRIDS
 from .music.trackers import DEFAULT_TRACKER, TRACKERS
 from .synthesis.presets import PRESETS, preset_settings
 from .synthesis.settings import BOUNDS, SynthesisSettings, default_of
@@ -92,6 +93,13 @@ def add_dance_options(parser: argparse.ArgumentParser, *, audio_required: bool, 
         default=tracker_default,
         help=f"what finds the song's beats ({trackers}); {default}",
     )
+    grids = "; ".join(f"{name}: {what}" for name, (_, what) in BEAT_GRIDS.items())
+    parser.add_argument(
+        "--beat-grid",
+        default=default_of("beat_grid"),
+        metavar="GRID",
+        help=f"the beats the dance steps on ({grids}); default {default_of('beat_grid')}",
+    )
 
 
 def add_mirror_option(parser: argparse.ArgumentParser) -> None:
@@ -117,6 +125,7 @@ def dance_settings(args: argparse.Namespace) -> SynthesisSettings:
         beat_tracker=args.beat_tracker or DEFAULT_TRACKER,
         leave_out=leave_out_tags(args.leave_out),
         style=args.style,
+        beat_grid=args.beat_grid,
     )
     if args.speed_range is not None:
         settings.rate_limit = args.speed_range

@@ -2,7 +2,7 @@
 """Takes: every Generate's action, listed on the armature it was made for, to play, keep or delete.
 
 A take holds its action (an ID pointer, so Blender counts it as a user and never drops the action
-on save), with the song, seed, preset and style it was made with and when. Deleting a take removes
+on save), with the song, seed, preset, style and beat grid it was made with and when. Deleting a take removes
 its action too, unless something else uses it (an NLA strip, another object): nothing is left
 orphaned, and nothing still in use is lost. An action the user had before, which is no take,
 is kept with a fake user when a dance replaces it.
@@ -27,13 +27,14 @@ def keep_previous_action(obj) -> None:
         previous.use_fake_user = True
 
 
-def add_take(obj, action, song: str, seed: int, preset: str, style: str):
-    """List ``action`` as the newest take of ``obj`` and select it."""
+def add_take(obj, action, song: str, synthesis, preset: str):
+    """List ``action`` as the newest take of ``obj`` and select it, with the seed, style and beat
+    grid of ``synthesis`` (the core's SynthesisSettings it was made with) and the ``preset`` name."""
     take = obj.pcdance_takes.add()
     take.name = action.name
     take.action = action
     take.song = Path(song).name
-    take.seed, take.preset, take.style = seed, preset, style
+    take.seed, take.preset, take.style, take.beat_grid = synthesis.seed, preset, synthesis.style, synthesis.beat_grid
     take.made = time.strftime("%Y-%m-%d %H:%M:%S")
     obj.pcdance_take_index = len(obj.pcdance_takes) - 1
     return take

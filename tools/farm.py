@@ -14,6 +14,8 @@ The manifest is CSV with a header row and the columns
 - optional, ``unison``: with ``crowd``, unison ranges in song seconds, ``START-END`` separated by ``;``.
 - optional, ``style``: the dance style to search for, as batch mode's ``--style`` (cha-cha, rumba,
   tango or waltz); empty or ``music`` for the style the music sounds like.
+- optional, ``beat_grid``: the beats the dance steps on, as batch mode's ``--beat-grid`` (for a song
+  whose tracked beats are off: half-beat-later, double, half, half-other); empty for as-tracked.
 Relative paths are relative to the manifest's folder: on several machines, put the manifest, songs
 and outputs on storage they all see.
 
@@ -39,6 +41,7 @@ import time
 from pathlib import Path
 
 from pcdance_addon.command_line import dancer_bvh_path, parse_unison_range
+from pcdance_addon.music.beat_grid import AS_TRACKED, BEAT_GRIDS
 from pcdance_addon.synthesis.style_choice import FROM_MUSIC, STYLE_CHOICES
 
 REPO = Path(__file__).resolve().parents[1]
@@ -81,6 +84,11 @@ def read_manifest(path) -> list[dict]:
         style = (raw.get("style") or "").strip() or FROM_MUSIC
         if style not in STYLE_CHOICES:
             raise ManifestError(f"{where}: 'style' {style!r} is not one of {', '.join(STYLE_CHOICES)} (empty: music)")
+        grid = (raw.get("beat_grid") or "").strip() or AS_TRACKED
+        if grid not in BEAT_GRIDS:
+            raise ManifestError(
+                f"{where}: 'beat_grid' {grid!r} is not one of {', '.join(BEAT_GRIDS)} (empty: {AS_TRACKED})"
+            )
         rows.append(
             {
                 "line": k,
@@ -91,6 +99,7 @@ def read_manifest(path) -> list[dict]:
                 "crowd": crowd,
                 "unison": unison,
                 "style": style,
+                "beat_grid": grid,
             }
         )
     return rows
@@ -144,7 +153,7 @@ def stamp_path(row: dict) -> Path:
 
 def row_key(row: dict) -> str:
     """A hash of everything that changes a row's outputs: its batch-mode arguments (seed, crowd, unison
-    ranges, style, outputs), the content of its song and scene, the add-on's version and the shipped models
+    ranges, style, beat grid, outputs), the content of its song and scene, the add-on's version and the shipped models
     (encoders, beat tracker, motion database)."""
     import hashlib
     import json
@@ -190,6 +199,8 @@ def batch_command(row: dict) -> list[str]:
             cmd += ["--unison", text]
     if row.get("style", FROM_MUSIC) != FROM_MUSIC:
         cmd += ["--style", row["style"]]
+    if row.get("beat_grid", AS_TRACKED) != AS_TRACKED:
+        cmd += ["--beat-grid", row["beat_grid"]]
     for out in row["outputs"]:
         cmd += [OUTPUT_FLAGS[Path(out).suffix.lower()], out]
     return cmd

@@ -4,6 +4,7 @@ anchors, generate, takes, crowd, database, advanced."""
 
 import bpy
 
+from ..pcdance_addon.music.beat_grid import AS_TRACKED, BEAT_GRIDS
 from .preferences import tracker_label
 from .properties import ADVANCED_WEIGHTS, PRESET_SUBDIR
 
@@ -81,7 +82,8 @@ class PCDANCE_UL_takes(bpy.types.UIList):
         row = layout.row(align=True)
         row.label(text=item.name, icon="PLAY" if playing else ("ERROR" if item.action is None else "ACTION"))
         style = "" if item.style in ("", "music") else f", {item.style}"
-        row.label(text=f"seed {item.seed}, {item.preset}{style}")
+        grid = "" if item.beat_grid in ("", AS_TRACKED) else f", {BEAT_GRIDS[item.beat_grid][0].lower()}"
+        row.label(text=f"seed {item.seed}, {item.preset}{style}{grid}")
 
 
 class PCDANCE_PT_takes(_PCDancePanel, bpy.types.Panel):
@@ -166,6 +168,7 @@ class PCDANCE_PT_song(_PCDancePanel, bpy.types.Panel):
                 col.label(text=settings.song_style)
                 col.label(text="(of the training data's 4 ballroom styles)")
         layout.prop(settings, "dance_style")
+        layout.prop(settings, "beat_grid")
         row = layout.row(align=True)
         row.operator("pcdance.analyse_song", icon="FILE_REFRESH")
         row.operator("pcdance.add_song_to_scene", icon="SEQUENCE")

@@ -9,6 +9,7 @@ anchor stores the pose as the bones' own rotations, by bone name.
 import bpy
 
 from ..pcdance_addon.command_line import leave_out_tags
+from ..pcdance_addon.music.beat_grid import BEAT_GRIDS
 from ..pcdance_addon.rig.key_reduction import KeyTolerance
 from ..pcdance_addon.synthesis.settings import BOUNDS, CostWeights, SearchWeights, SynthesisSettings, default_of
 
@@ -137,6 +138,7 @@ class PCDanceTake(bpy.types.PropertyGroup):
     seed: bpy.props.IntProperty(name="Seed", description="0: the best dance; another seed: a variation near it")
     preset: bpy.props.StringProperty(name="Preset", description="The weight preset it was made with")
     style: bpy.props.StringProperty(name="Dance Style", description="The dance style it was searched for")
+    beat_grid: bpy.props.StringProperty(name="Beat Grid", description="The beats it stepped on (empty: as tracked)")
     made: bpy.props.StringProperty(name="Made", description="When it was generated")
 
 
@@ -196,6 +198,13 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             ("waltz", "Waltz", "Search for waltz material, whatever the music sounds like"),
         ],
         default="music",
+    )
+    beat_grid: bpy.props.EnumProperty(
+        name="Beat Grid",
+        description="The beats the dance steps on: the beat tracker's, or moved for a song it hears wrongly "
+        "(turn on Beat Markers to see them on the timeline)",
+        items=[(name, label, what[0].upper() + what[1:]) for name, (label, what) in BEAT_GRIDS.items()],
+        default=default_of("beat_grid"),
     )
     song_error: bpy.props.StringProperty(name="Song problem", default="")
     song_analysing: bpy.props.BoolProperty(default=False, options={"SKIP_SAVE"})
@@ -605,6 +614,7 @@ class PCDanceSettings(bpy.types.PropertyGroup):
             rate_limit=self.speed_range,
             leave_out=leave_out_tags(self.leave_out),
             style=self.dance_style,
+            beat_grid=self.beat_grid,
         )
 
 

@@ -3,13 +3,14 @@
 
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputFileError
 from ..timing import UNIT_SECONDS
+from .beat_grid import AS_TRACKED, regrid
 from .beats import BEAT_RATES, beat_features, tempo_from_beats, track
 from .decode import decode
 from .features import FRAMES_PER_UNIT, song_frames, unit_count, unit_features
@@ -36,6 +37,7 @@ class MusicAnalysis:
     timings: dict = field(default_factory=dict)  # seconds per stage: decode, features, beats
     warnings: list = field(default_factory=list)
     beats_per_bar: int = 0  # 3 or 4 as the downbeat decoder heard it (BeatNet's); 0: unknown
+    beat_grid: str = AS_TRACKED  # how the tracker's beats were moved (beat_grid.py)
 
     @property
     def n_units(self) -> int:
@@ -54,6 +56,16 @@ class MusicAnalysis:
             "timings": {k: round(v, 3) for k, v in self.timings.items()},
             "warnings": self.warnings,
         }
+
+    def on_grid(self, grid: str) -> "MusicAnalysis":
+        """This analysis with its beats moved onto ``grid`` (beat_grid.BEAT_GRIDS) and its tempo
+        from them; itself for the tracker's own beats. The cached analysis is never changed."""
+        if grid == AS_TRACKED and self.beat_grid == AS_TRACKED:
+            return self
+        if self.beat_grid != AS_TRACKED:
+            raise ValueError(f"the beats are already on the grid '{self.beat_grid}'")
+        beats = regrid(self.beats, grid, self.duration)
+        return replace(self, beats=beats, tempo_bpm=tempo_from_beats(beats), beat_grid=grid)
 
 
 def analyze(path, tracker: str = DEFAULT_TRACKER, progress=None) -> MusicAnalysis:

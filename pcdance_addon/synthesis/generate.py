@@ -13,6 +13,7 @@ from ..formats.database import load_database
 from ..jobs import cancellable
 from ..motion.skeleton import JOINT_INDEX, JOINT_NAMES, N_JOINTS
 from ..music.analysis import MusicAnalysis, analyze_cached
+from ..music.beat_grid import AS_TRACKED
 from ..music.features import unit_intensity
 from ..music.structure import unit_repeats
 from ..music.trackers import DEFAULT_TRACKER
@@ -94,9 +95,16 @@ class SongSetup:
 
 
 def prepare(
-    song, db_path=None, delta: float = DELTA, report=None, cache_dir=None, tracker: str = DEFAULT_TRACKER
+    song,
+    db_path=None,
+    delta: float = DELTA,
+    report=None,
+    cache_dir=None,
+    tracker: str = DEFAULT_TRACKER,
+    beat_grid: str = AS_TRACKED,
 ) -> SongSetup:
-    """Load the database, analyse and embed ``song``, and get the motion graph (cached on disk)."""
+    """Load the database, analyse and embed ``song``, and get the motion graph (cached on disk).
+    The song's beats are ``tracker``'s, moved onto ``beat_grid`` (music/beat_grid.py)."""
     report = report or cancellable()
     timings = {}
     t0 = time.perf_counter()
@@ -105,7 +113,7 @@ def prepare(
     dance_style, dance_rhythm = checked_embeddings(db, db_path)
     timings["load"] = time.perf_counter() - t0
     report("load", 1.0)
-    analysis = analyze_cached(song, tracker, progress=report)
+    analysis = analyze_cached(song, tracker, progress=report).on_grid(beat_grid)
     timings.update({f"analysis_{k}": v for k, v in analysis.timings.items()})
     t1 = time.perf_counter()
     music_style, music_rhythm = embed_music(analysis.logmel, analysis.rhythm)
@@ -156,5 +164,5 @@ def generate(
     settings.check()
     report = cancellable(progress, cancel)
     all_anchors = (canonical_anchors(anchors_path) if anchors_path else []) + list(anchors or [])
-    setup = prepare(song, db_path, settings.delta, report, cache_dir, settings.beat_tracker)
+    setup = prepare(song, db_path, settings.delta, report, cache_dir, settings.beat_tracker, settings.beat_grid)
     return dance_for(setup, song, settings, all_anchors, report), setup.db

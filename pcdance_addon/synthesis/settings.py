@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass, field, fields
 
 from ..errors import SettingError
+from ..music.beat_grid import AS_TRACKED, check_beat_grid
 from ..music.trackers import DEFAULT_TRACKER, check_tracker
 from .style_choice import FROM_MUSIC, check_style_choice
 
@@ -157,6 +158,9 @@ class SynthesisSettings:
     alternative: int = 0  # 0: the best path; n: the n-th distinct alternative to it
     # Which beat tracker times the dance (music/trackers.py); BeatNet's is licence-clean.
     beat_tracker: str = DEFAULT_TRACKER
+    # Beyond the paper: the tracker's beats as they are (the default), or moved half a beat, to
+    # double or to half time (music/beat_grid.py), for a song the tracker hears wrongly.
+    beat_grid: str = AS_TRACKED
     # Sources the dance may not use, by tag or name (formats/source_tags.py). The novelty clips (the
     # Macarena, the chicken dance) by default: they filled half of a 5-minute dance (issue "A dance,
     # not a loop"); () keeps every source.
@@ -177,6 +181,7 @@ class SynthesisSettings:
                 name = path.rpartition(".")[2]
                 raise SettingError(SHOWN_AS.get(name, name), f"{value}: {bound.rule}")
         check_tracker(self.beat_tracker)
+        check_beat_grid(self.beat_grid)
         check_style_choice(self.style)
 
 

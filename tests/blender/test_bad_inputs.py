@@ -57,6 +57,7 @@ BATCH_ROWS = [
     (["--audio", "{song}", "--preset", "louder"], "'louder' is not a preset"),
     (["--audio", "{song}", "--leave-out", "hiphop"], "'hiphop' matches no source"),
     (["--audio", "{song}", "--style", "foxtrot"], "'style': 'foxtrot' is not one of music, cha-cha"),
+    (["--audio", "{song}", "--beat-grid", "triple"], "'beat_grid': 'triple' is not one of as-tracked"),
     (["--audio", "{song}", "--seed", "-1"], "seed"),
     (["--audio", "{song}", "--resolution", "5x5"], "--resolution"),
     (["--audio", "{song}", "--blend", "{d}/missing.blend"], "missing.blend: file not found"),

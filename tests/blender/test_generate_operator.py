@@ -317,6 +317,17 @@ def test_the_panels_dance_styles_are_the_cores_and_reach_the_search(fresh_scene,
     props.dance_style = "music"
 
 
+def test_the_panels_beat_grids_are_the_cores_and_reach_the_settings(fresh_scene, installed):
+    beat_grid = importlib.import_module(f"{installed}.pcdance_addon.music.beat_grid")
+    props = bpy.context.scene.pcdance
+    items = [item.identifier for item in props.bl_rna.properties["beat_grid"].enum_items]
+    assert tuple(items) == tuple(beat_grid.BEAT_GRIDS)
+    for name in items:
+        props.beat_grid = name
+        assert props.synthesis_settings().beat_grid == name
+    props.beat_grid = beat_grid.AS_TRACKED
+
+
 def test_the_panels_defaults_and_bounds_are_the_cores(fresh_scene, installed):
     """A fresh scene's settings are SynthesisSettings' defaults, field by field (a default restated in
     ui/properties.py that drifts from the core fails here), and each bounded setting's limits in the

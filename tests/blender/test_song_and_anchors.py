@@ -217,6 +217,30 @@ def test_beat_markers_mark_the_songs_beats_and_leave_the_anchor_markers(fresh_sc
     assert others == [("PC-Dance anchor 1", 100), ("mine", 7)]
 
 
+def test_the_beat_grid_moves_the_beat_markers_and_its_take_keeps_it(fresh_scene, installed):
+    """Double Time: a beat marker half-way between every two of the tracker's, the report says so,
+    and the take remembers the grid, so Next Seed makes its next dance on the same beats."""
+    analysis = importlib.import_module(f"{installed}.pcdance_addon.music.analysis")
+    beat_grid = importlib.import_module(f"{installed}.pcdance_addon.music.beat_grid")
+    scene = bpy.context.scene
+    scene.render.fps = 24
+    obj = _dancer()
+    scene.pcdance.song = str(SONG)
+    scene.pcdance.beat_markers = True
+    scene.pcdance.beat_grid = "double"
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    tracked = analysis.analyze_cached(str(SONG))
+    doubled = beat_grid.regrid(tracked.beats, "double", tracked.duration)
+    marked = sorted(m.frame for m in scene.timeline_markers if m.name.startswith("PC-Dance beat"))
+    assert marked == sorted(1 + int(round(b * 24)) for b in doubled) and len(marked) >= 2 * len(tracked.beats) - 1
+    assert "Beat Grid Double Time" in scene.pcdance.last_report
+    assert obj.pcdance_takes[-1].beat_grid == "double"
+    scene.pcdance.beat_grid = "as-tracked"
+    obj.pcdance_take_index = 0
+    assert bpy.ops.pcdance.take_next_seed() == {"FINISHED"}
+    assert scene.pcdance.beat_grid == "double" and obj.pcdance_takes[-1].beat_grid == "double"
+
+
 def test_push_to_nla_plays_the_dance_from_a_track_named_after_the_song(fresh_scene):
     scene = bpy.context.scene
     obj = _dancer()

@@ -3,7 +3,8 @@
 
     python -m tools.checks.check_variety [--songs SONG ...] [--seeds N] [--no-validation | --validation-only]
                                   [--db DB] [--preset NAME] [--window UNITS] [--alpha A] [--energy W]
-                                  [--leave-out TAGS] [--no-foot-lock] [--blend-frames N] [--record JSON]
+                                  [--leave-out TAGS] [--no-foot-lock] [--blend-frames N] [--beat-grid GRID]
+                                  [--record JSON]
 
 For the 7 songs that ``../shared/data/get-music.sh`` unpacks and the Dance with Melody validation
 songs (``tools/data/split.json``; not the test split), with seeds 0 .. N-1 (default 5), a dance with the
@@ -40,6 +41,7 @@ from pcdance_addon.command_line import leave_out_tags
 from pcdance_addon.errors import PCDanceError
 from pcdance_addon.formats.database import load_database
 from pcdance_addon.motion.features import foot_skating
+from pcdance_addon.music.beat_grid import AS_TRACKED, BEAT_GRIDS
 from pcdance_addon.synthesis.generate import generate
 from pcdance_addon.synthesis.presets import PRESETS, preset_settings
 from pcdance_addon.synthesis.settings import SynthesisSettings
@@ -160,6 +162,9 @@ def main(argv=None) -> int:
     parser.add_argument("--no-foot-lock", action="store_true", help="the feet as the material has them")
     parser.add_argument("--blend-frames", type=int, default=None, help="frames each side of a cut it is smoothed over")
     parser.add_argument(
+        "--beat-grid", default=AS_TRACKED, choices=list(BEAT_GRIDS), help="the beats the dances step on (every song)"
+    )
+    parser.add_argument(
         "--record", type=record_argument, help="also write every dance's figures as JSON there (make figures)"
     )
     args = parser.parse_args(argv)
@@ -201,6 +206,7 @@ def main(argv=None) -> int:
                 settings = replace(settings, blend_frames=args.blend_frames)
             if args.leave_out is not None:
                 settings = replace(settings, leave_out=leave_out_tags(args.leave_out))
+            settings = replace(settings, beat_grid=args.beat_grid)
             try:
                 row, reference = measure(song, settings, db, args.db, reference)
             except PCDanceError as exc:

@@ -46,6 +46,13 @@ FIGURES = [
         "../shared (the get-music.sh songs), essentia, madmom, mir_eval",
     ),
     Figure(
+        "beat-grid",
+        "README.md",
+        ("python", "-m", "tools.checks.check_beat_grid"),
+        render.beat_grid,
+        "../shared (the get-music.sh songs), essentia, madmom, mir_eval",
+    ),
+    Figure(
         "beat-tracker",
         "README.md",
         ("python", "-m", "tools.checks.check_beat_tracker"),

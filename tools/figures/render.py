@@ -233,6 +233,40 @@ def feet(record: dict) -> str:
     return "\n".join(lines)
 
 
+def beat_grid(record: dict) -> str:
+    """`check_beat_grid`'s songs per beat grid: how many dances pass the beat rule, BAS against its
+    shifted score, and the feet and cuts beside them."""
+    rows = record["data"]["rows"]
+    lines = [
+        provenance(record),
+        "",
+        "| song | Beat Grid | beat rule | BAS (by the medoid's beats) | half-beat shifted | skating cm/s "
+        "| jerk at cuts |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: |",
+    ]
+    for song, grids in record["data"]["cases"].items():
+        for grid in grids:
+            group = [r for r in rows if r["song"] == song and r["grid"] == grid]
+            cells = [
+                song,
+                grid,
+                f"{sum(r['pass'] for r in group)} of {len(group)}",
+                _span([r["bas_medoid"] for r in group], "{:.3f}"),
+                _span([r["bas_medoid_shifted"] for r in group], "{:.3f}"),
+                _mean_range([r["skating_cm_s"] for r in group], "{:.2f}"),
+                _mean_range([r["jerk_at_cuts"] for r in group], "{:.0f}"),
+            ]
+            lines.append("| " + " | ".join(cells) + " |")
+    medoids = sorted({(r["song"], r["medoid"]) for r in rows})
+    lines += [
+        "",
+        "Judged by "
+        + ", ".join(f"{m}'s beats on {s}" for s, m in medoids)
+        + f"; seeds 0 to {record['data']['seeds'] - 1}.",
+    ]
+    return "\n".join(lines)
+
+
 BEAT_GROUPS = {
     "DwM test": "Dance with Melody, test split",
     "DwM train": "Dance with Melody, training split",

@@ -101,7 +101,7 @@ def generate_crowd(
     if len(per_dancer) != n_dancers:
         raise SettingError("anchors", f"{len(per_dancer)} anchor lists for {n_dancers} dancers")
     report = cancellable(progress, cancel)
-    setup = prepare(song, db_path, settings.delta, report, cache_dir, settings.beat_tracker)
+    setup = prepare(song, db_path, settings.delta, report, cache_dir, settings.beat_tracker, settings.beat_grid)
     ranges, warnings = unison_ranges(unison, setup.analysis.duration)
     if ranges and unison_mask(ranges, int(setup.analysis.duration * TARGET_FPS), TARGET_FPS, blends=True).all():
         raise SettingError(

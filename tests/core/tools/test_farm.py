@@ -69,6 +69,7 @@ def test_a_farm_makes_the_good_rows_reports_the_broken_one_and_resumes(tmp_path)
         ("song,scene,seed,outputs,crowd,unison\nsong.ogg,,0,a.bvh,3,4-x\n", "'4-x' is not START-END"),
         ("song,scene,seed,outputs,crowd,unison\nsong.ogg,,0,a.bvh,3,8-4\n", "ends before it starts"),
         ("song,scene,seed,outputs,style\nsong.ogg,,0,a.bvh,foxtrot\n", "'style' 'foxtrot' is not one of music"),
+        ("song,scene,seed,outputs,beat_grid\nsong.ogg,,0,a.bvh,triple\n", "'beat_grid' 'triple' is not one of as-"),
     ],
 )
 def test_a_bad_manifest_is_named_with_its_line(tmp_path, text, message, capsys):
@@ -112,3 +113,16 @@ def test_the_style_column_reaches_batch_mode_and_the_rows_key(tmp_path):
     command = farm.batch_command(waltz)
     assert command[command.index("--style") + 1] == "waltz" and "--style" not in farm.batch_command(heard)
     assert farm.row_key(waltz) != farm.row_key(heard)
+
+
+def test_the_beat_grid_column_reaches_batch_mode_and_the_rows_key(tmp_path):
+    """A row's beat grid goes to batch mode's --beat-grid and into its key (planted defect this
+    catches: a key without it would skip a row whose grid changed)."""
+    shutil.copy(SONG, tmp_path / "song.ogg")
+    path = tmp_path / "manifest.csv"
+    path.write_text("song,scene,seed,outputs,beat_grid\nsong.ogg,,0,a.bvh,half\nsong.ogg,,0,a.bvh,\n")
+    half, tracked = farm.read_manifest(path)
+    assert half["beat_grid"] == "half" and tracked["beat_grid"] == "as-tracked"
+    command = farm.batch_command(half)
+    assert command[command.index("--beat-grid") + 1] == "half" and "--beat-grid" not in farm.batch_command(tracked)
+    assert farm.row_key(half) != farm.row_key(tracked)
