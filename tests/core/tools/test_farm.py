@@ -102,27 +102,18 @@ def test_a_crowd_row_makes_a_file_per_dancer_in_unison_and_resumes(tmp_path):
     assert again[0]["status"] == "skipped"
 
 
-def test_the_style_column_reaches_batch_mode_and_the_rows_key(tmp_path):
-    """A row's style goes to batch mode's --style and into its key, so a row whose style changed is
-    made again (planted defect this catches: a key without the style would skip it)."""
+@pytest.mark.parametrize(
+    "column, value, flag, default",
+    [("style", "waltz", "--style", "music"), ("beat_grid", "half", "--beat-grid", "as-tracked")],
+)
+def test_an_optional_dance_column_reaches_batch_mode_and_the_rows_key(tmp_path, column, value, flag, default):
+    """A row's style or beat grid goes to batch mode's flag and into its key, so a row whose value
+    changed is made again (planted defect this catches: a key without it would skip the row)."""
     shutil.copy(SONG, tmp_path / "song.ogg")
     path = tmp_path / "manifest.csv"
-    path.write_text("song,scene,seed,outputs,style\nsong.ogg,,0,a.bvh,waltz\nsong.ogg,,0,a.bvh,\n")
-    waltz, heard = farm.read_manifest(path)
-    assert waltz["style"] == "waltz" and heard["style"] == "music"
-    command = farm.batch_command(waltz)
-    assert command[command.index("--style") + 1] == "waltz" and "--style" not in farm.batch_command(heard)
-    assert farm.row_key(waltz) != farm.row_key(heard)
-
-
-def test_the_beat_grid_column_reaches_batch_mode_and_the_rows_key(tmp_path):
-    """A row's beat grid goes to batch mode's --beat-grid and into its key (planted defect this
-    catches: a key without it would skip a row whose grid changed)."""
-    shutil.copy(SONG, tmp_path / "song.ogg")
-    path = tmp_path / "manifest.csv"
-    path.write_text("song,scene,seed,outputs,beat_grid\nsong.ogg,,0,a.bvh,half\nsong.ogg,,0,a.bvh,\n")
-    half, tracked = farm.read_manifest(path)
-    assert half["beat_grid"] == "half" and tracked["beat_grid"] == "as-tracked"
-    command = farm.batch_command(half)
-    assert command[command.index("--beat-grid") + 1] == "half" and "--beat-grid" not in farm.batch_command(tracked)
-    assert farm.row_key(half) != farm.row_key(tracked)
+    path.write_text(f"song,scene,seed,outputs,{column}\nsong.ogg,,0,a.bvh,{value}\nsong.ogg,,0,a.bvh,\n")
+    chosen, plain = farm.read_manifest(path)
+    assert chosen[column] == value and plain[column] == default
+    command = farm.batch_command(chosen)
+    assert command[command.index(flag) + 1] == value and flag not in farm.batch_command(plain)
+    assert farm.row_key(chosen) != farm.row_key(plain)
