@@ -2,11 +2,11 @@
 """Command line of the core: ``python -m pcdance_addon <command>``.
 
 Commands:
-  analyze SONG [--json] [--beat-tracker NAME]
+  analyze SONG [--json] [--beat-tracker NAME] [--beat-grid GRID]
                                  duration, units, tempo, beat count and the beat tracker used
   generate --audio SONG [--db DB] [--anchors FILE] [--seed N] [--variation V] [--preset NAME]
-           [--no-beat-sync] [--no-foot-lock] [--speed-range R] [--beat-tracker NAME] [--style STYLE]
-           --out OUT.bvh
+           [--no-beat-sync] [--no-foot-lock] [--speed-range R] [--beat-tracker NAME] [--beat-grid GRID]
+           [--style STYLE] --out OUT.bvh
                                  the whole pipeline: a dance for the song, as BVH, and its path
   db-summary [DB] [--json]       unit count, minutes and sources of a motion database
   build-db OUT FILE... [--hop N] [--mapping MAP.json] [--mirror]
@@ -25,6 +25,7 @@ import sys
 from . import DEFAULT_DATABASE
 from .command_line import EXIT_ERROR, add_dance_options, add_mirror_option, dance_settings, progress_bar
 from .errors import PCDanceError, SettingError
+from .music.beat_grid import AS_TRACKED, BEAT_GRIDS, check_beat_grid, describe_grid
 from .music.trackers import DEFAULT_TRACKER, TRACKERS
 
 
@@ -60,6 +61,12 @@ def _parser() -> argparse.ArgumentParser:
     p_an.add_argument(
         "--beat-tracker", choices=list(TRACKERS), default=DEFAULT_TRACKER, help="what finds the song's beats"
     )
+    p_an.add_argument(
+        "--beat-grid",
+        default=AS_TRACKED,
+        metavar="GRID",
+        help=f"the tracker's beats moved ({', '.join(BEAT_GRIDS)}; default {AS_TRACKED}), as generate's --beat-grid",
+    )
     p_gen = sub.add_parser("generate", help="generate a dance for a song and write it as BVH")
     add_dance_options(p_gen, audio_required=True, tracker_default=DEFAULT_TRACKER)
     p_gen.add_argument("--out", required=True, help="output BVH; the path summary goes beside it as .txt")
@@ -80,7 +87,8 @@ def _analyze(args) -> None:
     from .music.analysis import analyze
     from .synthesis.song_style import analysis_style
 
-    result = analyze(args.song, args.beat_tracker, progress=progress_bar())
+    check_beat_grid(args.beat_grid)  # refused before the song is decoded
+    result = analyze(args.song, args.beat_tracker, progress=progress_bar()).on_grid(args.beat_grid)
     style = analysis_style(result)
     summary = result.summary()
     summary["style"] = {
@@ -104,6 +112,8 @@ def _analyze(args) -> None:
         bars = f", {summary['beats_per_bar']} a bar" if summary["beats_per_bar"] else ""
         print(f"  beats:    {summary['beats']}{bars}")
         print(f"  tracker:  {summary['tracker']}")
+        if args.beat_grid != AS_TRACKED:
+            print(f"  grid:     {describe_grid(args.beat_grid, result.beats, result.tempo_bpm)}")
         print(f"  {style.describe()}")
         for warning in summary["warnings"]:
             print(f"  warning:  {warning}")
@@ -113,7 +123,6 @@ def _generate(args) -> None:
     """generate: the whole pipeline, a dance for the song as BVH with its path summary beside it."""
     from .files import check_output
     from .motion.foot_lock import describe_feet
-    from .music.beat_grid import AS_TRACKED, describe_grid
     from .synthesis.beat_sync import describe_sync
     from .synthesis.generate import generate
     from .synthesis.song_style import analysis_style

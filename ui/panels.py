@@ -4,7 +4,7 @@ anchors, generate, takes, crowd, database, advanced."""
 
 import bpy
 
-from ..pcdance_addon.music.beat_grid import AS_TRACKED, BEAT_GRIDS
+from ..pcdance_addon.music.beat_grid import AS_TRACKED, BEAT_GRIDS, TEMPO_FACTOR
 from .preferences import tracker_label
 from .properties import ADVANCED_WEIGHTS, PRESET_SUBDIR
 
@@ -163,6 +163,9 @@ class PCDANCE_PT_song(_PCDancePanel, bpy.types.Panel):
             col.label(text=f"Duration: {settings.song_duration:.1f} s")
             bars = f", {settings.song_beats_per_bar} a bar" if settings.song_beats_per_bar else ""
             col.label(text=f"Tempo: {settings.song_tempo:.0f} bpm, {settings.song_beats} beats{bars}")
+            if settings.beat_grid != AS_TRACKED:
+                tempo = settings.song_tempo * TEMPO_FACTOR.get(settings.beat_grid, 1.0)
+                col.label(text=f"Danced on {BEAT_GRIDS[settings.beat_grid][0]}: {tempo:.0f} bpm")
             col.label(text=f"Beats by {tracker_label(settings.song_tracker)}")
             if settings.song_style:
                 col.label(text=settings.song_style)

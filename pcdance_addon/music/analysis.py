@@ -55,6 +55,7 @@ class MusicAnalysis:
             "beats_per_bar": self.beats_per_bar,
             "timings": {k: round(v, 3) for k, v in self.timings.items()},
             "warnings": self.warnings,
+            "beat_grid": self.beat_grid,
         }
 
     def on_grid(self, grid: str) -> "MusicAnalysis":

@@ -23,6 +23,9 @@ BEAT_GRIDS = {
     "half-other": ("Half Time, Other Beats", "every other beat, from the second"),
 }
 
+# How each grid changes the tempo (the panel shows the tempo the dance steps to before generating).
+TEMPO_FACTOR = {"double": 2.0, "half": 0.5, "half-other": 0.5}
+
 
 def check_beat_grid(grid: str) -> None:
     """Raise SettingError unless ``grid`` is one of BEAT_GRIDS."""

@@ -107,6 +107,16 @@ def test_every_panel_draws_on_an_empty_scene_and_on_one_with_a_dance_and_takes(f
         for k, item in enumerate(items):
             cls.draw_item(None, bpy.context, RecordingLayout(seen), data, item, 0, None, "", k)
     assert ("label", obj.pcdance_takes[0].name) in seen
+    # A moved beat grid shows the tempo the dance will step to, and a take made on it says so.
+    settings.beat_grid = "half"
+    assert bpy.ops.pcdance.generate() == {"FINISHED"}
+    half = _draw_every_panel(installed)
+    assert ("label", f"Danced on Half Time: {settings.song_tempo / 2:.0f} bpm") in half
+    seen.clear()
+    panels.PCDANCE_UL_takes.draw_item(
+        None, bpy.context, RecordingLayout(seen), obj, obj.pcdance_takes[-1], 0, None, "", 1
+    )
+    assert any(kind == "label" and text.endswith(", half time") for kind, text in seen), seen
 
 
 def test_the_panels_draw_while_a_dance_is_generated(fresh_scene, installed):

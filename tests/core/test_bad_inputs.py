@@ -103,6 +103,7 @@ ROWS = [
     ([*GEN, "--out", "{d}/o.bvh", "--preset", "louder"], "louder"),
     ([*GEN, "--out", "{d}/o.bvh", "--style", "foxtrot"], "setting 'style': 'foxtrot' is not one of music, cha-cha"),
     ([*GEN, "--out", "{d}/o.bvh", "--beat-grid", "triple"], "setting 'beat_grid': 'triple' is not one of as-tracked"),
+    (["analyze", str(SONG), "--beat-grid", "triple"], "setting 'beat_grid': 'triple' is not one of as-tracked"),
     ([*GEN, "--out", "{d}/o.bvh", "--leave-out", "hiphop"], "'hiphop' matches no source"),
     ([*GEN, "--out", "{d}/o.bvh", "--seed", "-1"], "seed"),
     ([*GEN, "--out", "{d}/o.bvh", "--seed", "two"], "--seed"),

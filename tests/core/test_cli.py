@@ -75,3 +75,8 @@ def test_analyze_names_the_tracker_it_was_told_to_use():
     assert madmom["tracker"].startswith("madmom") and "non-commercial" in madmom["tracker"]
     # The two hear the clip an octave apart (94 and 187 bpm): the choice changes the beats.
     assert abs(madmom["beats"] - 2 * beatnet["beats"]) <= 2
+    # --beat-grid double: BeatNet's beats at madmom's tempo, and the summary says which grid.
+    doubled = json.loads(_run("analyze", song, "--json", "--beat-grid", "double").stdout)
+    assert beatnet["beat_grid"] == "as-tracked" and doubled["beat_grid"] == "double"
+    assert doubled["beats"] in (2 * beatnet["beats"] - 1, 2 * beatnet["beats"])
+    assert doubled["tempo_bpm"] == pytest.approx(madmom["tempo_bpm"], rel=0.03)
