@@ -118,6 +118,11 @@ def test_batch_names_the_beat_tracker_and_takes_another(installed, tmp_path):
     assert waltz.returncode == 0, waltz.stderr[-2000:]
     assert "danced as waltz (chosen" in waltz.stderr
     assert (tmp_path / "beatnet.bvh").read_bytes() != (tmp_path / "waltz.bvh").read_bytes()
+    # --beat-grid: the dance steps on the moved beats, and the log says which.
+    doubled = _batch(installed, "--audio", SONG, "--beat-grid", "double", "--bvh", tmp_path / "double.bvh")
+    assert doubled.returncode == 0, doubled.stderr[-2000:]
+    assert "Beat Grid Double Time" in doubled.stderr
+    assert (tmp_path / "beatnet.bvh").read_bytes() != (tmp_path / "double.bvh").read_bytes()
 
 
 def test_batch_speed_range_bounds_the_warps_clock_and_the_log_says_so(installed, tmp_path):
