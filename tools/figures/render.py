@@ -216,14 +216,18 @@ def feet(record: dict) -> str:
         provenance(record),
         "",
         "| song | contact speed cm/s, on / off | contact frames sliding > 15 cm/s, on / off | least knee bend from "
-        "rest, deg, on / off | BAS on / off | jerk at contact edges on / off / at cuts |",
-        "| --- | ---: | ---: | ---: | ---: | ---: |",
+        "rest, deg, on / off | BAS on / off | beat rule on / off | jerk at contact edges on / off / at cuts |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: |",
     ]
+
+    def rule(value):
+        return "-" if value is None else "pass" if value else "fail"
+
     for r in rows:
         lines.append(
             f"| {r['song']} | {r['contact_speed_on']:.2f} / {r['contact_speed_off']:.2f} | {r['sliding_on']:.1%} / "
             f"{r['sliding_off']:.1%} | {r['knee_min_on']:.1f} / {r['knee_min_off']:.1f} | {bas(r['bas_on'])} / "
-            f"{bas(r['bas_off'])} | {r['jerk_contacts_on']:.0f} / {r['jerk_contacts_off']:.0f} / {r['jerk_cuts']:.0f} |"
+            f"{bas(r['bas_off'])} | {rule(r['rule_on'])} / {rule(r['rule_off'])} | {r['jerk_contacts_on']:.0f} / {r['jerk_contacts_off']:.0f} / {r['jerk_cuts']:.0f} |"
         )
     counts = []
     for name in rows[0]["verdicts"]:
