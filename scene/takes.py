@@ -2,9 +2,9 @@
 """Takes: every Generate's action, listed on the armature it was made for, to play, keep or delete.
 
 A take holds its action (an ID pointer, so Blender counts it as a user and never drops the action
-on save), with the song, seed, preset, style and beat grid it was made with and when. Deleting a take removes
-its action too, unless something else uses it (an NLA strip, another object): nothing is left
-orphaned, and nothing still in use is lost. An action the user had before, which is no take,
+on save), with the song, seed, preset, style and beat grid it was made with and when. Deleting a
+take removes its action too, unless something else uses it (an NLA strip, another object): nothing
+is left orphaned, and nothing still in use is lost. An action the user had before, which is no take,
 is kept with a fake user when a dance replaces it.
 """
 

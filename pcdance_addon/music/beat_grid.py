@@ -11,6 +11,8 @@ warp matches the dance's motion beats to these beats).
 No numpy at import, so the settings and the panels can read the choices freely.
 """
 
+import math
+
 from ..errors import SettingError
 
 AS_TRACKED = "as-tracked"
@@ -36,7 +38,7 @@ def check_beat_grid(grid: str) -> None:
 def describe_grid(grid: str, beats, tempo_bpm: float) -> str:
     """The report's words for a dance on ``grid``: what was done to the beats, and what that gave."""
     label, what = BEAT_GRIDS[grid]
-    tempo = f"{tempo_bpm:.0f} bpm" if tempo_bpm == tempo_bpm else "no tempo"  # NaN: fewer than 2 beats
+    tempo = f"{tempo_bpm:.0f} bpm" if math.isfinite(tempo_bpm) else "no tempo"  # NaN: fewer than 2 beats
     return f"Beat Grid {label} ({what}): {len(beats)} beats, {tempo}"
 
 
