@@ -227,7 +227,8 @@ def feet(record: dict) -> str:
         lines.append(
             f"| {r['song']} | {r['contact_speed_on']:.2f} / {r['contact_speed_off']:.2f} | {r['sliding_on']:.1%} / "
             f"{r['sliding_off']:.1%} | {r['knee_min_on']:.1f} / {r['knee_min_off']:.1f} | {bas(r['bas_on'])} / "
-            f"{bas(r['bas_off'])} | {rule(r['rule_on'])} / {rule(r['rule_off'])} | {r['jerk_contacts_on']:.0f} / {r['jerk_contacts_off']:.0f} / {r['jerk_cuts']:.0f} |"
+            f"{bas(r['bas_off'])} | {rule(r['rule_on'])} / {rule(r['rule_off'])} | {r['jerk_contacts_on']:.0f} / "
+            f"{r['jerk_contacts_off']:.0f} / {r['jerk_cuts']:.0f} |"
         )
     counts = []
     for name in rows[0]["verdicts"]:
