@@ -63,6 +63,19 @@ def test_no_variation_gives_the_same_dance_and_says_so():
     assert same.closest_cm < 1.0 and "raise Variation" in same.warnings[0]
 
 
+def test_a_crowd_dances_on_the_beat_grid_it_is_given():
+    """Every dancer of a crowd hears the moved beats (planted defect this catches: the crowd's own
+    song setup reading the tracker's beats while a single dance reads the grid's)."""
+    from pcdance_addon.music.analysis import analyze_cached
+    from pcdance_addon.music.beat_grid import regrid
+
+    tracked = analyze_cached(str(SONG))
+    half = generate_crowd(SONG, 2, settings=SynthesisSettings(beat_grid="half-other"))
+    expected = regrid(tracked.beats, "half-other", tracked.duration)
+    assert all(np.array_equal(d.analysis.beats, expected) for d in half.dances)
+    assert all(d.analysis.beat_grid == "half-other" for d in half.dances)
+
+
 def test_anchors_are_per_dancer_or_shared_and_counted():
     with pytest.raises(SettingError, match="2 anchor lists for 3 dancers"):
         generate_crowd(SONG, 3, anchors=[[], []])
