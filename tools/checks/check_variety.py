@@ -2,7 +2,7 @@
 """Is it a dance or a loop? Variety, energy and sources of the dances, beside their beat and feet.
 
     python -m tools.checks.check_variety [--songs SONG ...] [--seeds N] [--no-validation | --validation-only]
-                                  [--db DB] [--preset NAME] [--window UNITS] [--alpha A] [--energy W]
+                                  [--db DB] [--preset NAME] [--window UNITS] [--alpha A] [--energy W] [--tempo W]
                                   [--leave-out TAGS] [--no-foot-lock] [--blend-frames N] [--beat-grid GRID]
                                   [--record JSON]
 
@@ -23,9 +23,9 @@ Each criterion of the issue "A dance, not a loop" is then counted over every son
 recurrence at most 0.25, energy at least 0.75 of the database's, no source over 20 %, at least half
 the units distinct, BAS at least 0.30 and twice its shifted score on every judged song.
 ``--window`` sets the search's repetition window p (units; 0 the whole song), ``--alpha`` the
-repetition term's scale, ``--energy`` the energy term's weight, ``--leave-out`` the sources left
-out (comma-separated tags or names, "" for none) and ``--blend-frames`` the cut smoothing's width,
-for experiments; each overrides the preset's.
+repetition term's scale, ``--energy`` the energy term's weight, ``--tempo`` beat sync's tempo
+term's, ``--leave-out`` the sources left out (comma-separated tags or names, "" for none) and
+``--blend-frames`` the cut smoothing's width, for experiments; each overrides the preset's.
 ``--validation-only`` checks the validation songs alone: what a preset is chosen on.
 Needs essentia and mir_eval (``make check-musicality`` installs them) and madmom.
 """
@@ -158,6 +158,7 @@ def main(argv=None) -> int:
     parser.add_argument("--window", type=int, default=None, help="the search's repetition window p, in units")
     parser.add_argument("--alpha", type=float, default=None, help="the repetition term's scale alpha (eq. 15)")
     parser.add_argument("--energy", type=float, default=None, help="the energy term's weight")
+    parser.add_argument("--tempo", type=float, default=None, help="beat sync's tempo term's weight (Tempo Fit)")
     parser.add_argument("--leave-out", default=None, help="sources left out: comma-separated tags or names")
     parser.add_argument("--no-foot-lock", action="store_true", help="the feet as the material has them")
     parser.add_argument("--blend-frames", type=int, default=None, help="frames each side of a cut it is smoothed over")
@@ -174,7 +175,7 @@ def main(argv=None) -> int:
         parser.error(f"--blend-frames {args.blend_frames}: give a number of frames, 0 (no smoothing) or more")
     if args.window is not None and args.window < 0:
         parser.error(f"--window {args.window}: give a number of units, 0 (the whole song) or more")
-    for name in ("alpha", "energy"):
+    for name in ("alpha", "energy", "tempo"):
         value = getattr(args, name)
         if value is not None and not (np.isfinite(value) and value >= 0):
             parser.error(f"--{name} {value}: give a finite weight of 0 or more")
@@ -198,8 +199,9 @@ def main(argv=None) -> int:
             for name in ("window", "alpha"):
                 if getattr(args, name) is not None:
                     settings = replace(settings, search=replace(settings.search, **{name: getattr(args, name)}))
-            if args.energy is not None:
-                settings = replace(settings, cost=replace(settings.cost, energy=args.energy))
+            for name in ("energy", "tempo"):
+                if getattr(args, name) is not None:
+                    settings = replace(settings, cost=replace(settings.cost, **{name: getattr(args, name)}))
             if args.no_foot_lock:
                 settings = replace(settings, foot_lock=False)
             if args.blend_frames is not None:
