@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 """The Song panel's buttons: Analyse Song (the analysis itself, on a worker in the UI, is
-``scene/song_analysis.py``), Add to Scene, Use Active Sound Strip; and the song's sound strip and
-beat markers, which Generate also writes.
+``scene/song_analysis.py``), Add to Scene, Use Active Sound Strip, Mark Beats; and the song's sound
+strip and beat markers, which Generate also writes.
 """
 
 import os
@@ -18,6 +18,7 @@ from ..scene.song_analysis import (
     start_song_analysis,
 )
 from ..scene.timeline import fit_timing, scene_fps, song_end_frame, song_start
+from ..scene.tracker_choice import beat_tracker
 
 STRIP_NAME = "PC-Dance Song"
 BEAT_MARKER_PREFIX = "PC-Dance beat"  # the beat markers' own names: anchor markers are never touched
@@ -77,6 +78,41 @@ class PCDANCE_OT_analyse_song(bpy.types.Operator):
             {"INFO"},
             f"{settings.song_duration:.1f} s, {settings.song_tempo:.0f} bpm, {settings.song_beats} beats",
         )
+        return {"FINISHED"}
+
+
+class PCDANCE_OT_mark_beats(bpy.types.Operator):
+    """Put the song's beats on the timeline as markers, on the chosen Beat Grid, to check them against
+    the music before generating (earlier beat markers are replaced; anchor and other markers stay)"""
+
+    bl_idname = "pcdance.mark_beats"
+    bl_label = "Mark Beats"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def poll(cls, context):
+        if song_analysis_running():
+            cls.poll_message_set("The song is being analysed")
+            return False
+        return True
+
+    def execute(self, context):
+        from ..pcdance_addon.music.analysis import analyze_cached
+        from ..pcdance_addon.music.beat_grid import BEAT_GRIDS
+
+        scene = context.scene
+        settings = scene.pcdance
+        if not settings.song:
+            self.report({"ERROR"}, "Choose a song first (PC-Dance panel, Song)")
+            return {"CANCELLED"}
+        if settings.song_duration <= 0 and not refresh_song_info(settings):
+            self.report({"ERROR"}, settings.song_error)
+            return {"CANCELLED"}
+        # The panel's own analysis, from the cache: choosing the song already ran it.
+        analysis = analyze_cached(bpy.path.abspath(settings.song), beat_tracker()).on_grid(settings.beat_grid)
+        placed = set_beat_markers(scene, analysis.beats, scene_fps(scene), song_start(scene))
+        grid = BEAT_GRIDS[settings.beat_grid][0]
+        self.report({"INFO"}, f"{placed} beat markers ({grid}, {analysis.tempo_bpm:.0f} bpm)")
         return {"FINISHED"}
 
 
@@ -224,4 +260,4 @@ def set_beat_markers(scene, beats, fps: float, start: int = SONG_START_FRAME) ->
     return len(beats)
 
 
-classes = (PCDANCE_OT_analyse_song, PCDANCE_OT_add_song_to_scene, PCDANCE_OT_use_sound_strip)
+classes = (PCDANCE_OT_analyse_song, PCDANCE_OT_add_song_to_scene, PCDANCE_OT_use_sound_strip, PCDANCE_OT_mark_beats)

@@ -90,6 +90,7 @@ def test_every_panel_draws_on_an_empty_scene_and_on_one_with_a_dance_and_takes(f
         ("operator", "pcdance.use_sound_strip"),
         ("prop", "dance_style"),
         ("prop", "beat_grid"),
+        ("operator", "pcdance.mark_beats"),
         ("menu", "PCDANCE_MT_presets"),
         ("operator", "pcdance.add_preset"),
         ("prop", "key_angle_tolerance"),

@@ -241,6 +241,28 @@ def test_the_beat_grid_moves_the_beat_markers_and_its_take_keeps_it(fresh_scene,
     assert scene.pcdance.beat_grid == "double" and obj.pcdance_takes[-1].beat_grid == "double"
 
 
+def test_mark_beats_puts_the_grids_beats_on_the_timeline_before_any_dance(fresh_scene, installed):
+    """Mark Beats: the chosen grid's beats as markers without generating, replaced (not added to) when
+    marked again on another grid; the user's own markers stay; without a song, a clear refusal."""
+    analysis = importlib.import_module(f"{installed}.pcdance_addon.music.analysis")
+    beat_grid = importlib.import_module(f"{installed}.pcdance_addon.music.beat_grid")
+    scene = bpy.context.scene
+    with pytest.raises(RuntimeError, match="Choose a song first"):
+        bpy.ops.pcdance.mark_beats()
+    scene.render.fps = 24
+    scene.timeline_markers.new("mine", frame=7)
+    scene.pcdance.song = str(SONG)
+    tracked = analysis.analyze_cached(str(SONG))
+    for grid in ("half-other", "as-tracked"):
+        scene.pcdance.beat_grid = grid
+        assert bpy.ops.pcdance.mark_beats() == {"FINISHED"}
+        beats = beat_grid.regrid(tracked.beats, grid, tracked.duration)
+        marked = sorted(m.frame for m in scene.timeline_markers if m.name.startswith("PC-Dance beat"))
+        assert marked == sorted(1 + int(round(b * 24)) for b in beats)
+    assert len(marked) == len(tracked.beats) and [m.name for m in scene.timeline_markers if m.frame == 7] == ["mine"]
+    assert not bpy.data.actions  # nothing was danced
+
+
 def test_push_to_nla_plays_the_dance_from_a_track_named_after_the_song(fresh_scene):
     scene = bpy.context.scene
     obj = _dancer()
