@@ -25,6 +25,16 @@ BEAT_MARKER_PREFIX = "PC-Dance beat"  # the beat markers' own names: anchor mark
 NO_AUDIO = "this Blender is built without audio (Audaspace), so the song cannot go in the sequencer"
 
 
+def song_problem(settings) -> str:
+    """Why the Song panel's song cannot be used now, or "": none is chosen, or it cannot be analysed
+    (analysed here, at once, if the panel has not done it yet)."""
+    if not settings.song:
+        return "Choose a song first (PC-Dance panel, Song)"
+    if settings.song_duration <= 0 and not refresh_song_info(settings):
+        return settings.song_error
+    return ""
+
+
 class PCDANCE_OT_analyse_song(bpy.types.Operator):
     """Analyse the chosen song again: duration, tempo and beat count. Esc cancels"""
 
@@ -102,11 +112,9 @@ class PCDANCE_OT_mark_beats(bpy.types.Operator):
 
         scene = context.scene
         settings = scene.pcdance
-        if not settings.song:
-            self.report({"ERROR"}, "Choose a song first (PC-Dance panel, Song)")
-            return {"CANCELLED"}
-        if settings.song_duration <= 0 and not refresh_song_info(settings):
-            self.report({"ERROR"}, settings.song_error)
+        problem = song_problem(settings)
+        if problem:
+            self.report({"ERROR"}, problem)
             return {"CANCELLED"}
         # The panel's own analysis, from the cache: choosing the song already ran it.
         analysis = analyze_cached(bpy.path.abspath(settings.song), beat_tracker()).on_grid(settings.beat_grid)
@@ -126,11 +134,9 @@ class PCDANCE_OT_add_song_to_scene(bpy.types.Operator):
     def execute(self, context):
         scene = context.scene
         settings = scene.pcdance
-        if not settings.song:
-            self.report({"ERROR"}, "Choose a song first (PC-Dance panel, Song)")
-            return {"CANCELLED"}
-        if settings.song_duration <= 0 and not refresh_song_info(settings):
-            self.report({"ERROR"}, settings.song_error)
+        problem = song_problem(settings)
+        if problem:
+            self.report({"ERROR"}, problem)
             return {"CANCELLED"}
         # Asked for: the range and sync follow the song (and count as PC-Dance's for Scene Timing's Auto).
         start = song_start(scene)
